@@ -1,0 +1,39 @@
+# Two commands set everything up on a fresh machine: `make demo` and `make test`.
+# The venv is rebuilt only when the lock file, the package metadata or the interfaces change.
+PYTHON ?= python3.11
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+IFACE_STAMP := $(VENV)/.interfaces
+IFACE_SRC := $(shell find src/idiotypic_interfaces -type f 2>/dev/null)
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+
+.PHONY: setup demo test bench lint clean
+
+setup: $(STAMP) $(IFACE_STAMP)
+
+$(STAMP): requirements.lock requirements.in src/idiotypic_robot/setup.py src/idiotypic_robot/package.xml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check -r requirements.in -c requirements.lock
+	$(PY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e src/idiotypic_robot
+	@touch $@
+
+$(IFACE_STAMP): $(STAMP) $(IFACE_SRC) scripts/build_interfaces.sh
+	bash scripts/build_interfaces.sh $(VENV)
+	@touch $@
+
+demo: setup
+	$(PY) -m idiotypic_robot.cli demo
+
+test: setup
+	$(PY) -m ruff check src test benchmarks
+	$(PY) -m pytest -q
+
+bench: setup
+	$(PY) -m benchmarks
+
+lint: setup
+	$(PY) -m ruff check src test benchmarks
+
+clean:
+	rm -rf $(VENV) build

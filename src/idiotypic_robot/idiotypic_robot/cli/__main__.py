@@ -1,0 +1,3 @@
+from idiotypic_robot.cli.main import main
+
+raise SystemExit(main())

@@ -1,0 +1,55 @@
+"""Entry point of `idiotypic`. Sub-commands live in sibling modules exposing `register()`."""
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from idiotypic_robot.errors import InputError
+
+# Each module defines `register(subparsers)`; its parsers set `func(args) -> int`.
+COMMAND_MODULES = (
+    "explain",  # idiotypic explain
+    "paratope",  # idiotypic paratope generate
+    "run",  # idiotypic run
+    "render",  # idiotypic render
+    "launch",  # idiotypic launch
+    "topic",  # idiotypic topic list|echo|hz|info
+    "bag",  # idiotypic bag info|play|report|recover
+    "experiment",  # idiotypic experiment
+    "report",  # idiotypic report
+    "demo",  # idiotypic demo (the `make demo` job)
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="idiotypic",
+        description="Idiotypic immune-network robot: core, simulator, ROS 2 graph, bags, experiments.",
+    )
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(f"idiotypic_robot.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"idiotypic_robot.cli.{name}":
+                continue
+            raise
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"idiotypic {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
