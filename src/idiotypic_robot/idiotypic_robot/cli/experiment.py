@@ -1,0 +1,89 @@
+"""`idiotypic experiment PROTOCOL --out DIR`: run a protocol's headless runs, resumably."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from idiotypic_robot.errors import InputError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "experiment",
+        help="run an experiment protocol (config/experiments/NAME.yaml) into a results dir",
+        description="Run every run of a protocol on a local process pool (default) or a Dask "
+        "cluster (--scheduler); each finished run is appended to DIR/results.jsonl at once. "
+        "Exit 0: all runs ok; 1: some runs failed (recorded); 2: bad input.",
+    )
+    p.add_argument("protocol", help="protocol name (main, k1-sweep, b-sweep, params, weak, "
+                   "smoke) or a path to a protocol YAML")
+    p.add_argument("--out", required=True, type=Path, help="results dir, e.g. results/main")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                   help="local worker processes (default: CPU count)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="Dask scheduler address")
+    p.add_argument("--resume", action="store_true",
+                   help="continue a results dir of the same protocol, skipping recorded runs")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="with --resume: run again the runs recorded as failed")
+    p.add_argument("--keep-trajectories", action="store_true",
+                   help="store each run's trajectory and selections too (large)")
+    p.add_argument("--max-runs", type=int, metavar="N",
+                   help="stop after N new runs (the rest is left for --resume)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace, runner: str | None = None) -> int:
+    """Run the protocol; `runner` ("module:function") replaces run_headless (tests inject it)."""
+    from idiotypic_robot.experiments.executor import DEFAULT_RUNNER, run_protocol
+    from idiotypic_robot.experiments.protocol import check_inputs, load_protocol, load_settings
+    from idiotypic_robot.experiments.store import ResultsStore
+
+    if args.workers < 1:
+        raise InputError(f"--workers {args.workers}: must be >= 1")
+    if args.max_runs is not None and args.max_runs < 0:
+        raise InputError(f"--max-runs {args.max_runs}: must be >= 0")
+    if args.scheduler and "://" not in args.scheduler:
+        raise InputError(f"--scheduler {args.scheduler!r}: expected tcp://HOST:PORT")
+    settings = load_settings()
+    protocol = load_protocol(args.protocol, settings)
+    check_inputs(protocol)
+    meta = {
+        "protocol": protocol.name,
+        "protocol_hash": protocol.hash,
+        "protocol_file": protocol.source,
+        "protocol_document": protocol.document,
+        "report": protocol.report,
+        "phi": protocol.phi,
+        "n_runs": len(protocol.runs),
+        "run_ids": [r.run_id for r in protocol.runs],
+        "keep_trajectories": bool(args.keep_trajectories),
+    }
+    store = ResultsStore(args.out, meta, resume=args.resume)
+    try:
+        outcome = run_protocol(
+            protocol,
+            store,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            settings=settings,
+            keep_trajectories=args.keep_trajectories,
+            max_runs=args.max_runs,
+            retry_failed=args.retry_failed,
+            runner=runner or DEFAULT_RUNNER,
+            progress=not args.no_progress,
+        )
+    finally:
+        store.close()
+    left = outcome.total - outcome.skipped - outcome.ok - outcome.failed
+    print(
+        f"{protocol.name}: {outcome.ok} ok, {outcome.failed} failed, {outcome.skipped} already "
+        f"recorded, {left} left; {outcome.wall_s:.1f} s -> {args.out / 'results.jsonl'}",
+        file=sys.stderr,
+    )
+    if outcome.stopped_early:
+        print(f"stopped early: rerun with --resume to finish {left} runs", file=sys.stderr)
+    return 1 if outcome.failed else 0

@@ -1,0 +1,413 @@
+"""Experiment protocols as data: load, validate and expand config/experiments/<name>.yaml.
+
+A protocol expands into a deterministic list of run specs with stable run ids, so that a
+results file can be resumed and checked against the protocol that produced it (by hash).
+The schema is documented in config/experiments/README.md.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.paths import config_path, world_path
+
+SYSTEMS = ("S1", "S2", "S3")
+REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak")
+TOP_KEYS = {"name", "description", "phi", "defaults", "groups", "report"}
+RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "timeout", "mirror"}
+GROUP_KEYS = RUN_KEYS | {"id", "label"}
+SETTINGS_FILE = "settings.yaml"
+SETTINGS_KEYS = {
+    "phi_file",
+    "phi_key",
+    "good_below",
+    "bad_above",
+    "levels",
+    "t_test",
+    "drop_keys",
+    "scheduler_timeout_s",
+    "stable_b_range",
+    "max_crash_retries",
+}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One headless run: everything needed to build the runner's config (names, not paths)."""
+
+    run_id: str
+    protocol: str
+    group: str
+    label: str
+    system: str
+    world: str
+    stage: str  # "first" (fresh paratope) or "mirror" (paratope from `depends_on`)
+    paratope: str
+    seed: int
+    weak: bool
+    k1: float
+    b: float
+    k2: float
+    timeout: float
+    phi: float
+    depends_on: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class Protocol:
+    name: str
+    source: str
+    document: dict[str, Any]
+    phi: float
+    runs: list[RunSpec] = field(default_factory=list)
+    report: list[str] = field(default_factory=list)
+
+    @property
+    def hash(self) -> str:
+        """Fingerprint of the expanded runs: a results dir from another protocol is refused."""
+        blob = json.dumps(
+            {"name": self.name, "runs": [r.to_dict() for r in self.runs]},
+            sort_keys=True,
+            separators=(",", ":"),
+        )
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _read_yaml(path: Path) -> Any:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise InputError(f"{path}:{where} invalid YAML") from None
+
+
+def load_settings(path: Path | None = None) -> dict[str, Any]:
+    """Experiment-wide parameters (thresholds, phi source, test type) from settings.yaml."""
+    path = path or config_path("experiments", SETTINGS_FILE)
+    data = _read_yaml(path)
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a mapping of settings")
+    for key in data:
+        if key not in SETTINGS_KEYS:
+            raise InputError(f"{path}: unknown key {key!r}")
+    missing = SETTINGS_KEYS - set(data)
+    if missing:
+        raise InputError(f"{path}: missing key {sorted(missing)[0]!r}")
+    if not data["good_below"] < data["bad_above"]:
+        raise InputError(f"{path}: good_below {data['good_below']} must be < bad_above")
+    if data["t_test"] not in ("welch", "student"):
+        raise InputError(f"{path}: t_test {data['t_test']!r} must be 'welch' or 'student'")
+    return data
+
+
+def protocol_file(name_or_path: str) -> Path:
+    """A protocol name (config/experiments/NAME.yaml) or a path to a YAML file."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        if not candidate.is_file():
+            raise InputError(f"protocol {name_or_path!r}: no such file")
+        return candidate
+    path = config_path("experiments", f"{name_or_path}.yaml")
+    if not path.is_file() or path.name == SETTINGS_FILE:
+        known = ", ".join(available_protocols()) or "none"
+        raise InputError(f"protocol {name_or_path!r}: unknown (known: {known})")
+    return path
+
+
+def available_protocols() -> list[str]:
+    folder = config_path("experiments")
+    if not folder.is_dir():
+        return []
+    return sorted(p.stem for p in folder.glob("*.yaml") if p.name != SETTINGS_FILE)
+
+
+def _number(where: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise InputError(f"{where}: {key} {value!r} is not a finite number")
+    return float(value)
+
+
+def _check_k1(where: str, value: Any) -> float:
+    v = _number(where, "k1", value)
+    if not 0.0 <= v <= 1.0:
+        raise InputError(f"{where}: k1 {value!r} outside [0, 1]")
+    return v
+
+
+def _check_b(where: str, value: Any) -> float:
+    v = _number(where, "b", value)
+    if v <= 0.0:
+        raise InputError(f"{where}: b {value!r} must be > 0")
+    return v
+
+
+def _check_k2(where: str, value: Any) -> float:
+    v = _number(where, "k2", value)
+    if not 0.0 <= v < 1.0:
+        raise InputError(f"{where}: k2 {value!r} outside [0, 1)")
+    return v
+
+
+def _as_list(value: Any) -> list[Any]:
+    return list(value) if isinstance(value, list) else [value]
+
+
+def _seeds(where: str, value: Any) -> list[int]:
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value < 1:
+            raise InputError(f"{where}: seeds {value!r} must be a count >= 1 or a list")
+        return list(range(value))
+    if not isinstance(value, list) or not value:
+        raise InputError(f"{where}: seeds {value!r} must be a count >= 1 or a list of ints")
+    for s in value:
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            raise InputError(f"{where}: seed {s!r} must be an int >= 0")
+    if len(set(value)) != len(value):
+        raise InputError(f"{where}: seeds {value!r} repeat a seed")
+    return list(value)
+
+
+def _name(where: str, key: str, value: Any) -> str:
+    if not isinstance(value, str) or not value:
+        raise InputError(f"{where}: {key} {value!r} must be a non-empty string")
+    if key == "id" and "/" in value:
+        raise InputError(f"{where}: id {value!r} must not contain '/' (run ids use it)")
+    return value
+
+
+def _resolve_phi(where: str, value: Any, settings: dict[str, Any]) -> float:
+    """phi: a number fixed by the protocol, {from_results: DIR}, or (null) the config file."""
+    if value is None:
+        path = Path(settings["phi_file"])
+        path = path if path.is_absolute() else config_path(*path.parts)
+        if not path.is_file():
+            raise InputError(
+                f"{where} is null and {path} does not exist (set `phi` in the protocol)"
+            )
+        data = _read_yaml(path)
+        found = _find_key(data, settings["phi_key"])
+        if found is None:
+            raise InputError(f"{path}: no key {settings['phi_key']!r} (phi from the pre-trials)")
+        phi = _number(str(path), settings["phi_key"], found)
+    elif isinstance(value, dict):
+        if set(value) != {"from_results"}:
+            raise InputError(f"{where} {value!r} must be a number, null or {{from_results: DIR}}")
+        phi = phi_from_results(Path(str(value["from_results"])))
+    else:
+        phi = _number(where.rsplit(": ", 1)[0], "phi", value)
+    if phi <= 0:
+        raise InputError(f"{where} {phi!r} must be > 0")
+    return phi
+
+
+def _find_key(data: Any, key: str) -> Any:
+    """A top-level key or one under `<node>: {ros__parameters: {...}}` (ROS params file)."""
+    if not isinstance(data, dict):
+        return None
+    if key in data:
+        return data[key]
+    for node in data.values():
+        if isinstance(node, dict) and isinstance(node.get("ros__parameters"), dict):
+            params = node["ros__parameters"]
+            if key in params:
+                return params[key]
+    return None
+
+
+def phi_from_results(folder: Path) -> float:
+    """phi = mean t / mean n_s over the finished runs of a pre-trials results dir (eq. 17)."""
+    from idiotypic_robot.experiments.store import read_records
+
+    records = [r for r in read_records(folder).values() if r["status"] == "ok"]
+    if not records:
+        raise InputError(f"{folder}: phi from_results: no successful runs")
+    ts = [float(r["result"]["t"]) for r in records]
+    ns = [float(r["result"]["stalls"]) for r in records]
+    if sum(ns) == 0:
+        raise InputError(f"{folder}: phi from_results: no stalls in any run (phi undefined)")
+    return (sum(ts) / len(ts)) / (sum(ns) / len(ns))
+
+
+def load_protocol(name_or_path: str, settings: dict[str, Any] | None = None) -> Protocol:
+    """Read, validate and expand a protocol. Raises InputError naming file, key and value."""
+    settings = settings or load_settings()
+    path = protocol_file(name_or_path)
+    doc = _read_yaml(path)
+    return build_protocol(doc, str(path), settings)
+
+
+def build_protocol(doc: Any, source: str, settings: dict[str, Any]) -> Protocol:
+    if not isinstance(doc, dict):
+        raise InputError(f"{source}: expected a mapping with keys name, groups, ...")
+    for key in doc:
+        if key not in TOP_KEYS:
+            raise InputError(f"{source}: unknown key {key!r}")
+    name = _name(source, "name", doc.get("name"))
+    stem = Path(source).stem
+    if stem != name and Path(source).parent == config_path("experiments"):
+        raise InputError(f"{source}: name {name!r} differs from the file name {stem!r}")
+    phi = _resolve_phi(f"{source}: phi", doc.get("phi"), settings)  # where names the key
+    report = doc.get("report", ["summary"])
+    if not isinstance(report, list):
+        raise InputError(f"{source}: report {report!r} must be a list")
+    for item in report:
+        if item not in REPORTS:
+            raise InputError(f"{source}: report {item!r} unknown (known: {', '.join(REPORTS)})")
+    defaults = doc.get("defaults", {}) or {}
+    if not isinstance(defaults, dict):
+        raise InputError(f"{source}: defaults must be a mapping")
+    for key in defaults:
+        if key not in RUN_KEYS:
+            raise InputError(f"{source}: defaults: unknown key {key!r}")
+    groups = doc.get("groups")
+    if not isinstance(groups, list) or not groups:
+        raise InputError(f"{source}: groups must be a non-empty list")
+    runs: list[RunSpec] = []
+    seen_groups: set[str] = set()
+    for index, group in enumerate(groups):
+        if not isinstance(group, dict):
+            raise InputError(f"{source}: groups[{index}] must be a mapping")
+        where = f"{source}: groups[{index}]"
+        for key in group:
+            if key not in GROUP_KEYS:
+                raise InputError(f"{where}: unknown key {key!r}")
+        gid = _name(where, "id", group.get("id"))
+        where = f"{source}: group {gid!r}"
+        if gid in seen_groups:
+            raise InputError(f"{where}: duplicate group id")
+        seen_groups.add(gid)
+        runs.extend(_expand_group(where, name, gid, {**defaults, **group}, phi))
+    ids = [r.run_id for r in runs]
+    if len(set(ids)) != len(ids):
+        dup = next(i for i in ids if ids.count(i) > 1)
+        raise InputError(f"{source}: run id {dup!r} appears twice (overlapping groups)")
+    return Protocol(name=name, source=source, document=doc, phi=phi, runs=runs, report=report)
+
+
+def _expand_group(
+    where: str, protocol: str, gid: str, g: dict[str, Any], phi: float
+) -> list[RunSpec]:
+    for key in ("world", "system", "paratopes", "seeds", "timeout"):
+        if key not in g:
+            raise InputError(f"{where}: missing key {key!r}")
+    system = g["system"]
+    if system not in SYSTEMS:
+        raise InputError(f"{where}: system {system!r} unknown (use S1, S2 or S3)")
+    world = _name(where, "world", g["world"])
+    paratopes = [_name(where, "paratopes", p) for p in _as_list(g["paratopes"])]
+    seeds = _seeds(where, g["seeds"])
+    k1s = [_check_k1(where, v) for v in _as_list(g.get("k1", 0.625))]
+    bs = [_check_b(where, v) for v in _as_list(g.get("b", 80.0))]
+    k2 = _check_k2(where, g.get("k2", 0.05))
+    weak = g.get("weak", False)
+    if not isinstance(weak, bool):
+        raise InputError(f"{where}: weak {weak!r} must be true or false")
+    timeout = _number(where, "timeout", g["timeout"])
+    if timeout <= 0:
+        raise InputError(f"{where}: timeout {timeout!r} must be > 0")
+    mirror = g.get("mirror")
+    if mirror is not None:
+        mirror = _name(where, "mirror", mirror)
+    label = str(g.get("label", gid))
+    out: list[RunSpec] = []
+    for k1 in k1s:
+        for b in bs:
+            for paratope in paratopes:
+                for seed in seeds:
+                    base = RunSpec(
+                        run_id=_run_id(gid, world, paratope, seed, k1, b),
+                        protocol=protocol,
+                        group=gid,
+                        label=label,
+                        system=system,
+                        world=world,
+                        stage="first",
+                        paratope=paratope,
+                        seed=seed,
+                        weak=weak,
+                        k1=k1,
+                        b=b,
+                        k2=k2,
+                        timeout=timeout,
+                        phi=phi,
+                    )
+                    out.append(base)
+                    if mirror is not None:
+                        out.append(
+                            RunSpec(
+                                **{
+                                    **base.to_dict(),
+                                    "run_id": _run_id(gid, mirror, paratope, seed, k1, b),
+                                    "world": mirror,
+                                    "stage": "mirror",
+                                    "depends_on": base.run_id,
+                                }
+                            )
+                        )
+    return out
+
+
+def _run_id(gid: str, world: str, paratope: str, seed: int, k1: float, b: float) -> str:
+    return f"{gid}/{Path(world).stem}/{Path(paratope).stem}/s{seed}/k1={k1:.3f}/b={b:g}"
+
+
+def resolve_world(name: str) -> Path:
+    """A world file name under worlds/ (or a path)."""
+    path = Path(name)
+    return path if path.is_absolute() or path.exists() else world_path(name)
+
+
+def resolve_paratope(name: str) -> Path:
+    """A paratope name (config/paratope/NAME.csv) or a path to a CSV."""
+    path = Path(name)
+    if path.suffix == ".csv" or path.is_absolute():
+        return path
+    return config_path("paratope", f"{name}.csv")
+
+
+def check_inputs(protocol: Protocol) -> None:
+    """Every world and paratope file the runs need exists (before starting an hour of runs)."""
+    for world in sorted({r.world for r in protocol.runs}):
+        if not resolve_world(world).is_file():
+            raise InputError(f"{protocol.source}: world {world!r}: no file {resolve_world(world)}")
+    for par in sorted({r.paratope for r in protocol.runs if r.stage == "first"}):
+        if not resolve_paratope(par).is_file():
+            raise InputError(
+                f"{protocol.source}: paratope {par!r}: no file {resolve_paratope(par)}"
+            )
+
+
+def runner_config(spec: RunSpec, paratope_matrix: list[list[float]] | None = None) -> dict:
+    """The config dict of `run_headless` for one spec (Mirror runs get the Maze matrix)."""
+    config: dict[str, Any] = {
+        "world": str(resolve_world(spec.world)),
+        "system": spec.system,
+        "seed": spec.seed,
+        "weak": spec.weak,
+        "k1": spec.k1,
+        "b": spec.b,
+        "k2": spec.k2,
+        "timeout": spec.timeout,
+        "phi": spec.phi,
+    }
+    if paratope_matrix is not None:
+        config["paratope_matrix"] = paratope_matrix
+    else:
+        config["paratope"] = str(resolve_paratope(spec.paratope))
+    return config
