@@ -5,6 +5,7 @@
 # (turn away from the minimum-reading sector), "marker" (toward the largest marker blob).
 max_speed: 2.0          # M, m/s
 period: 1.0             # s, one arbitration period
+track_turn_deg: 30      # track marker: heading change when the blob sits at the image edge
 antibodies:
   - {id: 0,  name: forward fast,         type: forward, speed: 1.0,   turn_deg: 0}
   - {id: 1,  name: veer right,           type: forward, speed: 0.5,   turn_deg: -15}

@@ -1,0 +1,131 @@
+"""From raw sensors to the 8 antigens of Table I (reconstructed) and the dominant one."""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from idiotypic_robot.core.sensing import SensorFrame, SensorSummary
+from idiotypic_robot.core.tables import N_ANTIGENS, Antigen, read_antigens, ros_params
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.paths import config_path
+
+N_SECTORS = 8
+OBJECT_RIGHT, OBJECT_CENTRE, OBJECT_LEFT = 0, 1, 2
+OPEN_SPACE, ENCLOSED, STALLED, BLOCKED_BEHIND, MARKER_SEEN = 3, 4, 5, 6, 7
+LEFT_SECTORS, CENTRE_SECTORS = (0, 1, 2), (3, 4)  # 5-7 are the right sectors
+MARKER_COLOR = 0x00FFFF  # cyan door markers
+
+
+@dataclass(frozen=True, slots=True)
+class Thresholds:
+    """antigen_node parameters (config/params/antigens.yaml)."""
+
+    object_distance: float = 0.7
+    average_threshold: float = 2.0
+    rear_distance: float = 0.3
+    marker_min_area: int = 1
+
+    @classmethod
+    def from_yaml(cls, path: str | Path | None = None, **overrides: float) -> "Thresholds":
+        path = Path(path) if path is not None else config_path("params", "antigens.yaml")
+        values = ros_params(path, "antigen_node")
+        unknown = set(values) - set(cls.__slots__)
+        if unknown:
+            raise InputError(f"{path}: antigen_node: unknown parameter '{sorted(unknown)[0]}'")
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        for key, value in values.items():
+            if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
+                raise InputError(f"{path}: antigen_node.{key}: {value!r} must be a number >= 0")
+        return cls(**values)
+
+
+def sector_of_beam(n_beams: int) -> np.ndarray:
+    """Sector index (0 leftmost .. 7 rightmost) of each beam of a right-to-left scan."""
+    angles = np.linspace(-90.0, 90.0, n_beams)
+    return np.minimum(N_SECTORS - 1, ((90.0 - angles) // (180.0 / N_SECTORS)).astype(int))
+
+
+_SECTOR_CACHE: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _sectors(n_beams: int) -> tuple[np.ndarray, np.ndarray]:
+    cached = _SECTOR_CACHE.get(n_beams)
+    if cached is None:
+        sector = sector_of_beam(n_beams)
+        counts = np.bincount(sector, minlength=N_SECTORS).astype(float)
+        cached = _SECTOR_CACHE[n_beams] = (sector, counts)
+    return cached
+
+
+def summarise(frame: SensorFrame, marker_color: int = MARKER_COLOR) -> SensorSummary:
+    """The sensor summary: min reading and sector, max (mean) sector, average, rear mean.
+
+    Beams with no return (inf) or invalid (NaN) readings count as the sensor's maximum range.
+    """
+    ranges = np.asarray(frame.ranges, dtype=float)
+    ranges = np.where(np.isfinite(ranges), ranges, frame.range_max)
+    sector, counts = _sectors(ranges.size)
+    means = np.bincount(sector, weights=ranges, minlength=N_SECTORS) / counts
+    low = int(np.argmin(ranges))
+    rear = np.asarray(frame.rear, dtype=float)
+    rear = np.where(np.isfinite(rear), rear, frame.sonar_max)
+    markers = [b for b in frame.blobs if b.color == marker_color]
+    marker = max(markers, key=lambda b: b.area) if markers else None
+    return SensorSummary(
+        min_range=float(ranges[low]),
+        min_sector=int(sector[low]),
+        max_sector=int(np.argmax(means)),
+        average=float(ranges.mean()),
+        rear_mean=float(rear.mean()) if rear.size else float(frame.sonar_max),
+        stalled=bool(frame.stalled),
+        marker=marker,
+        image_width=frame.image_width,
+        image_height=frame.image_height,
+        pose=frame.pose,
+        sector_means=tuple(float(m) for m in means),
+    )
+
+
+def presenting(summary: SensorSummary, thresholds: Thresholds) -> np.ndarray:
+    """Which of the 8 antigens present (3 and 4 are complementary: one always does)."""
+    flags = np.zeros(N_ANTIGENS, dtype=bool)
+    if summary.min_range < thresholds.object_distance:
+        if summary.min_sector in LEFT_SECTORS:
+            flags[OBJECT_LEFT] = True
+        elif summary.min_sector in CENTRE_SECTORS:
+            flags[OBJECT_CENTRE] = True
+        else:
+            flags[OBJECT_RIGHT] = True
+    if summary.average >= thresholds.average_threshold:
+        flags[OPEN_SPACE] = True
+    else:
+        flags[ENCLOSED] = True
+    flags[STALLED] = summary.stalled
+    flags[BLOCKED_BEHIND] = summary.rear_mean < thresholds.rear_distance
+    flags[MARKER_SEEN] = (
+        summary.marker is not None and summary.marker.area >= thresholds.marker_min_area
+    )
+    return flags
+
+
+def dominant(flags: np.ndarray, antigens: tuple[Antigen, ...]) -> int:
+    """The presenting antigen with the highest priority (smallest priority number)."""
+    present = [a for a in antigens if flags[a.id]]
+    if not present:
+        raise ValueError("no antigen presents")  # cannot happen: 3 or 4 always presents
+    return min(present, key=lambda a: a.priority).id
+
+
+class Classifier:
+    """Summary -> (presenting flags, dominant) with the tables and thresholds loaded once."""
+
+    def __init__(
+        self, thresholds: Thresholds | None = None, antigens: tuple[Antigen, ...] | None = None
+    ) -> None:
+        self.thresholds = thresholds or Thresholds.from_yaml()
+        self.antigens = antigens or read_antigens()
+
+    def classify(self, summary: SensorSummary) -> tuple[np.ndarray, int]:
+        flags = presenting(summary, self.thresholds)
+        return flags, dominant(flags, self.antigens)

@@ -1,0 +1,124 @@
+"""Reinforcement scoring of the winning antibody half a period after it acts (SPEC section 6).
+
+The score r_f is added to P[winner, dominant] by network.reinforce (eq. 15).
+"""
+
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from idiotypic_robot.core.antigens import (
+    BLOCKED_BEHIND,
+    ENCLOSED,
+    OBJECT_CENTRE,
+    OBJECT_LEFT,
+    OBJECT_RIGHT,
+    STALLED,
+)
+from idiotypic_robot.core.sensing import SensorSummary
+from idiotypic_robot.core.tables import Antibody, ros_params
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.paths import config_path
+
+OBSTACLE_ANTIGENS = (OBJECT_RIGHT, OBJECT_CENTRE, OBJECT_LEFT)
+TRAPPED_ANTIGENS = (STALLED, BLOCKED_BEHIND)
+
+
+@dataclass(frozen=True, slots=True)
+class RewardParams:
+    """Scales of every scoring term (config/params/learning.yaml)."""
+
+    obstacle_gain: float = 0.5
+    sector_change_divisor: float = 4.0
+    reverse_penalty: float = 0.05
+    enclosed_gain: float = 0.2
+    global_gain: float = 0.05
+    move_gain: float = 0.5
+    move_threshold: float = 0.02
+    no_move_penalty: float = 0.1
+    fast_speed: float = 0.5
+    fast_reward: float = 0.05
+    slow_penalty: float = 0.02
+    in_sight_reward: float = 0.05
+    straight_reward: float = 0.05
+    centre_fraction: float = 0.2
+    lost_penalty: float = 0.1
+    close_area: float = 150.0
+    negative_speed_factor: float = 0.5
+    negative_speed_penalty: float = 0.05
+
+    @classmethod
+    def from_yaml(cls, path: str | Path | None = None) -> "RewardParams":
+        path = Path(path) if path is not None else config_path("params", "learning.yaml")
+        values = ros_params(path, "arbiter_node")
+        known = {f.name for f in fields(cls)}
+        chosen = {}
+        for key, value in values.items():
+            if key not in known:
+                continue  # other arbiter_node parameters share the node's section
+            if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
+                raise InputError(f"{path}: arbiter_node.{key}: {value!r} must be a number >= 0")
+            chosen[key] = float(value)
+        if chosen.get("sector_change_divisor", 1.0) == 0:
+            raise InputError(f"{path}: arbiter_node.sector_change_divisor must be > 0")
+        return cls(**chosen)
+
+
+def travelled(before: SensorSummary, after: SensorSummary) -> float:
+    """Odometry distance between the two readings (m)."""
+    return math.hypot(after.pose[0] - before.pose[0], after.pose[1] - before.pose[1])
+
+
+def tracking_score(
+    antibody: Antibody, before: SensorSummary, after: SensorSummary, params: RewardParams
+) -> float:
+    """The dominant-3/7 rule: reward speed and keeping the marker in sight, straight ahead."""
+    score = params.fast_reward if antibody.speed >= params.fast_speed else -params.slow_penalty
+    if before.marker is not None and after.marker is not None:
+        score += params.in_sight_reward
+        if (
+            abs(after.marker.x - after.image_width / 2.0)
+            < params.centre_fraction * after.image_width
+        ):
+            score += params.straight_reward
+    elif before.marker is not None and before.marker.area >= params.close_area:
+        score -= params.lost_penalty
+    if antibody.speed < 0.0:  # reduced for negative speeds
+        if score > 0.0:
+            score *= params.negative_speed_factor
+        score -= params.negative_speed_penalty
+    return score
+
+
+def score(
+    dominant: int,
+    antibody: Antibody,
+    before: SensorSummary,
+    after: SensorSummary,
+    params: RewardParams,
+    weak: bool = False,
+) -> float:
+    """r_f for the antibody that acted on `dominant` (strong scheme, or weak with `weak`)."""
+    reversing = antibody.speed < 0.0
+    change_in_average = after.average - before.average
+    if weak:
+        r = tracking_score(antibody, before, after, params)
+    elif dominant in OBSTACLE_ANTIGENS:
+        r = params.obstacle_gain * (after.min_range - before.min_range)
+        if after.min_sector != before.min_sector:
+            r /= params.sector_change_divisor
+        if reversing:
+            r -= params.reverse_penalty
+    elif dominant == ENCLOSED:
+        r = params.enclosed_gain * change_in_average
+        if reversing and change_in_average < 0.0:
+            r -= params.reverse_penalty
+    elif dominant in TRAPPED_ANTIGENS:
+        distance = travelled(before, after)
+        if distance < params.move_threshold:
+            r = -params.no_move_penalty
+        else:
+            r = params.move_gain * distance
+    else:  # open space (3) or door marker seen (7)
+        r = tracking_score(antibody, before, after, params)
+    return r + params.global_gain * change_in_average

@@ -1,0 +1,170 @@
+"""The idiotypic selection step (paper eqs. 3-9, 11-14; SPEC section 5) and eq. 15.
+
+One function per stage, all on a 16 x 8 paratope P, the fixed idiotope I and the
+concentrations C. S1 uses stage 1 only, S2 stages 1-2 with C held at 1, S3 all three.
+Ties break to the lowest index (np.argmax returns the first maximum).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from idiotypic_robot.errors import InputError
+
+SYSTEMS = ("S1", "S2", "S3")
+DOMINANT_WEIGHT = 2.0  # G[i, d] (eq. 11)
+OTHER_WEIGHT = 0.25  # G[i, j] for the other presenting antigens
+
+
+@dataclass(frozen=True, slots=True)
+class NetworkParams:
+    system: str = "S3"
+    k1: float = 0.625
+    b: float = 80.0
+    k2: float = 0.05
+    weak: bool = False
+
+    def __post_init__(self) -> None:
+        if self.system not in SYSTEMS:
+            raise InputError(f"system: {self.system!r} is not one of {', '.join(SYSTEMS)}")
+        for name, value, low, high in (
+            ("k1", self.k1, 0.0, 1.0),
+            ("k2", self.k2, 0.0, 1.0),
+        ):
+            if not np.isfinite(value) or not low <= value <= high:
+                raise InputError(f"{name}: {value} is outside [{low}, {high}]")
+        if not np.isfinite(self.b) or self.b <= 0:
+            raise InputError(f"b: {self.b} must be a number > 0")
+
+
+@dataclass(frozen=True, slots=True)
+class Selection:
+    """Everything one selection step computed (what `explain` prints and nodes publish)."""
+
+    dominant: int
+    presenting: tuple[int, ...]
+    t1: np.ndarray
+    t2: np.ndarray
+    t3: np.ndarray
+    tg: np.ndarray
+    stage1_winner: int
+    winner: int
+    concentrations_before: np.ndarray
+    concentrations: np.ndarray  # after eq. 8 + eq. 14 (S3); all ones for S1/S2
+    activation: np.ndarray  # eq. 9 (S3); equals tg for S1/S2
+
+
+def antigen_weights(presenting: np.ndarray, dominant: int) -> np.ndarray:
+    """The G row shared by every antibody with P[i, d] > 0 (eq. 11)."""
+    weights = np.where(presenting, OTHER_WEIGHT, 0.0)
+    weights[dominant] = DOMINANT_WEIGHT
+    return weights
+
+
+def stage1(p: np.ndarray, presenting: np.ndarray, dominant: int, weak: bool) -> np.ndarray:
+    """T1 (eq. 3): weighted match to the presenting antigens; 0 where P[i, d] = 0 (strong)."""
+    t1 = p @ antigen_weights(presenting, dominant)
+    if not weak:
+        t1[p[:, dominant] == 0.0] = 0.0
+    return t1
+
+
+def stage2(
+    p: np.ndarray, idiotope: np.ndarray, t1: np.ndarray, w1: int, c: np.ndarray, k1: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """T2 suppression (eqs. 4, 12), T3 stimulation (eqs. 5, 13) and Tg (eq. 6)."""
+    h = t1 > 0.0
+    h[w1] = False
+    collide = np.where(h, c * c[w1], 0.0)
+    t2 = (idiotope @ p[w1]) * collide
+    t3 = ((1.0 - p) @ idiotope[w1]) * collide
+    tg = t1 - k1 * t2 + t3
+    return t2, t3, tg
+
+
+def normalise(c: np.ndarray) -> np.ndarray:
+    """Eq. 14 times N: concentrations sum to the number of antibodies.
+
+    If every concentration has died out, the repertoire restarts at 1 each (the paper's
+    antibodies are never removed).
+    """
+    total = c.sum()
+    if total <= 0.0:
+        return np.ones_like(c)
+    return c * (c.size / total)
+
+
+def stage3(c: np.ndarray, tg: np.ndarray, b: float, k2: float) -> tuple[np.ndarray, np.ndarray]:
+    """New concentrations (eq. 8, floored at 0, eq. 14) and activation (eq. 9)."""
+    updated = normalise(np.maximum(c + b * tg - k2 * c, 0.0))
+    return updated, updated * tg
+
+
+def select(
+    p: np.ndarray,
+    idiotope: np.ndarray,
+    presenting: np.ndarray,
+    dominant: int,
+    concentrations: np.ndarray,
+    params: NetworkParams,
+) -> Selection:
+    """One arbitration: the stage-1 winner, the network's verdict and the new concentrations."""
+    presenting = np.asarray(presenting, dtype=bool)
+    t1 = stage1(p, presenting, dominant, params.weak)
+    w1 = int(np.argmax(t1))
+    if params.system == "S1":
+        zeros = np.zeros_like(t1)
+        ones = np.ones_like(t1)
+        return Selection(
+            dominant,
+            tuple(np.flatnonzero(presenting).tolist()),
+            t1,
+            zeros,
+            zeros.copy(),
+            t1.copy(),
+            w1,
+            w1,
+            ones,
+            ones.copy(),
+            t1.copy(),
+        )
+    c = concentrations if params.system == "S3" else np.ones_like(t1)
+    t2, t3, tg = stage2(p, idiotope, t1, w1, c, params.k1)
+    if params.system == "S2":
+        new_c, activation, winner = c.copy(), tg, int(np.argmax(tg))
+    else:
+        new_c, activation = stage3(c, tg, params.b, params.k2)
+        winner = int(np.argmax(activation))
+    return Selection(
+        dominant,
+        tuple(np.flatnonzero(presenting).tolist()),
+        t1,
+        t2,
+        t3,
+        tg,
+        w1,
+        winner,
+        c.copy(),
+        new_c,
+        activation,
+    )
+
+
+def reinforce(
+    p: np.ndarray,
+    selection: Selection,
+    reward: float,
+    system: str,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 15 clamped to [0, 1], and the concentration revert for a penalised S3 winner.
+
+    Returns the new paratope and concentrations (inputs are not modified).
+    """
+    w, d = selection.winner, selection.dominant
+    p = p.copy()
+    p[w, d] = min(1.0, max(0.0, p[w, d] + reward))
+    c = selection.concentrations.copy()
+    if reward < 0.0 and system == "S3":
+        c[w] = selection.concentrations_before[w]
+        c = normalise(c)
+    return p, c
