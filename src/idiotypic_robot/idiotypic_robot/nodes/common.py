@@ -1,0 +1,520 @@
+"""What every node of the graph shares: topic names and QoS, typed parameters, a main().
+
+Parameters are declared from `ParamSpec`s and checked before rclpy sees them, so a value of
+the wrong type or out of range stops the node at start with ONE line naming it (exit 2)
+instead of a traceback. An integer given for a double parameter (`-p b:=80`) is accepted as
+80.0, as users expect.
+
+QoS: every stream is RELIABLE + VOLATILE, KEEP_LAST 10, so a subscriber with rclpy's default
+QoS (reliable, volatile, depth 10) matches, and lockstep runs lose nothing. The world's markers
+and the run status are RELIABLE + TRANSIENT_LOCAL (latched, depth 1): late joiners get the last
+value; a default-QoS (volatile) subscriber still matches and sees later updates.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from idiotypic_robot.errors import InputError
+
+DISCOVERY_ENV = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+EXIT_BAD_PARAMETER = 2
+
+# --------------------------------------------------------------------------------------------
+# QoS and topics
+# --------------------------------------------------------------------------------------------
+
+QOS_STREAM = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Sensor streams, commands and network state: matches a default-QoS subscriber."""
+
+QOS_LATCHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""State that changes rarely and late joiners need (world markers, run status)."""
+
+
+@dataclass(frozen=True, slots=True)
+class TopicSpec:
+    """One topic of the graph: its ROS type, the QoS its publisher offers, what it carries."""
+
+    name: str
+    type_name: str  # "pkg/msg/Type"
+    qos: QoSProfile
+    publisher: str
+    description: str
+
+
+def _sonar_topics() -> list[TopicSpec]:
+    return [
+        TopicSpec(
+            f"/sonar/rear_{i}",
+            "sensor_msgs/msg/Range",
+            QOS_STREAM,
+            "sim_node",
+            f"rear sonar {i} (frame sonar_rear_{i}), m",
+        )
+        for i in range(8)
+    ]
+
+
+TOPICS: dict[str, TopicSpec] = {
+    t.name: t
+    for t in [
+        TopicSpec("/clock", "rosgraph_msgs/msg/Clock", QOS_STREAM, "sim_node",
+                  "simulated time (never 0), one per physics step"),
+        TopicSpec("/scan", "sensor_msgs/msg/LaserScan", QOS_STREAM, "sim_node",
+                  "front laser, 361 beams over [-pi/2, pi/2], frame laser"),
+        *_sonar_topics(),
+        TopicSpec("/blobs", "idiotypic_interfaces/msg/BlobArray", QOS_STREAM, "sim_node",
+                  "camera blob finder, 80 x 60 image, frame camera"),
+        TopicSpec("/odom", "nav_msgs/msg/Odometry", QOS_STREAM, "sim_node",
+                  "odometry, odom -> base_link"),
+        TopicSpec("/stall", "std_msgs/msg/Bool", QOS_STREAM, "sim_node",
+                  "motors commanded but the body is blocked"),
+        TopicSpec("/run/status", "idiotypic_interfaces/msg/RunStatus", QOS_LATCHED, "sim_node",
+                  "finished, time, stalls, room (latched)"),
+        TopicSpec("/world", "visualization_msgs/msg/MarkerArray", QOS_LATCHED, "sim_node",
+                  "walls, obstacles, markers, doorway lines (latched)"),
+        TopicSpec("/cmd_vel", "geometry_msgs/msg/Twist", QOS_STREAM, "arbiter_node",
+                  "velocity command, m/s and rad/s in base_link"),
+        TopicSpec("/antigens", "idiotypic_interfaces/msg/Antigens", QOS_STREAM, "antigen_node",
+                  "presenting antigens, dominant, sensor summary"),
+        TopicSpec("/arbiter/state", "idiotypic_interfaces/msg/ArbiterState", QOS_STREAM,
+                  "arbiter_node", "T1/T2/T3/Tg, concentrations, winners, reward per period"),
+    ]
+}
+
+
+def qos_for(topic: str) -> QoSProfile:
+    """The QoS the graph uses on `topic` (the stream profile for topics not in the table)."""
+    spec = TOPICS.get(topic)
+    return spec.qos if spec is not None else QOS_STREAM
+
+
+def describe_qos(qos: QoSProfile) -> str:
+    """Short human form, e.g. 'RELIABLE, VOLATILE, KEEP_LAST 10'."""
+    history = qos.history.name
+    if qos.history == HistoryPolicy.KEEP_LAST:
+        history += f" {qos.depth}"
+    return f"{qos.reliability.name}, {qos.durability.name}, {history}"
+
+
+def topic_table_markdown() -> str:
+    """The README's topic table, generated from `TOPICS` so the two cannot drift."""
+    rows = ["| topic | type | QoS | publisher | content |", "|---|---|---|---|---|"]
+    for t in TOPICS.values():
+        rows.append(
+            f"| `{t.name}` | `{t.type_name}` | {describe_qos(t.qos)} | {t.publisher} | "
+            f"{t.description} |"
+        )
+    return "\n".join(rows)
+
+
+# --------------------------------------------------------------------------------------------
+# Parameters
+# --------------------------------------------------------------------------------------------
+
+PARAM_TYPES = ("bool", "int", "double", "string", "bool[]", "int[]", "double[]", "string[]")
+
+
+class ParameterError(InputError):
+    """A parameter value that cannot be used; the message is one line naming it."""
+
+
+@dataclass(frozen=True, slots=True)
+class ParamSpec:
+    """A node parameter: ROS type name, default, inclusive range, allowed strings, doc."""
+
+    name: str
+    type: str  # one of PARAM_TYPES
+    default: Any
+    description: str
+    range: tuple[float, float] | None = None  # inclusive; elementwise for arrays
+    choices: tuple[str, ...] = ()  # allowed values of a string parameter
+    read_only: bool = False
+
+    def __post_init__(self) -> None:
+        if self.type not in PARAM_TYPES:
+            raise ValueError(f"parameter {self.name}: unknown type {self.type!r}")
+        if self.range is not None and self.type not in ("int", "double", "int[]", "double[]"):
+            raise ValueError(f"parameter {self.name}: a range needs a numeric type")
+        check_value(self, self.default)  # a bad default is a programming error: fail loudly
+
+    def doc(self) -> str:
+        """One line for `--help` style listings and the README."""
+        extra = []
+        if self.range is not None:
+            extra.append(f"range [{self.range[0]}, {self.range[1]}]")
+        if self.choices:
+            extra.append("one of " + "|".join(self.choices))
+        if self.read_only:
+            extra.append("read-only")
+        tail = f" ({'; '.join(extra)})" if extra else ""
+        return f"{self.name} ({self.type}, default {self.default!r}){tail}: {self.description}"
+
+
+def _kind(value: Any) -> str:
+    """The ROS type name of a Python value, as a user would read it."""
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, int):
+        return "int"
+    if isinstance(value, float):
+        return "double"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, Sequence | bytes) or hasattr(value, "tolist"):
+        items = list(value.tolist() if hasattr(value, "tolist") else value)
+        inner = {_kind(v) for v in items}
+        if not inner:
+            return "empty array"
+        return f"{inner.pop()}[]" if len(inner) == 1 else "mixed array"
+    return type(value).__name__
+
+
+def _coerce_scalar(spec: ParamSpec, base: str, value: Any) -> Any:
+    kind = _kind(value)
+    if base == "double" and kind == "int":
+        value = float(value)
+    elif kind != base:
+        raise ParameterError(
+            f"parameter '{spec.name}' must be {spec.type}, got {kind} {value!r}"
+        )
+    if base == "double" and not math.isfinite(value):
+        raise ParameterError(f"parameter '{spec.name}' must be a finite number, got {value!r}")
+    if spec.range is not None and not spec.range[0] <= value <= spec.range[1]:
+        raise ParameterError(
+            f"parameter '{spec.name}' = {value!r} is out of range "
+            f"[{spec.range[0]}, {spec.range[1]}]"
+        )
+    if spec.choices and value not in spec.choices:
+        raise ParameterError(
+            f"parameter '{spec.name}' = {value!r} is not one of {', '.join(spec.choices)}"
+        )
+    return value
+
+
+def check_value(spec: ParamSpec, value: Any) -> Any:
+    """Validate `value` for `spec`; return it normalised (ints widened to doubles, lists)."""
+    if spec.type.endswith("[]"):
+        base = spec.type[:-2]
+        if isinstance(value, str | bytes) or not (
+            isinstance(value, Sequence) or hasattr(value, "tolist")
+        ):
+            raise ParameterError(
+                f"parameter '{spec.name}' must be {spec.type}, got {_kind(value)} {value!r}"
+            )
+        items = list(value.tolist() if hasattr(value, "tolist") else value)
+        return [_coerce_scalar(spec, base, v) for v in items]
+    return _coerce_scalar(spec, spec.type, value)
+
+
+def descriptor(spec: ParamSpec) -> Any:
+    """The rcl_interfaces ParameterDescriptor advertising `spec` (type, range, doc)."""
+    from rcl_interfaces.msg import (
+        FloatingPointRange,
+        IntegerRange,
+        ParameterDescriptor,
+        ParameterType,
+    )
+
+    types = {
+        "bool": ParameterType.PARAMETER_BOOL,
+        "int": ParameterType.PARAMETER_INTEGER,
+        "double": ParameterType.PARAMETER_DOUBLE,
+        "string": ParameterType.PARAMETER_STRING,
+        "bool[]": ParameterType.PARAMETER_BOOL_ARRAY,
+        "int[]": ParameterType.PARAMETER_INTEGER_ARRAY,
+        "double[]": ParameterType.PARAMETER_DOUBLE_ARRAY,
+        "string[]": ParameterType.PARAMETER_STRING_ARRAY,
+    }
+    desc = ParameterDescriptor(
+        name=spec.name,
+        type=types[spec.type],
+        description=spec.description,
+        read_only=spec.read_only,
+    )
+    if spec.choices:
+        desc.additional_constraints = "one of: " + ", ".join(spec.choices)
+    # rclpy applies ranges to scalars only; arrays are checked elementwise by check_value.
+    if spec.range is not None and spec.type == "double":
+        desc.floating_point_range = [
+            FloatingPointRange(from_value=float(spec.range[0]), to_value=float(spec.range[1]))
+        ]
+    elif spec.range is not None and spec.type == "int":
+        desc.integer_range = [
+            IntegerRange(from_value=int(spec.range[0]), to_value=int(spec.range[1]), step=1)
+        ]
+    return desc
+
+
+def with_defaults_from(
+    specs: Sequence[ParamSpec], params_file: Path, node_name: str
+) -> list[ParamSpec]:
+    """`specs` with their defaults taken from a ROS params file's `node_name` section.
+
+    The project keeps every default in config/params/*.yaml; a key there that the node does
+    not declare, or a value that fails its spec, is an InputError naming file and key.
+    """
+    import yaml
+
+    try:
+        data = yaml.safe_load(params_file.read_text()) or {}
+    except OSError as exc:
+        raise InputError(f"{params_file}: cannot read ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"{params_file}: not valid YAML ({exc})".replace("\n", " ")) from None
+    section = data.get(node_name, data.get(f"/{node_name}")) if isinstance(data, dict) else None
+    if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
+        raise InputError(f"{params_file}: no '{node_name}: ros__parameters:' section")
+    values: dict[str, Any] = section["ros__parameters"]
+    by_name = {s.name: s for s in specs}
+    unknown = sorted(set(values) - set(by_name))
+    if unknown:
+        raise InputError(f"{params_file}: {node_name}: unknown parameter '{unknown[0]}'")
+    out = []
+    for spec in specs:
+        if spec.name in values:
+            try:
+                default = check_value(spec, values[spec.name])
+            except ParameterError as exc:
+                raise InputError(f"{params_file}: {node_name}: {exc}") from None
+            spec = replace(spec, default=default)
+        out.append(spec)
+    return out
+
+
+# Parameters rclpy declares itself, and prefixes of ones it manages.
+_BUILTIN_PARAMS = ("use_sim_time", "start_type_description_service")
+_BUILTIN_PREFIXES = ("qos_overrides.",)
+
+
+def declare_parameters(
+    node: Any, specs: Sequence[ParamSpec], *, allow_unknown: bool = False
+) -> dict[str, Any]:
+    """Declare `specs` on `node`, checking overrides first; return {name: value}.
+
+    Raises ParameterError (one line) for a value of the wrong type, out of range, not among
+    the choices, or (unless allow_unknown) an override the node does not declare - a typo
+    in `-p` would otherwise be ignored silently.
+    """
+    from rclpy.exceptions import ParameterException
+    from rclpy.parameter import Parameter
+
+    overrides: dict[str, Any] = getattr(node, "_parameter_overrides", {})
+    names = {s.name for s in specs}
+    if not allow_unknown:
+        for name in sorted(overrides):
+            if name in names or name in _BUILTIN_PARAMS or name.startswith(_BUILTIN_PREFIXES):
+                continue
+            if node.has_parameter(name):
+                continue
+            raise ParameterError(f"unknown parameter '{name}' (not declared by this node)")
+    values: dict[str, Any] = {}
+    for spec in specs:
+        if spec.name in overrides:
+            given = overrides[spec.name].value
+            value = check_value(spec, given)
+            # Hand rclpy the normalised value so an int given for a double is accepted.
+            overrides[spec.name] = Parameter(spec.name, value=value)
+        try:
+            param = node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        except ParameterException as exc:  # belt and braces: rclpy's own checks
+            raise ParameterError(f"parameter '{spec.name}': {exc}".splitlines()[0]) from None
+        values[spec.name] = param.value
+    _install_runtime_check(node, specs)
+    return values
+
+
+def _install_runtime_check(node: Any, specs: Sequence[ParamSpec]) -> None:
+    """Reject `ros2 param set`-style changes that fail a spec (choices, array ranges)."""
+    from rcl_interfaces.msg import SetParametersResult
+
+    by_name = {s.name: s for s in specs}
+
+    def check(params: list[Any]) -> Any:
+        for p in params:
+            spec = by_name.get(p.name)
+            if spec is None:
+                continue
+            try:
+                check_value(spec, p.value)
+            except ParameterError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(check)
+
+
+# --------------------------------------------------------------------------------------------
+# Node base and main()
+# --------------------------------------------------------------------------------------------
+
+
+def default_discovery_range(env: dict[str, str] | os._Environ[str] | None = None) -> None:
+    """Keep the graph on this host unless the user chose otherwise (project rule)."""
+    target = os.environ if env is None else env
+    if not target.get(DISCOVERY_ENV):
+        target[DISCOVERY_ENV] = "LOCALHOST"
+
+
+class ManagedNode(Node):
+    """A node with declared, validated parameters and a way to end `run_node` cleanly.
+
+    Subclasses pass their specs; `self.params` holds the validated values. `request_stop`
+    ends the spin with an exit status; `on_stop` runs while the context is still valid
+    (e.g. to publish a zero twist before going away).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        specs: Sequence[ParamSpec] = (),
+        *,
+        allow_unknown_parameters: bool = False,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(name, **kwargs)
+        self.param_specs = tuple(specs)
+        self.params: dict[str, Any] = declare_parameters(
+            self, specs, allow_unknown=allow_unknown_parameters
+        )
+        self.exit_code: int | None = None
+
+    def request_stop(self, code: int = 0) -> None:
+        """Make `run_node` return `code` after the current callback."""
+        if self.exit_code is None:
+            self.exit_code = code
+
+    def on_stop(self) -> None:
+        """Hook: last words while the context is still up (default: nothing)."""
+
+    def uses_sim_time(self) -> bool:
+        return bool(self.get_parameter("use_sim_time").value)
+
+    def stamp(self) -> Any:
+        """The node clock's now() as a builtin_interfaces/Time (sim time if enabled)."""
+        return self.get_clock().now().to_msg()
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _fail(prog: str, message: str) -> int:
+    print(f"{prog}: error: {message}", file=sys.stderr, flush=True)
+    return EXIT_BAD_PARAMETER
+
+
+def run_node(
+    factory: Callable[[], ManagedNode],
+    argv: Sequence[str] | None = None,
+    *,
+    prog: str | None = None,
+    executor_factory: Callable[[], Any] | None = None,
+) -> int:
+    """Init ROS from `argv` (default sys.argv), build the node, spin, shut down; exit status.
+
+    - ROS_AUTOMATIC_DISCOVERY_RANGE defaults to LOCALHOST.
+    - Bad parameters or input: one line on stderr, status 2, no traceback.
+    - SIGINT / SIGTERM: the node's `on_stop` runs, then a clean shutdown, status 0; a second
+      signal during shutdown falls back to the default action.
+    - Arguments other than `--ros-args ...` are an error (status 2).
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.utilities import remove_ros_args
+
+    args = list(sys.argv if argv is None else argv)
+    prog = prog or Path(args[0] if args else "node").name
+    default_discovery_range()
+    for i, arg in enumerate(args[:-1]):
+        if arg == "--params-file" and not os.access(args[i + 1], os.R_OK):
+            return _fail(prog, f"--params-file {args[i + 1]}: no such readable file")
+    try:
+        leftover = remove_ros_args(args=args)[1:]
+    except Exception as exc:  # malformed --ros-args (bad -p syntax, bad params YAML)
+        return _fail(prog, _first_line(exc))
+    if leftover:
+        return _fail(prog, f"unexpected argument '{leftover[0]}' (use --ros-args -p NAME:=VALUE)")
+
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # malformed --ros-args, unreadable params file, ...
+        return _fail(prog, _first_line(exc))
+
+    stop_signal: list[int] = []
+
+    def on_signal(signum: int, _frame: FrameType | None) -> None:
+        stop_signal.append(signum)
+        # A second signal while shutting down gets the default behaviour (kill).
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    node: ManagedNode | None = None
+    executor = None
+    code = 0
+    try:
+        try:
+            node = factory()
+        except InputError as exc:
+            return _fail(prog, str(exc))
+        except Exception as exc:
+            # rclpy raises on malformed overrides before our checks can run.
+            from rclpy.exceptions import ParameterException
+
+            if isinstance(exc, ParameterException):
+                return _fail(prog, _first_line(exc))
+            raise
+        executor = executor_factory() if executor_factory else SingleThreadedExecutor()
+        executor.add_node(node)
+        # spin_once with a timeout so Python signal handlers get to run while idle.
+        while not stop_signal and node.exit_code is None and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        code = node.exit_code if node.exit_code is not None else 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except InputError as exc:
+        code = _fail(prog, str(exc))
+    finally:
+        if node is not None:
+            try:
+                if rclpy.ok():
+                    node.on_stop()
+            except Exception as exc:  # never let last words hide the real status
+                print(f"{prog}: warning: on_stop failed: {exc}", file=sys.stderr)
+            if executor is not None:
+                executor.shutdown(timeout_sec=1.0)
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, h in previous.items():
+            signal.signal(s, h)
+    return code
+
+
+def params_summary(specs: Sequence[ParamSpec]) -> str:
+    """All parameters of a node, one per line (for README and `--help`)."""
+    return "\n".join(s.doc() for s in specs)
+

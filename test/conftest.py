@@ -1,0 +1,100 @@
+"""Shared fixtures: an isolated ROS 2 graph per test.
+
+Every test that starts ROS nodes takes `ros_env`: a private ROS_DOMAIN_ID (held with a file
+lock for the test's duration, so pytest-xdist workers and concurrent pytest sessions on the
+same machine never share one) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless the caller
+set it. The fixture also sets both in os.environ, so in-process rclpy contexts join the same
+private graph as the subprocesses started with the returned env.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import subprocess
+import sys
+import tempfile
+import zlib
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+# Domain ids 1..100: every id maps to its own UDP port range; above ~101 ports collide with
+# the ephemeral range on Linux (RTPS port formula), so stay well inside.
+DOMAIN_MIN, DOMAIN_MAX = 1, 100
+LOCK_DIR = Path(tempfile.gettempdir()) / "idiotypic-ros-domains"
+VENV_BIN = Path(sys.executable).parent
+
+
+class DomainLease:
+    """An exclusive claim on one ROS_DOMAIN_ID, released on close."""
+
+    def __init__(self, start: int) -> None:
+        LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        span = DOMAIN_MAX - DOMAIN_MIN + 1
+        for step in range(span):
+            domain = DOMAIN_MIN + (start + step) % span
+            handle = open(LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115 - held until close()
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                continue
+            self.domain_id = domain
+            self._handle = handle
+            return
+        raise RuntimeError(f"all ROS domain ids {DOMAIN_MIN}..{DOMAIN_MAX} are in use")
+
+    def close(self) -> None:
+        self._handle.close()
+
+
+_counter = 0
+
+
+def _start_slot() -> int:
+    """Where this worker starts looking: spread workers apart, then advance per test."""
+    global _counter
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    index = int(worker[2:]) if worker[2:].isdigit() else 0
+    # The pid term spreads concurrent pytest sessions; the locks make collisions impossible.
+    start = index * 17 + zlib.crc32(str(os.getppid()).encode()) % 7 + _counter
+    _counter += 1
+    return start
+
+
+@pytest.fixture
+def ros_env(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
+    """Environment for ROS processes of this test (also applied to os.environ)."""
+    lease = DomainLease(_start_slot())
+    try:
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(lease.domain_id))
+        if not os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE"):
+            monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        env = dict(os.environ)
+        # Children re-exec through the wheel bootstrapper themselves; never inherit the flag
+        # that would make them skip it with a different interpreter's library path.
+        env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
+        env["PYTHONUNBUFFERED"] = "1"
+        yield env
+    finally:
+        lease.close()
+
+
+def fastdds_shm_clean() -> None:
+    """Remove Fast DDS shared-memory segments left by killed processes (live ones are kept)."""
+    tool = VENV_BIN / "fastdds"
+    command = [str(tool)] if tool.exists() else ["fastdds"]
+    with contextlib.suppress(OSError, subprocess.SubprocessError):
+        subprocess.run(
+            [*command, "shm", "clean"], capture_output=True, timeout=30, check=False
+        )
+
+
+@pytest.fixture
+def shm_clean() -> Iterator[None]:
+    """Use in tests that SIGKILL nodes: cleans Fast DDS shared memory afterwards."""
+    yield
+    fastdds_shm_clean()
