@@ -1,0 +1,30 @@
+"""Run every benchmark module (or those named: python -m benchmarks core sim)."""
+
+import importlib
+import pkgutil
+import sys
+import time
+
+import benchmarks
+
+
+def main(argv: list[str]) -> int:
+    names = sorted(
+        m.name for m in pkgutil.iter_modules(benchmarks.__path__) if m.name.startswith("bench_")
+    )
+    wanted = [f"bench_{a}" for a in argv] or names
+    failed = 0
+    for name in wanted:
+        print(f"== {name}", flush=True)
+        start = time.perf_counter()
+        try:
+            importlib.import_module(f"benchmarks.{name}").main()
+        except Exception as exc:  # report and go on with the other benchmarks
+            failed += 1
+            print(f"{name} FAILED: {type(exc).__name__}: {exc}", flush=True)
+        print(f"   ({time.perf_counter() - start:.1f} s)", flush=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
