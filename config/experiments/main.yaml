@@ -2,7 +2,7 @@
 # (6 seeds x P1-P5), then each run again in Mirror World from that run's final paratope.
 name: main
 description: S1 vs S2 vs S3, 30 Maze runs each, each followed by a Mirror run (trained robot)
-phi: null            # from config/params/score.yaml (pre-trials)
+phi: null            # from config/score.yaml (pre-trials)
 defaults:
   world: maze.yaml
   mirror: mirror.yaml

@@ -26,10 +26,7 @@ RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "t
 GROUP_KEYS = RUN_KEYS | {"id", "label"}
 SETTINGS_FILE = "settings.yaml"
 SETTINGS_KEYS = {
-    "phi_file",
-    "phi_key",
-    "good_below",
-    "bad_above",
+    "score_file",
     "levels",
     "t_test",
     "drop_keys",
@@ -109,8 +106,16 @@ def load_settings(path: Path | None = None) -> dict[str, Any]:
     missing = SETTINGS_KEYS - set(data)
     if missing:
         raise InputError(f"{path}: missing key {sorted(missing)[0]!r}")
-    if not data["good_below"] < data["bad_above"]:
-        raise InputError(f"{path}: good_below {data['good_below']} must be < bad_above")
+    score = Path(data["score_file"])
+    score = score if score.is_absolute() else config_path(*score.parts)
+    data["score_path"] = score
+    values = _read_yaml(score) if score.is_file() else None
+    if not isinstance(values, dict):
+        raise InputError(f"{path}: score_file {score}: missing or not a mapping")
+    for key in ("good_score", "bad_score"):
+        data[key] = _number(str(score), key, values.get(key))
+    if not data["good_score"] < data["bad_score"]:
+        raise InputError(f"{score}: good_score {data['good_score']} must be < bad_score")
     if data["t_test"] not in ("welch", "student"):
         raise InputError(f"{path}: t_test {data['t_test']!r} must be 'welch' or 'student'")
     return data
@@ -194,17 +199,11 @@ def _name(where: str, key: str, value: Any) -> str:
 def _resolve_phi(where: str, value: Any, settings: dict[str, Any]) -> float:
     """phi: a number fixed by the protocol, {from_results: DIR}, or (null) the config file."""
     if value is None:
-        path = Path(settings["phi_file"])
-        path = path if path.is_absolute() else config_path(*path.parts)
-        if not path.is_file():
-            raise InputError(
-                f"{where} is null and {path} does not exist (set `phi` in the protocol)"
-            )
-        data = _read_yaml(path)
-        found = _find_key(data, settings["phi_key"])
+        path = settings["score_path"]
+        found = _read_yaml(path).get("phi")
         if found is None:
-            raise InputError(f"{path}: no key {settings['phi_key']!r} (phi from the pre-trials)")
-        phi = _number(str(path), settings["phi_key"], found)
+            raise InputError(f"{path}: no key 'phi' (phi from the pre-trials)")
+        phi = _number(str(path), "phi", found)
     elif isinstance(value, dict):
         if set(value) != {"from_results"}:
             raise InputError(f"{where} {value!r} must be a number, null or {{from_results: DIR}}")
@@ -214,20 +213,6 @@ def _resolve_phi(where: str, value: Any, settings: dict[str, Any]) -> float:
     if phi <= 0:
         raise InputError(f"{where} {phi!r} must be > 0")
     return phi
-
-
-def _find_key(data: Any, key: str) -> Any:
-    """A top-level key or one under `<node>: {ros__parameters: {...}}` (ROS params file)."""
-    if not isinstance(data, dict):
-        return None
-    if key in data:
-        return data[key]
-    for node in data.values():
-        if isinstance(node, dict) and isinstance(node.get("ros__parameters"), dict):
-            params = node["ros__parameters"]
-            if key in params:
-                return params[key]
-    return None
 
 
 def phi_from_results(folder: Path) -> float:

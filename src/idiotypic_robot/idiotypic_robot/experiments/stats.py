@@ -1,0 +1,70 @@
+"""Descriptive statistics and one-tailed t-tests as used in the paper's Tables VII-XIV."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from scipy import stats as sps
+
+
+def clean(values: Sequence[float | None]) -> list[float]:
+    """Drop missing values (e.g. difference_success of a run with no difference)."""
+    return [float(v) for v in values if v is not None and math.isfinite(float(v))]
+
+
+def describe(values: Sequence[float | None]) -> dict[str, Any]:
+    """n, mean, sample SD (n-1), min, max; None where undefined."""
+    xs = clean(values)
+    n = len(xs)
+    if n == 0:
+        return {"n": 0, "mean": None, "sd": None, "min": None, "max": None}
+    arr = np.asarray(xs)
+    return {
+        "n": n,
+        "mean": float(arr.mean()),
+        "sd": float(arr.std(ddof=1)) if n > 1 else None,
+        "min": float(arr.min()),
+        "max": float(arr.max()),
+    }
+
+
+def one_tailed(
+    a: Sequence[float | None],
+    b: Sequence[float | None],
+    alternative: str = "less",
+    kind: str = "welch",
+    levels: Sequence[float] = (0.95, 0.99),
+) -> dict[str, Any]:
+    """H1: mean(a) < mean(b) ("less") or > ("greater"); Welch or Student (pooled) t-test.
+
+    `significant` is the highest level at which H0 is rejected (e.g. 0.99), or None.
+    """
+    xa, xb = clean(a), clean(b)
+    out: dict[str, Any] = {"n_a": len(xa), "n_b": len(xb), "t": None, "df": None, "p": None,
+                           "significant": None, "alternative": alternative, "kind": kind}
+    if len(xa) < 2 or len(xb) < 2:
+        return out
+    if np.std(xa) == 0 and np.std(xb) == 0:
+        return out  # t undefined: both samples constant
+    res = sps.ttest_ind(xa, xb, equal_var=(kind == "student"), alternative=alternative)
+    out.update(t=float(res.statistic), df=float(res.df), p=float(res.pvalue))
+    passed = [lvl for lvl in levels if out["p"] < 1.0 - lvl]
+    out["significant"] = max(passed) if passed else None
+    return out
+
+
+def confidence_interval(values: Sequence[float | None], level: float = 0.95) -> tuple | None:
+    """Two-sided t interval for the mean: mean -/+ t_{(1+level)/2, n-1} * sd / sqrt(n)."""
+    xs = clean(values)
+    if len(xs) < 2:
+        return None
+    d = describe(xs)
+    half = float(sps.t.ppf((1.0 + level) / 2.0, len(xs) - 1)) * d["sd"] / math.sqrt(len(xs))
+    return (d["mean"] - half, d["mean"] + half)
+
+
+def percent(flags: Sequence[bool]) -> float | None:
+    return 100.0 * sum(flags) / len(flags) if flags else None
