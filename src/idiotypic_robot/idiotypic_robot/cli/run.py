@@ -1,0 +1,81 @@
+"""`idiotypic run`: one headless run of the task, summary as text or one JSON line."""
+
+import argparse
+import json
+import sys
+from typing import Any
+
+import numpy as np
+
+from idiotypic_robot.core.network import SYSTEMS
+from idiotypic_robot.core.tables import write_matrix
+
+
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options `idiotypic run` and `idiotypic launch` share."""
+    parser.add_argument("--world", required=True, help="world YAML, e.g. worlds/maze.yaml")
+    parser.add_argument("--system", choices=SYSTEMS, help="S1, S2 or S3 (default from params)")
+    parser.add_argument("--paratope", required=True, help="starting 16 x 8 paratope CSV")
+    parser.add_argument("--seed", type=int, default=0, help="simulator noise seed")
+    parser.add_argument("--weak", action="store_true", help="weak learning scheme")
+    parser.add_argument("--k1", type=float)
+    parser.add_argument("--b", type=float)
+    parser.add_argument("--k2", type=float)
+    parser.add_argument("--timeout", type=float, help="simulated seconds (default 1200)")
+    parser.add_argument("--save-paratope", metavar="F", help="write the final paratope here")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON line")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("run", help="one headless run of the task (no ROS)")
+    add_run_arguments(parser)
+    parser.set_defaults(func=run)
+
+
+def run_config(args: argparse.Namespace) -> dict[str, Any]:
+    return {
+        "world": args.world,
+        "system": args.system,
+        "paratope": args.paratope,
+        "seed": args.seed,
+        "weak": args.weak,
+        "k1": args.k1,
+        "b": args.b,
+        "k2": args.k2,
+        "timeout": args.timeout,
+    }
+
+
+def report(summary: dict[str, Any], args: argparse.Namespace) -> None:
+    if args.save_paratope:
+        write_matrix(
+            args.save_paratope,
+            np.asarray(summary["final_paratope"]),
+            f"Final paratope of a {summary['system']} run in {summary['world']} "
+            f"(seed {summary['seed']}).",
+        )
+    if args.json:
+        print(json.dumps(summary, separators=(",", ":")))
+        return
+    overall = summary["rates"]["overall"]
+    state = "finished" if summary["finished"] else "NOT finished (timeout)"
+    print(
+        f"{summary['system']} in {summary['world']}: {state} at t = {summary['t']:.1f} s, "
+        f"stalls n_s = {summary['stalls']}, score S = {summary['score']:.1f} "
+        f"(phi {summary['phi']:.2f}), doorways passed {summary['doorways_passed']}"
+    )
+    print(
+        "rates: "
+        + ", ".join(f"{k} {v:.1f}%" if v is not None else f"{k} -" for k, v in overall.items())
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from idiotypic_robot.headless.runner import run_headless
+
+    summary = run_headless(run_config(args))
+    report(summary, args)
+    if args.json:
+        state = "finished" if summary["finished"] else "timed out"
+        print(f"run: {state} at t = {summary['t']:.1f} s", file=sys.stderr)
+    return 0

@@ -1,0 +1,162 @@
+"""Run measures of SPEC section 7 computed from the list of selections of one run.
+
+A selection is a dict with at least: period, dominant, stage1_winner, winner, reward
+(reward None if the run ended before the action was scored). The same function serves the
+headless run, the node graph and bag reports, so their numbers agree by construction.
+"""
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from idiotypic_robot.core.antigens import BLOCKED_BEHIND, STALLED
+from idiotypic_robot.core.tables import read_yaml
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.paths import config_path
+
+STALL_ANTIGENS = (STALLED, BLOCKED_BEHIND)
+
+
+@dataclass(frozen=True, slots=True)
+class ScoreParams:
+    phi: float
+    good_score: float
+    bad_score: float
+
+    @classmethod
+    def from_yaml(cls, path: str | Path | None = None) -> "ScoreParams":
+        path = Path(path) if path is not None else config_path("score.yaml")
+        data = read_yaml(path) or {}
+        values = {}
+        for key in ("phi", "good_score", "bad_score"):
+            value = data.get(key)
+            if isinstance(value, bool) or not isinstance(value, int | float) or value <= 0:
+                raise InputError(f"{path}: {key}: {value!r} must be a number > 0")
+            values[key] = float(value)
+        return cls(**values)
+
+
+def score(t: float, stalls: int, phi: float) -> float:
+    """S = (phi n_s + t) / 2 (eq. 16)."""
+    return (phi * stalls + t) / 2.0
+
+
+def percent(part: int, whole: int) -> float | None:
+    return 100.0 * part / whole if whole else None
+
+
+def is_stall(selection: dict) -> bool:
+    return selection["dominant"] in STALL_ANTIGENS
+
+
+def rates(selections: Sequence[dict], previous: dict[int, int | None]) -> dict[str, float | None]:
+    """Success, change, idiotypic difference and success-when-different rates (percent)."""
+    scored = [s for s in selections if s.get("reward") is not None]
+    changes = [previous[s["period"]] for s in selections if previous[s["period"]] is not None]
+    changed = sum(
+        1
+        for s in selections
+        if previous[s["period"]] is not None and s["winner"] != previous[s["period"]]
+    )
+    different = [s for s in scored if s["winner"] != s["stage1_winner"]]
+    return {
+        "reinforcement_success": percent(sum(s["reward"] > 0 for s in scored), len(scored)),
+        "change": percent(changed, len(changes)),
+        "idiotypic_difference": percent(
+            sum(s["winner"] != s["stage1_winner"] for s in selections), len(selections)
+        ),
+        "difference_success": percent(sum(s["reward"] > 0 for s in different), len(different)),
+    }
+
+
+def stall_sequences(selections: Sequence[dict]) -> list[list[dict]]:
+    """Maximal runs of consecutive stall periods."""
+    runs: list[list[dict]] = []
+    current: list[dict] = []
+    last_period = None
+    for s in selections:
+        if is_stall(s) and current and last_period is not None and s["period"] == last_period + 1:
+            current.append(s)
+        elif is_stall(s):
+            if current:
+                runs.append(current)
+            current = [s]
+        else:
+            if current:
+                runs.append(current)
+            current = []
+        last_period = s["period"]
+    if current:
+        runs.append(current)
+    return runs
+
+
+def long_sequence(run: list[dict]) -> dict[str, Any]:
+    """One stall sequence of more than one period, as the paper analyses them."""
+    winners = [s["winner"] for s in run]
+    transitions = len(winners) - 1
+    last = run[-1]
+    ended_by_difference = last["winner"] != last["stage1_winner"]
+    untried = last["winner"] not in winners[:-1]
+    return {
+        "start_period": run[0]["period"],
+        "length": len(run),
+        "antibodies": winners,
+        "repeats": len(winners) - len(set(winners)),
+        "change_rate": percent(sum(a != b for a, b in zip(winners, winners[1:])), transitions),
+        "ended_by_difference": ended_by_difference,
+        "untried_success": bool(
+            ended_by_difference and untried and (last.get("reward") or 0.0) > 0.0
+        ),
+    }
+
+
+def mean(values: Sequence[float]) -> float | None:
+    return sum(values) / len(values) if values else None
+
+
+def summarise_selections(
+    selections: Sequence[dict],
+    *,
+    t: float,
+    finished: bool,
+    params: ScoreParams,
+) -> dict[str, Any]:
+    """The summary measures of one run (what `idiotypic run --json` prints besides its lists)."""
+    previous: dict[int, int | None] = {}
+    last = None
+    for s in selections:
+        previous[s["period"]] = last
+        last = s["winner"]
+    stall_list = [s for s in selections if is_stall(s)]
+    stalls = len(stall_list)
+    sequences = [long_sequence(run) for run in stall_sequences(selections) if len(run) > 1]
+    ended = [q for q in sequences if q["ended_by_difference"]]
+    s_value = score(t, stalls, params.phi)
+    return {
+        "finished": finished,
+        "t": t,
+        "stalls": stalls,
+        "score": s_value,
+        "phi": params.phi,
+        "good": s_value < params.good_score,
+        "bad": s_value > params.bad_score,
+        "periods": len(selections),
+        "rates": {
+            "overall": rates(selections, previous),
+            "stalls": rates(stall_list, previous),
+        },
+        "stall_selections": [[s["period"], s["winner"]] for s in stall_list],
+        "long_stall_sequences": sequences,
+        "long_stall_summary": {
+            "count": len(sequences),
+            "mean_length": mean([q["length"] for q in sequences]),
+            "mean_repeats": mean([q["repeats"] for q in sequences]),
+            "mean_change_rate": mean(
+                [q["change_rate"] for q in sequences if q["change_rate"] is not None]
+            ),
+            "ended_by_difference": percent(len(ended), len(sequences)),
+            "untried_success": percent(sum(q["untried_success"] for q in ended), len(ended)),
+        },
+    }

@@ -1,0 +1,194 @@
+"""One whole run of the paper's task in-process: simulator + antigens + arbiter, no ROS.
+
+The control loop of SPEC section 7: 10 Hz ticks; at every `arbitration_every`-th tick the
+sensors are classified and an antibody selected; `learning_offset` ticks later its action is
+scored. The node graph in lockstep mode reproduces exactly this sequence.
+"""
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from idiotypic_robot.core.antigens import Classifier, Thresholds, summarise
+from idiotypic_robot.core.arbiter import Arbiter
+from idiotypic_robot.core.config import network_params
+from idiotypic_robot.core.learning import RewardParams
+from idiotypic_robot.core.tables import (
+    N_ANTIBODIES,
+    N_ANTIGENS,
+    read_antibodies,
+    read_idiotope,
+    read_paratope,
+    ros_params,
+)
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.headless.metrics import ScoreParams, summarise_selections
+from idiotypic_robot.paths import config_path
+from idiotypic_robot.sim import SimParams, Simulator, load_world
+
+TRAJECTORY_DECIMALS = 4
+
+
+@dataclass(frozen=True, slots=True)
+class LoopTiming:
+    control_rate: float = 10.0
+    arbitration_every: int = 10
+    learning_offset: int = 5
+    timeout: float = 1200.0
+
+    @classmethod
+    def from_yaml(cls, path: str | Path | None = None) -> "LoopTiming":
+        path = Path(path) if path is not None else config_path("params", "control.yaml")
+        values = ros_params(path, "/**")
+        known = {
+            k: values[k]
+            for k in ("control_rate", "arbitration_every", "learning_offset", "timeout")
+            if k in values
+        }
+        timing = cls(**known)
+        if not 0 < timing.learning_offset < timing.arbitration_every:
+            raise InputError(f"{path}: learning_offset must lie inside the arbitration period")
+        return timing
+
+
+@dataclass(slots=True)
+class RunConfig:
+    """What `idiotypic run` takes; also the run spec experiments schedule (as a dict)."""
+
+    world: str
+    system: str | None = None
+    paratope: str | None = None
+    paratope_matrix: list[list[float]] | None = None
+    seed: int = 0
+    weak: bool = False
+    k1: float | None = None
+    b: float | None = None
+    k2: float | None = None
+    timeout: float | None = None
+    phi: float | None = None
+    idiotope: str | None = None
+    keep_trajectory: bool = True
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> "RunConfig":
+        names = set(cls.__dataclass_fields__)
+        unknown = sorted(set(data) - names)
+        config = cls(**{k: v for k, v in data.items() if k in names})
+        if unknown:
+            config = replace(config, extra={k: data[k] for k in unknown})
+        return config
+
+
+def initial_paratope(config: RunConfig) -> np.ndarray:
+    if config.paratope_matrix is not None:
+        matrix = np.asarray(config.paratope_matrix, dtype=float)
+        if matrix.shape != (N_ANTIBODIES, N_ANTIGENS) or not np.isfinite(matrix).all():
+            raise InputError("paratope_matrix: must be 16 x 8 finite numbers")
+        return matrix
+    if config.paratope is None:
+        raise InputError("--paratope: a paratope file is required")
+    return read_paratope(config.paratope)
+
+
+class HeadlessRun:
+    """The loop, step by step (the lockstep graph test compares against `selections`)."""
+
+    def __init__(self, config: RunConfig) -> None:
+        self.config = config
+        self.timing = LoopTiming.from_yaml()
+        self.timeout = config.timeout if config.timeout is not None else self.timing.timeout
+        if not self.timeout > 0:
+            raise InputError(f"--timeout: {self.timeout} must be > 0 simulated seconds")
+        self.world = load_world(config.world)
+        self.sim = Simulator(self.world, SimParams.from_yaml(), int(config.seed))
+        params = network_params(
+            system=config.system, k1=config.k1, b=config.b, k2=config.k2, weak=config.weak
+        )
+        self.arbiter = Arbiter(
+            initial_paratope(config),
+            read_idiotope(config.idiotope),
+            params,
+            RewardParams.from_yaml(),
+            read_antibodies(),
+        )
+        self.classifier = Classifier(Thresholds.from_yaml())
+        score_params = ScoreParams.from_yaml()
+        if config.phi is not None:
+            score_params = replace(score_params, phi=float(config.phi))
+        self.score_params = score_params
+        self.selections: list[dict[str, Any]] = []
+        self.trajectory: list[list[float]] = []
+        self.command = (0.0, 0.0)
+        self.winner = -1
+
+    def tick(self) -> None:
+        """Sense/decide if this tick is an arbitration or learning point, then move."""
+        k = self.sim.tick
+        phase = k % self.timing.arbitration_every
+        if phase == 0:
+            summary = summarise(self.sim.sense())
+            flags, dominant = self.classifier.classify(summary)
+            decision = self.arbiter.arbitrate(summary, flags, dominant)
+            s = decision.selection
+            self.selections.append(
+                {
+                    "period": k // self.timing.arbitration_every,
+                    "t": round(self.sim.time, 6),
+                    "dominant": s.dominant,
+                    "presenting": list(s.presenting),
+                    "stage1_winner": s.stage1_winner,
+                    "winner": s.winner,
+                    "reward": None,
+                }
+            )
+            self.command = (decision.linear, decision.angular)
+            self.winner = s.winner
+        elif phase == self.timing.learning_offset and self.arbiter.pending is not None:
+            reward = self.arbiter.learn(summarise(self.sim.sense()))
+            self.selections[-1]["reward"] = reward
+        self.sim.step(*self.command)
+        if self.config.keep_trajectory:
+            x, y, yaw = self.sim.pose
+            self.trajectory.append(
+                [round(v, TRAJECTORY_DECIMALS) for v in (self.sim.time, x, y, yaw)] + [self.winner]
+            )
+
+    def run(self, progress: Callable[[float], None] | None = None) -> dict[str, Any]:
+        while not self.sim.finished and self.sim.time < self.timeout - 1e-9:
+            self.tick()
+            if progress is not None and self.sim.tick % 100 == 0:
+                progress(self.sim.time)
+        return self.summary()
+
+    def summary(self) -> dict[str, Any]:
+        finished = bool(self.sim.finished)
+        t = round(float(self.sim.time), 6)
+        out = summarise_selections(
+            self.selections, t=t, finished=finished, params=self.score_params
+        )
+        out.update(
+            world=self.world.name,
+            system=self.arbiter.params.system,
+            seed=int(self.config.seed),
+            weak=self.arbiter.params.weak,
+            k1=self.arbiter.params.k1,
+            b=self.arbiter.params.b,
+            k2=self.arbiter.params.k2,
+            doorways_passed=int(self.sim.doorways_passed),
+            selections=self.selections,
+            trajectory=self.trajectory,
+            final_paratope=self.arbiter.paratope.round(6).tolist(),
+            final_concentrations=self.arbiter.concentrations.round(6).tolist(),
+        )
+        return out
+
+
+def run_headless(config: Mapping[str, Any] | RunConfig) -> dict[str, Any]:
+    """Run one configuration to the finish or the timeout; the summary dict."""
+    if not isinstance(config, RunConfig):
+        config = RunConfig.from_mapping(config)
+    return HeadlessRun(config).run()
