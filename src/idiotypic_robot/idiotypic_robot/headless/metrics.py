@@ -7,6 +7,7 @@ headless run, the node graph and bag reports, so their numbers agree by construc
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -104,7 +105,7 @@ def long_sequence(run: list[dict]) -> dict[str, Any]:
         "length": len(run),
         "antibodies": winners,
         "repeats": len(winners) - len(set(winners)),
-        "change_rate": percent(sum(a != b for a, b in zip(winners, winners[1:])), transitions),
+        "change_rate": percent(sum(a != b for a, b in pairwise(winners)), transitions),
         "ended_by_difference": ended_by_difference,
         "untried_success": bool(
             ended_by_difference and untried and (last.get("reward") or 0.0) > 0.0
