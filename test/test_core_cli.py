@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from idiotypic_robot.cli.main import main
 from idiotypic_robot.core.tables import read_paratope
 from idiotypic_robot.paths import config_path

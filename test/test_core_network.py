@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from idiotypic_robot.core.network import NetworkParams, normalise, reinforce, select
 from idiotypic_robot.core.tables import read_idiotope, read_paratope
 from idiotypic_robot.paths import config_path

@@ -5,6 +5,7 @@ import itertools
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from idiotypic_robot.core.network import NetworkParams, select
 
 K1_GRID = np.round(np.linspace(0.0, 1.0, 11), 2)
