@@ -1,0 +1,364 @@
+"""`idiotypic topic list|echo|hz|info`: look at the running graph (ros2cli is not installed).
+
+Each sub-command starts one hidden node (name starting with '_') in its own context, waits
+for discovery, and adopts the publishers' QoS (reliability and durability) when it
+subscribes, so latched topics such as /run/status and /world echo their last value.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from idiotypic_robot.errors import InputError
+
+DEFAULT_SPIN_TIME = 2.0  # s, how long `list`/`info` wait for discovery at most (they stop early)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "topic", help="list, echo, measure and describe topics of the running graph"
+    )
+    sub = parser.add_subparsers(dest="topic_command", required=True, metavar="SUBCOMMAND")
+
+    p = sub.add_parser("list", help="topics of the graph")
+    p.add_argument("-t", "--show-types", action="store_true", help="also print each type")
+    p.add_argument("--include-hidden", action="store_true", help="include hidden topics")
+    _spin_time_option(p)
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("echo", help="print messages as YAML, '---' after each")
+    p.add_argument("topic")
+    p.add_argument("type", nargs="?", help="pkg/msg/Type (default: the advertised type)")
+    p.add_argument("--once", action="store_true", help="print one message and exit")
+    p.add_argument("--count", "-n", type=_positive_int, help="exit after N messages")
+    p.add_argument("--field", help="print only this field, e.g. header.stamp or blobs[0].area")
+    p.add_argument("--timeout", type=_positive_float,
+                   help="exit with status 1 if no message arrives within S seconds")
+    p.add_argument("--no-arr", action="store_true", help="print array sizes, not contents")
+    p.add_argument("--truncate-length", type=_positive_int,
+                   help="shorten arrays and strings to N items/characters")
+    p.add_argument("--use-sim-time", action="store_true", help="use /clock for the node")
+    p.set_defaults(func=cmd_echo)
+
+    p = sub.add_parser("hz", help="publishing rate (wall clock)")
+    p.add_argument("topic")
+    p.add_argument("--window", "-w", type=_positive_int, default=10000,
+                   help="number of intervals the statistics use (default 10000)")
+    p.add_argument("--duration", type=_positive_float,
+                   help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--use-sim-time", action="store_true",
+                   help="measure in simulated time (/clock) instead of wall time")
+    p.add_argument("--timeout", type=_positive_float,
+                   help="exit with status 1 if the topic has no publisher within S seconds")
+    p.set_defaults(func=cmd_hz)
+
+    p = sub.add_parser("info", help="type and endpoint counts; -v: each endpoint's QoS")
+    p.add_argument("topic")
+    p.add_argument("-v", "--verbose", action="store_true", help="details of every endpoint")
+    _spin_time_option(p)
+    p.set_defaults(func=cmd_info)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
+def _spin_time_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--spin-time", type=_positive_float, default=DEFAULT_SPIN_TIME,
+                   help=f"wait up to S seconds for discovery (default {DEFAULT_SPIN_TIME})")
+
+
+# --------------------------------------------------------------------------------------------
+# A private node in a private context
+# --------------------------------------------------------------------------------------------
+
+
+@contextmanager
+def _graph_node(use_sim_time: bool = False) -> Iterator[Any]:
+    """A hidden node and an executor on a fresh context, torn down on exit."""
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
+
+    from idiotypic_robot.nodes.common import default_discovery_range
+
+    default_discovery_range()
+    context = Context()
+    import rclpy
+
+    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    node = Node(
+        f"_idiotypic_topic_{os.getpid()}",
+        context=context,
+        enable_rosout=False,
+        start_parameter_services=False,
+        parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)],
+    )
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    node.executor_for_cli = executor
+    try:
+        yield node
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        context.try_shutdown()
+
+
+def _spin_for(node: Any, seconds: float, done: Callable[[], bool] = lambda: False) -> None:
+    deadline = time.monotonic() + seconds
+    while not done():
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return
+        node.executor_for_cli.spin_once(timeout_sec=min(left, 0.05))
+
+
+def _discover(node: Any, spin_time: float, want: Callable[[], bool] | None = None) -> None:
+    """Spin until `want()` holds or the graph stays unchanged for a while (<= spin_time)."""
+    deadline = time.monotonic() + spin_time
+    last: Any = None
+    stable_since = time.monotonic()
+    while time.monotonic() < deadline:
+        if want is not None and want():
+            return
+        snapshot = (sorted(node.get_node_names_and_namespaces()),
+                    sorted((n, tuple(t)) for n, t in node.get_topic_names_and_types()))
+        now = time.monotonic()
+        if snapshot != last:
+            last, stable_since = snapshot, now
+        elif want is None and len(snapshot[0]) > 1 and now - stable_since > 0.3:
+            return  # found someone else and nothing new for a while
+        node.executor_for_cli.spin_once(timeout_sec=0.05)
+
+
+def _is_hidden(topic: str) -> bool:
+    return any(part.startswith("_") for part in topic.split("/"))
+
+
+# --------------------------------------------------------------------------------------------
+# Sub-commands
+# --------------------------------------------------------------------------------------------
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    with _graph_node() as node:
+        _discover(node, args.spin_time)
+        topics = sorted(node.get_topic_names_and_types())
+    for name, types in topics:
+        if _is_hidden(name) and not args.include_hidden:
+            continue
+        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return 0
+
+
+def _wait_for_type(node: Any, topic: str, timeout: float | None) -> str | None:
+    """The type published on `topic`, waiting for a publisher up to `timeout` (None: forever)."""
+    from idiotypic_robot.nodes.introspection import topic_types
+
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while deadline is None or time.monotonic() < deadline:
+        types = topic_types(node.get_topic_names_and_types(), topic)
+        if types and node.get_publishers_info_by_topic(topic):
+            if len(types) > 1:
+                raise InputError(f"topic {topic}: several types advertised ({', '.join(types)})")
+            return types[0]
+        node.executor_for_cli.spin_once(timeout_sec=0.05)
+    return None
+
+
+def _subscription_qos(node: Any, topic: str) -> Any:
+    from idiotypic_robot.nodes.introspection import adapt_qos
+
+    return adapt_qos(info.qos_profile for info in node.get_publishers_info_by_topic(topic))
+
+
+def _full_name(topic: str) -> str:
+    return topic if topic.startswith("/") else "/" + topic
+
+
+def cmd_echo(args: argparse.Namespace) -> int:
+    from idiotypic_robot.nodes.introspection import message_to_yaml, resolve_message_type
+
+    topic = _full_name(args.topic)
+    limit = 1 if args.once else args.count
+    start = time.monotonic()
+    with _graph_node(args.use_sim_time) as node:
+        if args.type:
+            msg_type = resolve_message_type(args.type)
+            _discover(node, DEFAULT_SPIN_TIME,
+                      lambda: bool(node.get_publishers_info_by_topic(topic)))
+        else:
+            type_name = _wait_for_type(node, topic, args.timeout)
+            if type_name is None:
+                print(f"idiotypic topic echo: no publisher on {topic} within {args.timeout} s",
+                      file=sys.stderr)
+                return 1
+            msg_type = resolve_message_type(type_name)
+        qos = _subscription_qos(node, topic)
+        received = 0
+        errors: list[InputError] = []
+
+        def on_message(msg: Any) -> None:
+            nonlocal received
+            if limit is not None and received >= limit:
+                return
+            try:
+                text = message_to_yaml(msg, args.field, args.truncate_length, args.no_arr)
+            except InputError as exc:
+                errors.append(exc)
+                return
+            sys.stdout.write(text + "---\n")
+            sys.stdout.flush()
+            received += 1
+
+        node.create_subscription(msg_type, topic, on_message, qos)
+        while not errors and (limit is None or received < limit):
+            waited = time.monotonic() - start
+            if args.timeout is not None and received == 0 and waited > args.timeout:
+                print(f"idiotypic topic echo: no message on {topic} within {args.timeout} s",
+                      file=sys.stderr)
+                return 1
+            node.executor_for_cli.spin_once(timeout_sec=0.05)
+        if errors:
+            raise errors[0]
+    return 0
+
+
+class RateStats:
+    """Intervals between arrivals over a sliding window, as `ros2 topic hz` reports them."""
+
+    def __init__(self, window: int) -> None:
+        self.intervals: deque[float] = deque(maxlen=window)
+        self.last: float | None = None
+        self.count = 0
+
+    def add(self, stamp: float) -> None:
+        if self.last is not None and stamp >= self.last:
+            self.intervals.append(stamp - self.last)
+        self.last = stamp
+        self.count += 1
+
+    def summary(self) -> dict[str, float] | None:
+        if not self.intervals:
+            return None
+        values = list(self.intervals)
+        mean = statistics.fmean(values)
+        return {
+            "rate": 1.0 / mean if mean > 0 else math.inf,
+            "min": min(values),
+            "max": max(values),
+            "std_dev": statistics.pstdev(values),
+            "window": len(values),
+        }
+
+    def line(self) -> str | None:
+        s = self.summary()
+        if s is None:
+            return None
+        return (
+            f"average rate: {s['rate']:.3f}\n"
+            f"\tmin: {s['min']:.3f}s max: {s['max']:.3f}s std dev: {s['std_dev']:.5f}s "
+            f"window: {s['window']}"
+        )
+
+
+def cmd_hz(args: argparse.Namespace) -> int:
+    topic = _full_name(args.topic)
+    start = time.monotonic()
+    with _graph_node(args.use_sim_time) as node:
+        from idiotypic_robot.nodes.introspection import resolve_message_type
+
+        type_name = _wait_for_type(node, topic, args.timeout)
+        if type_name is None:
+            print(f"idiotypic topic hz: no publisher on {topic} within {args.timeout} s",
+                  file=sys.stderr)
+            return 1
+        msg_type = resolve_message_type(type_name)
+        stats = RateStats(args.window)
+        clock = node.get_clock()
+
+        def on_message(_raw: bytes) -> None:
+            stamp = clock.now().nanoseconds * 1e-9 if args.use_sim_time else time.monotonic()
+            stats.add(stamp)
+
+        # raw=True: no deserialisation, so the tool keeps up with fast publishers.
+        node.create_subscription(msg_type, topic, on_message, _subscription_qos(node, topic),
+                                 raw=True)
+        next_report = time.monotonic() + 1.0
+        printed = False
+        while args.duration is None or time.monotonic() - start < args.duration:
+            node.executor_for_cli.spin_once(timeout_sec=0.05)
+            if time.monotonic() >= next_report:
+                next_report += 1.0
+                line = stats.line()
+                if line:
+                    print(line, flush=True)
+                    printed = True
+        if not printed:
+            line = stats.line()
+            if line:
+                print(line, flush=True)
+            else:
+                print(f"no new messages on {topic}", flush=True)
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from idiotypic_robot.nodes.introspection import format_endpoint, topic_types
+
+    topic = _full_name(args.topic)
+    with _graph_node() as node:
+        _discover(node, args.spin_time,
+                  lambda: bool(topic_types(node.get_topic_names_and_types(), topic)))
+        # Discovery of the endpoints trails the topic name a little: settle briefly.
+        _spin_for(node, min(0.3, args.spin_time))
+        types = topic_types(node.get_topic_names_and_types(), topic)
+        if not types:
+            raise InputError(f"topic {topic}: not in the graph (no publisher or subscriber)")
+        publishers = node.get_publishers_info_by_topic(topic)
+        subscribers = [
+            s for s in node.get_subscriptions_info_by_topic(topic)
+            if s.node_name != node.get_name()
+        ]
+    print(f"Type: {', '.join(types)}")
+    if args.verbose:
+        print()
+    print(f"Publisher count: {len(publishers)}")
+    if args.verbose:
+        print()
+        for info in publishers:
+            print("\n".join(format_endpoint(info)), end="\n\n")
+    print(f"Subscription count: {len(subscribers)}")
+    if args.verbose:
+        print()
+        for info in subscribers:
+            print("\n".join(format_endpoint(info)), end="\n\n")
+    return 0
