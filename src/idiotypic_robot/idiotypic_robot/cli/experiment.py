@@ -16,7 +16,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="run an experiment protocol (config/experiments/NAME.yaml) into a results dir",
         description="Run every run of a protocol on a local process pool (default) or a Dask "
         "cluster (--scheduler); each finished run is appended to DIR/results.jsonl at once. "
-        "Exit 0: all runs ok; 1: some runs failed (recorded); 2: bad input.",
+        "Exit 0: all runs ok; 1: some runs in the results dir failed (recorded; rerun them with "
+        "--resume --retry-failed); 2: bad input.",
     )
     p.add_argument("protocol", help="protocol name (main, k1-sweep, b-sweep, params, weak, "
                    "smoke) or a path to a protocol YAML")
@@ -78,12 +79,14 @@ def run(args: argparse.Namespace, runner: str | None = None) -> int:
         )
     finally:
         store.close()
+    failed_total = sum(rec["status"] != "ok" for rec in store.records.values())
     left = outcome.total - outcome.skipped - outcome.ok - outcome.failed
     print(
         f"{protocol.name}: {outcome.ok} ok, {outcome.failed} failed, {outcome.skipped} already "
-        f"recorded, {left} left; {outcome.wall_s:.1f} s -> {args.out / 'results.jsonl'}",
+        f"recorded, {left} left, {failed_total} failed in all; {outcome.wall_s:.1f} s -> "
+        f"{args.out / 'results.jsonl'}",
         file=sys.stderr,
     )
     if outcome.stopped_early:
         print(f"stopped early: rerun with --resume to finish {left} runs", file=sys.stderr)
-    return 1 if outcome.failed else 0
+    return 1 if failed_total else 0

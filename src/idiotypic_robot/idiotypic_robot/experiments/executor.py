@@ -135,7 +135,8 @@ class DaskBackend:
         except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"--scheduler {address}: cannot reach the scheduler ({exc})") from None
         self.pending: dict[Any, str] = {}
-        self.completed = distributed.as_completed()
+        # the client's loop, not a default client: set_as_default=False keeps globals clean
+        self.completed = distributed.as_completed(loop=self.client.loop)
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
     def submit(self, run_id: str, *args: Any) -> None:
