@@ -1,0 +1,269 @@
+"""Replay a bag onto the graph: raw CDR bytes, the recorded QoS and the recorded timing.
+
+Timing: message i is due at wall time start + (t_i - t_first - offset) / rate, plus the time
+spent paused. The loop sleeps until ~1.5 ms before the deadline and busy-waits the rest, so
+each message leaves within a fraction of a millisecond of its schedule on an idle machine.
+`--clock HZ` publishes /clock with the bag time at HZ (wall) for nodes with use_sim_time; the
+bag's own /clock is then not replayed, so the two cannot disagree.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import select
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from idiotypic_robot.bag import qos as qosmod
+from idiotypic_robot.bag.reader import BagReader, RawMessage
+from idiotypic_robot.errors import InputError
+
+SPIN_MARGIN = 0.0015  # s before a deadline at which sleeping stops and busy-waiting starts
+
+
+@dataclass
+class PlayOptions:
+    rate: float = 1.0
+    loop: bool = False
+    topics: list[str] | None = None
+    start_offset: float = 0.0  # s of bag time skipped at the start
+    clock_hz: float | None = None  # publish /clock at this wall rate; None = do not
+    remap: dict[str, str] = field(default_factory=dict)
+    delay: float = 0.5  # s to wait after creating publishers (discovery) before playing
+    linger: float = 0.5  # s to keep publishers alive at the end (reliable delivery)
+    progress: bool = True
+    interactive: bool | None = None  # space toggles pause; None = when stdin is a terminal
+
+
+@dataclass
+class PlayResult:
+    published: dict[str, int] = field(default_factory=dict)
+    skipped_topics: dict[str, str] = field(default_factory=dict)
+    lateness: list[float] = field(default_factory=list)  # s, actual - scheduled, per message
+    loops: int = 0
+    interrupted: bool = False
+
+
+def parse_remaps(items: Sequence[str]) -> dict[str, str]:
+    """['/a:=/b', ...] -> {'/a': '/b'}; InputError naming a malformed item."""
+    out = {}
+    for item in items:
+        src, sep, dst = item.partition(":=")
+        if not sep or not src or not dst:
+            raise InputError(f"--remap {item!r}: expected FROM:=TO")
+        out[src] = dst
+    return out
+
+
+class _Keyboard:
+    """Non-blocking single-key reads from a terminal stdin (cbreak mode, restored on exit)."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self._saved: Any = None
+
+    def __enter__(self) -> _Keyboard:
+        if self.enabled:
+            import termios
+            import tty
+
+            fd = sys.stdin.fileno()
+            self._saved = termios.tcgetattr(fd)
+            tty.setcbreak(fd)
+        return self
+
+    def key(self) -> str | None:
+        if not self.enabled:
+            return None
+        ready, _, _ = select.select([sys.stdin], [], [], 0)
+        return os.read(sys.stdin.fileno(), 1).decode(errors="ignore") if ready else None
+
+    def __exit__(self, *exc: object) -> None:
+        if self._saved is not None:
+            import termios
+
+            termios.tcsetattr(sys.stdin.fileno(), termios.TCSADRAIN, self._saved)
+
+
+class Player:
+    """Publishes a bag's messages from `node` (an rclpy node the caller owns)."""
+
+    def __init__(self, node: Any, path: str | Path, options: PlayOptions,
+                 now: Callable[[], float] = time.perf_counter) -> None:
+        self.node = node
+        self.path = Path(path)
+        self.options = options
+        self.now = now
+        if not options.rate > 0:
+            raise InputError(f"--rate {options.rate}: must be > 0")
+        if options.start_offset < 0:
+            raise InputError(f"--start-offset {options.start_offset}: must be >= 0")
+        if options.clock_hz is not None and not options.clock_hz > 0:
+            raise InputError(f"--clock {options.clock_hz}: must be > 0 Hz")
+        with BagReader(self.path) as reader:
+            self.info = reader.info()
+        known = set(self.info.topics)
+        for topic in options.topics or []:
+            if topic not in known:
+                raise InputError(f"--topics {topic}: not in bag {self.path} "
+                                 f"(has {', '.join(sorted(known))})")
+        self.result = PlayResult()
+        self.publishers: dict[str, Any] = {}
+        self._clock_pub: Any = None
+        self._make_publishers()
+
+    def _make_publishers(self) -> None:
+        from idiotypic_robot.nodes.introspection import resolve_message_type
+
+        wanted = set(self.options.topics) if self.options.topics else None
+        for topic, info in self.info.topics.items():
+            if wanted is not None and topic not in wanted:
+                continue
+            if self.options.clock_hz is not None and topic == "/clock":
+                self.result.skipped_topics[topic] = "replaced by --clock"
+                continue
+            try:
+                msg_type = resolve_message_type(info.type_name)
+            except InputError as exc:
+                self.result.skipped_topics[topic] = str(exc)
+                continue
+            profile = qosmod.offer_for_playback(info.qos_profiles)
+            name = self.options.remap.get(topic, topic)
+            self.publishers[topic] = self.node.create_publisher(
+                msg_type, name, qosmod.to_rclpy(profile))
+            self.result.published[topic] = 0
+        if self.options.clock_hz is not None:
+            from rosgraph_msgs.msg import Clock
+
+            self._clock_pub = self.node.create_publisher(
+                Clock, self.options.remap.get("/clock", "/clock"), 10)
+        for topic, why in self.result.skipped_topics.items():
+            print(f"idiotypic bag play: not playing {topic}: {why}", file=sys.stderr)
+
+    def _messages(self) -> Iterator[RawMessage]:
+        start = self.info.start_ns + int(self.options.start_offset * 1e9)
+        with BagReader(self.path) as reader:
+            yield from reader.messages(list(self.publishers), start_ns=start)
+
+    def _publish_clock(self, bag_ns: int) -> None:
+        from rosgraph_msgs.msg import Clock
+
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(max(0, bag_ns), 1_000_000_000)
+        self._clock_pub.publish(msg)
+
+    def play(self) -> PlayResult:
+        """Play once (or until interrupted with --loop); returns counts and lateness."""
+        opts = self.options
+        interactive = opts.interactive
+        if interactive is None:
+            interactive = sys.stdin.isatty()
+        time.sleep(opts.delay)
+        try:
+            with _Keyboard(interactive) as keys:
+                while True:
+                    self._play_once(keys)
+                    self.result.loops += 1
+                    if not opts.loop:
+                        break
+        except KeyboardInterrupt:
+            self.result.interrupted = True
+        finally:
+            if opts.progress:
+                print(file=sys.stderr) if sys.stderr.isatty() else None
+            time.sleep(opts.linger)
+        return self.result
+
+    def _play_once(self, keys: _Keyboard) -> None:
+        opts = self.options
+        first_ns = self.info.start_ns + int(opts.start_offset * 1e9)
+        end_ns = self.info.end_ns
+        span = max(1, end_ns - first_ns)
+        t0 = self.now()
+        paused_at: float | None = None
+        clock_period = 1.0 / opts.clock_hz if opts.clock_hz else None
+        next_clock = t0
+        next_progress = t0
+        bag_now = first_ns
+        tty = sys.stderr.isatty()
+
+        def bag_time_at(wall: float) -> int:
+            return first_ns + int((wall - t0) * opts.rate * 1e9)
+
+        for msg in self._messages():
+            due = t0 + (msg.log_time_ns - first_ns) / 1e9 / opts.rate
+            while True:
+                wall = self.now()
+                key = keys.key()
+                if key == " ":
+                    if paused_at is None:
+                        paused_at = wall
+                    else:
+                        t0 += wall - paused_at
+                        next_clock += wall - paused_at
+                        due += wall - paused_at
+                        paused_at = None
+                if paused_at is not None:
+                    if opts.progress and tty and wall >= next_progress:
+                        self._progress("PAUSED ", bag_now, first_ns, span)
+                        next_progress = wall + 0.25
+                    time.sleep(0.02)
+                    continue
+                if clock_period is not None and wall >= next_clock:
+                    self._publish_clock(min(bag_time_at(wall), end_ns))
+                    next_clock += clock_period
+                    if next_clock < wall:  # fell behind: do not burst
+                        next_clock = wall + clock_period
+                if opts.progress and tty and wall >= next_progress:
+                    self._progress("RUNNING", bag_now, first_ns, span)
+                    next_progress = wall + 0.25
+                remaining = due - wall
+                if remaining <= 0:
+                    break
+                wake = min(due, next_clock if clock_period else due, next_progress)
+                sleep_for = wake - wall - SPIN_MARGIN
+                if sleep_for > 0:
+                    time.sleep(min(sleep_for, 0.05 if keys.enabled else sleep_for))
+            self.publishers[msg.topic].publish(msg.data)
+            self.result.lateness.append(self.now() - due)
+            self.result.published[msg.topic] += 1
+            bag_now = msg.log_time_ns
+        if opts.progress:
+            self._progress("DONE   ", end_ns, first_ns, span)
+
+    def _progress(self, state: str, bag_ns: int, first_ns: int, span: int) -> None:
+        done = (bag_ns - first_ns) / span
+        total = sum(self.result.published.values())
+        line = (f"[{state}] bag time {bag_ns / 1e9:.3f} s  elapsed {(bag_ns - first_ns) / 1e9:.1f}"
+                f" / {span / 1e9:.1f} s ({100 * max(0.0, min(1.0, done)):.0f}%)  "
+                f"rate {self.options.rate:g}  messages {total}")
+        if sys.stderr.isatty():
+            print("\r" + line + "\x1b[K", end="", file=sys.stderr, flush=True)
+        elif state.startswith("DONE"):
+            print(line, file=sys.stderr, flush=True)
+
+
+def play_bag(path: str | Path, options: PlayOptions, node_name: str = "_idiotypic_bag_play",
+             ) -> PlayResult:
+    """Own context + node, play, shut down (what `idiotypic bag play` runs)."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from idiotypic_robot.nodes.common import default_discovery_range
+
+    default_discovery_range()
+    context = rclpy.Context()
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node(node_name, context=context)
+    try:
+        player = Player(node, path, options)
+        return player.play()
+    finally:
+        with contextlib.suppress(Exception):
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)

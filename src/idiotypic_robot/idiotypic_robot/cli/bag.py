@@ -1,0 +1,182 @@
+"""`idiotypic bag info|recover|play|report`: recorded runs (rosbag2-style MCAP files).
+
+info, recover and report need no ROS graph; play publishes onto it. A file whose writer was
+killed is read transparently up to its last intact record (a warning says how much).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from datetime import datetime
+
+from idiotypic_robot.errors import InputError
+
+DEFAULT_CLOCK_HZ = 40.0  # rosbag2's default --clock frequency
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("bag", help="inspect, recover, replay and report on bags")
+    sub = parser.add_subparsers(dest="bag_command", required=True, metavar="SUBCOMMAND")
+
+    p = sub.add_parser("info", help="duration, times, per-topic type, count, rate and QoS")
+    p.add_argument("file")
+    p.add_argument("-v", "--verbose", action="store_true", help="full QoS and type hashes")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("recover", help="write a clean, indexed copy of an interrupted bag")
+    p.add_argument("file")
+    p.add_argument("-o", "--output", help="output file (default FILE stem + .recovered.mcap)")
+    p.add_argument("-f", "--force", action="store_true", help="overwrite the output")
+    p.set_defaults(func=cmd_recover)
+
+    p = sub.add_parser("play", help="republish with the recorded QoS and timing")
+    p.add_argument("file")
+    p.add_argument("--rate", "-r", type=_positive_float, default=1.0, help="speed factor")
+    p.add_argument("--loop", "-l", action="store_true", help="start again at the end")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="only these topics")
+    p.add_argument("--start-offset", type=_non_negative_float, default=0.0, metavar="S",
+                   help="skip the first S seconds of bag time")
+    p.add_argument("--clock", nargs="?", type=_positive_float, const=DEFAULT_CLOCK_HZ,
+                   metavar="HZ", help=f"publish /clock from bag time (default {DEFAULT_CLOCK_HZ:g}"
+                   " Hz when given without a value)")
+    p.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="rename topics")
+    p.add_argument("--delay", type=_non_negative_float, default=0.5, metavar="S",
+                   help="wait S seconds after creating publishers (discovery)")
+    p.add_argument("--no-progress", action="store_true", help="no progress line")
+    p.set_defaults(func=cmd_play)
+
+    p = sub.add_parser("report", help="summary JSON and PNG plots of a recorded run")
+    p.add_argument("file")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the report files")
+    p.set_defaults(func=cmd_report)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def _time(ns: int) -> str:
+    """Like ros2 bag info: local date and the raw seconds (sim time shows as 1970)."""
+    when = datetime.fromtimestamp(ns / 1e9)
+    sec, nsec = divmod(ns, 1_000_000_000)
+    return f"{when:%b %d %Y %H:%M:%S}.{nsec:09d} ({sec}.{nsec:09d})"
+
+
+def _size(n: int) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if n < 1024 or unit == "GiB":
+            return f"{n:.1f} {unit}" if unit != "B" else f"{n} B"
+        n /= 1024
+    return f"{n} B"
+
+
+def _warn_recovery(reader_recovery: object) -> None:
+    rec = reader_recovery
+    if rec is not None and (not rec.complete or rec.error):  # type: ignore[attr-defined]
+        print(f"idiotypic bag: warning: {rec.describe()}", file=sys.stderr)  # type: ignore
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from idiotypic_robot.bag import qos as qosmod
+    from idiotypic_robot.bag.reader import BagReader
+
+    with BagReader(args.file) as reader:
+        info = reader.info()
+    _warn_recovery(info.recovery)
+    width = max([len(t) for t in info.topics] + [5])
+    lines = [
+        f"Files:             {info.path}",
+        f"Bag size:          {_size(info.size)}",
+        "Storage id:        mcap",
+        f"Profile:           {info.profile}",
+        f"Library:           {info.library}",
+        f"State:             {info.recovery.describe()}",
+        f"Duration:          {info.duration_s:.9f}s",
+        f"Start:             {_time(info.start_ns)}",
+        f"End:               {_time(info.end_ns)}",
+        f"Messages:          {info.message_count}",
+        f"Topic information: {len(info.topics)} topics",
+    ]
+    for t in sorted(info.topics.values(), key=lambda t: t.topic):
+        profiles = t.qos_profiles
+        qos = qosmod.short(profiles[0]) if profiles else "unknown"
+        if len(profiles) > 1:
+            qos += f" (+{len(profiles) - 1} more publishers)"
+        lines.append(
+            f"  Topic: {t.topic:<{width}} | Type: {t.type_name} | Count: {t.count} | "
+            f"Frequency: {t.frequency:.2f} Hz | Serialization Format: {t.message_encoding} | "
+            f"QoS: {qos}")
+        if args.verbose:
+            lines.append(f"      Schema encoding: {t.schema_encoding}, "
+                         f"{len(t.schema_text)} characters; type hash: {t.type_hash or '-'}")
+            lines.extend("      " + row for row in qosmod.profiles_to_yaml(profiles).split("\n")
+                         if row)
+    print("\n".join(lines))
+    return 0
+
+
+def cmd_recover(args: argparse.Namespace) -> int:
+    from idiotypic_robot.bag.reader import recover
+
+    rec = recover(args.file, args.output, overwrite=args.force)
+    from pathlib import Path
+
+    out = Path(args.output) if args.output else Path(args.file).with_name(
+        Path(args.file).stem + ".recovered.mcap")
+    print(f"recovered {rec.messages} messages ({rec.read_bytes} of {rec.total_bytes} bytes "
+          f"readable) into {out}")
+    if rec.error:
+        print(f"idiotypic bag recover: note: input stopped being readable: {rec.error}",
+              file=sys.stderr)
+    return 0
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    from idiotypic_robot.bag.play import PlayOptions, parse_remaps, play_bag
+
+    options = PlayOptions(
+        rate=args.rate, loop=args.loop, topics=args.topics, start_offset=args.start_offset,
+        clock_hz=args.clock, remap=parse_remaps(args.remap), delay=args.delay,
+        progress=not args.no_progress)
+    result = play_bag(args.file, options)
+    total = sum(result.published.values())
+    if result.lateness:
+        late = sorted(result.lateness)
+        median = late[len(late) // 2] * 1e3
+        p99 = late[min(len(late) - 1, int(0.99 * len(late)))] * 1e3
+        timing = f"; lateness median {median:.3f} ms, p99 {p99:.3f} ms"
+    else:
+        timing = ""
+    print(f"published {total} messages on {len(result.published)} topics{timing}",
+          file=sys.stderr)
+    return 130 if result.interrupted else 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from idiotypic_robot.bag.report import write_report
+
+    files = write_report(args.file, args.out)
+    for kind, path in files.items():
+        print(f"{kind}: {path}")
+    return 0
+
+
+__all__ = ["InputError", "register"]

@@ -1,0 +1,334 @@
+"""recorder_node: every topic of the graph into a rosbag2-style MCAP file (see bag/writer.py).
+
+Like `ros2 bag record -a`: topics are discovered periodically, each is subscribed as raw CDR
+with QoS adapted to its publishers (reliable / transient local only when all offer it), and
+each message is stamped with its receive time on the node clock (sim time when use_sim_time).
+Because tf2_msgs cannot be installed, /tf (odom -> base_link, from /odom) and /tf_static (the
+sensor frames) are written by the recorder itself.
+
+Failure modes handled: an unwritable path or a nearly full disk stops the node at start with
+one line; SIGINT/SIGTERM drain the subscription queues and finalise the file; a SIGKILL loses
+at most `flush_period` of data (chunks are flushed on a wall-time timer).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from idiotypic_robot.bag import qos as qosmod
+from idiotypic_robot.bag.tf import (
+    TF_STATIC_TOPIC,
+    TF_TOPIC,
+    TF_TYPE,
+    Transform,
+    encode_tf,
+    static_transforms,
+    transform_from_odom,
+)
+from idiotypic_robot.bag.writer import BagWriter
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.paths import config_path, share_dir
+
+NODE_NAME = "recorder_node"
+PARAMS_FILE = "recorder.yaml"
+
+
+@dataclass
+class RecorderOptions:
+    """What to record and how (the node's parameters, usable without ROS parameters)."""
+
+    all_topics: bool = True
+    topics: list[str] = field(default_factory=list)
+    exclude: list[str] = field(default_factory=lambda: ["/parameter_events"])
+    include_hidden: bool = False
+    qos_depth: int = 1000
+    tf_from_odom: bool = True
+    odom_topic: str = "/odom"
+    base_frame: str = "base_link"
+    static_frames: dict[str, list[float]] = field(default_factory=dict)  # child: [x, y, z, yaw]
+
+
+def sensor_frames(sim_params: dict[str, Any], laser_frame: str, camera_frame: str,
+                  sonar_prefix: str, laser_z: float, sonar_z: float) -> dict[str, list[float]]:
+    """base_link -> sensor poses [x, y, z, yaw] from the simulator's parameters."""
+    try:
+        frames = {laser_frame: [float(sim_params.get("laser_x", 0.0)), 0.0, laser_z, 0.0]}
+        xs, ys = sim_params["sonar_x"], sim_params["sonar_y"]
+        headings = sim_params["sonar_heading_deg"]
+        if not len(xs) == len(ys) == len(headings):
+            raise InputError("sim params: sonar_x, sonar_y, sonar_heading_deg differ in length")
+        for i, (x, y, h) in enumerate(zip(xs, ys, headings, strict=True)):
+            frames[f"{sonar_prefix}{i}"] = [float(x), float(y), sonar_z, math.radians(float(h))]
+        frames[camera_frame] = [float(sim_params["camera_x"]), 0.0,
+                                float(sim_params["camera_z"]), 0.0]
+    except KeyError as exc:
+        raise InputError(f"sim params: missing key {exc.args[0]!r} for the sensor frames") \
+            from None
+    return frames
+
+
+def load_sim_params(path: str) -> dict[str, Any]:
+    """The `sim_node` ros__parameters of a params file (default config/params/sim.yaml)."""
+    file = Path(path) if path else config_path("params", "sim.yaml")
+    try:
+        data = yaml.safe_load(file.read_text())
+        return dict(data["sim_node"]["ros__parameters"])
+    except OSError as exc:
+        raise InputError(f"sim_params_file {file}: cannot read ({exc.strerror})") from None
+    except (yaml.YAMLError, KeyError, TypeError):
+        raise InputError(f"sim_params_file {file}: no 'sim_node: ros__parameters:' section") \
+            from None
+
+
+class Recorder:
+    """Records topics seen by `node` into `writer`; usable in-process on any rclpy node.
+
+    Call `discover()` periodically (the node does it on a wall timer), `tick()` at least once
+    per flush period, and `close()` at the end.
+    """
+
+    def __init__(self, node: Any, writer: BagWriter, options: RecorderOptions) -> None:
+        self.node = node
+        self.writer = writer
+        self.options = options
+        self.subscriptions: dict[str, Any] = {}
+        self.received: dict[str, int] = {}
+        self._skipped: set[str] = set()
+        self._clock = node.get_clock()
+        self._sim_time = bool(node.get_parameter("use_sim_time").value) \
+            if node.has_parameter("use_sim_time") else False
+        self._pending: list[tuple[str, bytes, int]] = []  # received before the first /clock
+        self._static_written = False
+        self._odom_type: type | None = None
+        self._deserialize: Callable[..., Any] | None = None
+        self._excluded = set(options.exclude)
+        if options.tf_from_odom:
+            self._excluded |= {TF_TOPIC, TF_STATIC_TOPIC}
+            tf_offer = [qosmod.default_profile(100)]
+            static_offer = [qosmod.default_profile(1, durability="transient_local")]
+            writer.add_topic(TF_TOPIC, TF_TYPE, tf_offer)
+            writer.add_topic(TF_STATIC_TOPIC, TF_TYPE, static_offer)
+
+    # -- discovery ----------------------------------------------------------------------------
+    def wanted(self, topic: str) -> bool:
+        if topic in self._excluded:
+            return False
+        if topic in self.options.topics:
+            return True
+        if not self.options.all_topics:
+            return False
+        if not self.options.include_hidden:
+            from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
+
+            if topic_or_service_is_hidden(topic):
+                return False
+        return True
+
+    def discover(self) -> int:
+        """Subscribe to new matching topics that have a publisher; returns how many."""
+        added = 0
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self.subscriptions or topic in self._skipped or not self.wanted(topic):
+                continue
+            if len(types) != 1:
+                self._skip(topic, f"has several types {types}")
+                continue
+            offers = self.node.get_publishers_info_by_topic(topic)
+            offers = [o for o in offers if o.node_name != self.node.get_name()
+                      or o.node_namespace != self.node.get_namespace()]
+            if not offers:
+                continue  # wait for a publisher, so the QoS can match its offer
+            if self._subscribe(topic, types[0], offers):
+                added += 1
+        return added
+
+    def _skip(self, topic: str, why: str) -> None:
+        self._skipped.add(topic)
+        self.node.get_logger().warning(f"not recording {topic}: {why}")
+
+    def _subscribe(self, topic: str, type_name: str, offers: Sequence[Any]) -> bool:
+        from idiotypic_robot.nodes.introspection import resolve_message_type
+
+        try:
+            msg_type = resolve_message_type(type_name)
+        except InputError as exc:
+            self._skip(topic, str(exc))
+            return False
+        profiles = [qosmod.profile_from_rclpy(o.qos_profile) for o in offers]
+        type_hash = str(offers[0].topic_type_hash) if offers else ""
+        request = qosmod.request_for_offers(profiles, self.options.qos_depth)
+        self.writer.add_topic(topic, type_name, profiles, type_hash)
+        self.received[topic] = 0
+        is_odom = self.options.tf_from_odom and topic == self.options.odom_topic
+        if is_odom:
+            self._odom_type = msg_type
+
+        def callback(data: bytes, info: dict[str, Any]) -> None:
+            self.on_message(topic, data, info.get("source_timestamp", 0), is_odom)
+
+        self.subscriptions[topic] = self.node.create_subscription(
+            msg_type, topic, callback, qosmod.to_rclpy(request), raw=True)
+        self.node.get_logger().info(
+            f"recording {topic} [{type_name}] ({qosmod.short(request)})")
+        return True
+
+    # -- data ---------------------------------------------------------------------------------
+    def on_message(self, topic: str, data: bytes, source_ns: int, is_odom: bool = False) -> None:
+        now = self._clock.now().nanoseconds
+        self.received[topic] += 1
+        if self._sim_time and now == 0:
+            # No /clock yet: keep the message and stamp it with the first clock time we get.
+            self._pending.append((topic, data, source_ns))
+            return
+        if self._pending:
+            pending, self._pending = self._pending, []
+            for p_topic, p_data, p_source in pending:
+                self._write(p_topic, p_data, now, p_source, p_topic == self.options.odom_topic)
+        self._write(topic, data, now, source_ns, is_odom)
+
+    def _write(self, topic: str, data: bytes, now: int, source_ns: int, is_odom: bool) -> None:
+        if self.options.tf_from_odom and not self._static_written:
+            self._static_written = True
+            frames = static_transforms(self.options.static_frames, self.options.base_frame, now)
+            self.writer.write(TF_STATIC_TOPIC, encode_tf(frames), now)
+        self.writer.write(topic, data, now, source_ns or now)
+        if is_odom and self._odom_type is not None:
+            self._write_tf(data, now)
+
+    def _write_tf(self, data: bytes, now: int) -> None:
+        if self._deserialize is None:
+            from rclpy.serialization import deserialize_message
+
+            self._deserialize = deserialize_message
+        try:
+            odom = self._deserialize(data, self._odom_type)
+            transform: Transform = transform_from_odom(odom)
+        except Exception as exc:  # a malformed odom must not stop the recording
+            self.node.get_logger().warning(f"cannot derive /tf from odometry: {exc}")
+            return
+        self.writer.write(TF_TOPIC, encode_tf([transform]), now)
+
+    def tick(self) -> None:
+        self.writer.tick()
+
+    @property
+    def total_received(self) -> int:
+        return sum(self.received.values())
+
+    def close(self) -> None:
+        """Write anything held back (stamped 0 if no clock ever came) and finalise the file."""
+        if self._pending:
+            pending, self._pending = self._pending, []
+            for topic, data, source in pending:
+                self._write(topic, data, 0, source, topic == self.options.odom_topic)
+        for sub in self.subscriptions.values():
+            self.node.destroy_subscription(sub)
+        self.subscriptions.clear()
+        self.writer.close()
+
+
+def default_output() -> Path:
+    return share_dir() / "bags" / f"run-{datetime.now():%Y%m%d-%H%M%S}.mcap"
+
+
+def param_specs() -> list[Any]:
+    """Parameter specs with their defaults from config/params/recorder.yaml."""
+    from idiotypic_robot.nodes.common import ParamSpec, with_defaults_from
+
+    specs = [
+        ParamSpec("output", "string", "", "MCAP file to write; empty = bags/run-<time>.mcap"),
+        ParamSpec("overwrite", "bool", False, "replace an existing output file"),
+        ParamSpec("all_topics", "bool", True, "record every topic on the graph"),
+        ParamSpec("topics", "string[]", [""], "topics to record (also when all_topics is false)"),
+        ParamSpec("exclude", "string[]", ["/parameter_events"], "topics never recorded"),
+        ParamSpec("include_hidden", "bool", False, "also record hidden topics"),
+        ParamSpec("discovery_period", "double", 0.5, "s of wall time between topic discovery",
+                  range=(0.05, 60.0)),
+        ParamSpec("qos_depth", "int", 1000, "keep-last depth (message cache) per subscription",
+                  range=(1, 1_000_000)),
+        ParamSpec("chunk_size", "int", 786432, "bytes of messages per zstd chunk (write cache)",
+                  range=(1024, 1 << 30)),
+        ParamSpec("flush_period", "double", 0.5, "s of wall time between chunk flushes; bounds "
+                  "the data a SIGKILL loses", range=(0.01, 60.0)),
+        ParamSpec("min_free_mb", "int", 64, "MiB that must be free on the output disk at start",
+                  range=(0, 1 << 30)),
+        ParamSpec("drain_time", "double", 0.5, "s spent taking queued messages at shutdown",
+                  range=(0.0, 10.0)),
+        ParamSpec("tf_from_odom", "bool", True, "write /tf from odometry and /tf_static"),
+        ParamSpec("odom_topic", "string", "/odom", "odometry topic for odom -> base_link"),
+        ParamSpec("base_frame", "string", "base_link", "parent of the sensor frames"),
+        ParamSpec("laser_frame", "string", "laser", "frame of /scan"),
+        ParamSpec("camera_frame", "string", "camera", "frame of /blobs"),
+        ParamSpec("sonar_frame_prefix", "string", "sonar_rear_", "sonar frames prefix + 0..7"),
+        ParamSpec("laser_z", "double", 0.3, "m, laser height in base_link", range=(-5.0, 5.0)),
+        ParamSpec("sonar_z", "double", 0.2, "m, sonar height in base_link", range=(-5.0, 5.0)),
+        ParamSpec("sim_params_file", "string", "", "sim params file with the sensor poses; "
+                  "empty = config/params/sim.yaml"),
+    ]
+    return with_defaults_from(specs, config_path("params", PARAMS_FILE), NODE_NAME)
+
+
+def _make_node() -> Any:
+    from rclpy.clock import Clock, ClockType
+
+    from idiotypic_robot.nodes.common import ManagedNode
+
+    class RecorderNode(ManagedNode):
+        """The recorder as its own process; the file is checked before anything spins."""
+
+        def __init__(self) -> None:
+            super().__init__(NODE_NAME, param_specs())
+            p = self.params
+            output = Path(p["output"]) if p["output"] else default_output()
+            frames = {}
+            if p["tf_from_odom"]:
+                frames = sensor_frames(load_sim_params(p["sim_params_file"]), p["laser_frame"],
+                                       p["camera_frame"], p["sonar_frame_prefix"],
+                                       p["laser_z"], p["sonar_z"])
+            options = RecorderOptions(
+                all_topics=p["all_topics"], topics=[t for t in p["topics"] if t],
+                exclude=[t for t in p["exclude"] if t], include_hidden=p["include_hidden"],
+                qos_depth=p["qos_depth"], tf_from_odom=p["tf_from_odom"],
+                odom_topic=p["odom_topic"], base_frame=p["base_frame"], static_frames=frames)
+            writer = BagWriter(output, chunk_size=p["chunk_size"], flush_period=p["flush_period"],
+                               overwrite=p["overwrite"], min_free=p["min_free_mb"] * 2**20)
+            self.recorder = Recorder(self, writer, options)
+            self.drain_time = p["drain_time"]
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(p["discovery_period"], self.recorder.discover, clock=steady)
+            self.create_timer(min(0.1, p["flush_period"]), self.recorder.tick, clock=steady)
+            self.recorder.discover()
+            self.get_logger().info(f"writing {output}")
+
+        def on_stop(self) -> None:
+            executor = self.executor
+            deadline = time.monotonic() + self.drain_time
+            quiet = 0
+            while executor is not None and time.monotonic() < deadline and quiet < 3:
+                before = self.recorder.total_received
+                executor.spin_once(timeout_sec=0.02)
+                quiet = quiet + 1 if self.recorder.total_received == before else 0
+            self.recorder.close()
+            w = self.recorder.writer
+            self.get_logger().info(f"wrote {w.message_count} messages to {w.path}")
+
+    return RecorderNode()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from idiotypic_robot.nodes.common import run_node
+
+    return run_node(_make_node, argv, prog=NODE_NAME)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
