@@ -9,7 +9,6 @@ defaults:
   seeds: 6
   k2: 0.05
   weak: false
-  timeout: 900.0
 groups:
   - id: S3
     system: S3

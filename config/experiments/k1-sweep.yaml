@@ -9,7 +9,6 @@ defaults:
   seeds: 6
   k2: 0.05
   weak: false
-  timeout: 900.0
   k1: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
 groups:
   - {id: S1, system: S1, seeds: 30, k1: 0.625, b: 80.0}

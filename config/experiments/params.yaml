@@ -10,7 +10,6 @@ defaults:
   seeds: 6
   k2: 0.05
   weak: false
-  timeout: 900.0
 groups:
   - {id: S3-k0.600-b60, system: S3, k1: 0.600, b: 60.0}
   - {id: S3-k0.585-b100, system: S3, k1: 0.585, b: 100.0}

@@ -13,7 +13,6 @@ defaults:
   b: 80.0
   k2: 0.05
   weak: false
-  timeout: 900.0
 groups:
   - {id: S1, system: S1}
   - {id: S2, system: S2}

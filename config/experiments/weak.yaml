@@ -11,7 +11,6 @@ defaults:
   b: 80.0
   k2: 0.05
   weak: true
-  timeout: 900.0
 groups:
   - {id: S1-weak, system: S1}
   - {id: S3-weak, system: S3}

@@ -60,7 +60,7 @@ def execute_run(
         "worker": f"{socket.gethostname()}:{os.getpid()}",
     }
     try:
-        config = runner_config(RunSpec(**spec), paratope_matrix)
+        config = runner_config(RunSpec(**spec), paratope_matrix, "trajectory" not in drop_keys)
         summary = _load_runner(runner)(config)
         if not isinstance(summary, dict):
             raise TypeError(f"runner returned {type(summary).__name__}, not a dict")

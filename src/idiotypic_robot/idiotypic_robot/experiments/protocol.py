@@ -53,7 +53,7 @@ class RunSpec:
     k1: float
     b: float
     k2: float
-    timeout: float
+    timeout: float | None
     phi: float
     depends_on: str | None = None
 
@@ -288,7 +288,7 @@ def build_protocol(doc: Any, source: str, settings: dict[str, Any]) -> Protocol:
 def _expand_group(
     where: str, protocol: str, gid: str, g: dict[str, Any], phi: float
 ) -> list[RunSpec]:
-    for key in ("world", "system", "paratopes", "seeds", "timeout"):
+    for key in ("world", "system", "paratopes", "seeds"):
         if key not in g:
             raise InputError(f"{where}: missing key {key!r}")
     system = g["system"]
@@ -303,9 +303,11 @@ def _expand_group(
     weak = g.get("weak", False)
     if not isinstance(weak, bool):
         raise InputError(f"{where}: weak {weak!r} must be true or false")
-    timeout = _number(where, "timeout", g["timeout"])
-    if timeout <= 0:
-        raise InputError(f"{where}: timeout {timeout!r} must be > 0")
+    timeout = g.get("timeout")  # None: the runner's default (config/params/control.yaml)
+    if timeout is not None:
+        timeout = _number(where, "timeout", timeout)
+        if timeout <= 0:
+            raise InputError(f"{where}: timeout {timeout!r} must be > 0")
     mirror = g.get("mirror")
     if mirror is not None:
         mirror = _name(where, "mirror", mirror)
@@ -378,9 +380,12 @@ def check_inputs(protocol: Protocol) -> None:
             )
 
 
-def runner_config(spec: RunSpec, paratope_matrix: list[list[float]] | None = None) -> dict:
+def runner_config(
+    spec: RunSpec, paratope_matrix: list[list[float]] | None = None, keep_trajectory: bool = False
+) -> dict:
     """The config dict of `run_headless` for one spec (Mirror runs get the Maze matrix)."""
     config: dict[str, Any] = {
+        "keep_trajectory": keep_trajectory,
         "world": str(resolve_world(spec.world)),
         "system": spec.system,
         "seed": spec.seed,
