@@ -125,7 +125,8 @@ def child_environment(
     - ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless set;
     - unbuffered Python output so log lines arrive as they are written;
     - the wheel bootstrapper's "done" flag is dropped when the child runs another
-      interpreter (another venv's library path must be computed by that interpreter).
+      interpreter (another venv's library path must be computed by that interpreter), or
+      one we cannot identify.
     """
     env = dict(os.environ if base is None else base)
     env.update(extra)
@@ -133,8 +134,9 @@ def child_environment(
         env[DISCOVERY_ENV] = "LOCALHOST"
     env.setdefault("PYTHONUNBUFFERED", "1")
     interpreter = _interpreter_of(argv[0]) if argv else None
-    ours = Path(sys.executable).absolute()
-    if interpreter is None or interpreter.absolute() != ours:
+    # Same bin directory = same installation (python, python3, python3.11 are aliases).
+    ours = Path(sys.executable).absolute().parent
+    if interpreter is None or interpreter.absolute().parent != ours:
         env.pop(BOOTSTRAP_FLAG, None)
     return env
 

@@ -1,0 +1,254 @@
+"""The launch process manager: prefixed logs, signal forwarding, a dead node stops the rest."""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from idiotypic_robot.cli.launch import (
+    BOOTSTRAP_FLAG,
+    ProcessGroup,
+    ProcessSpec,
+    child_environment,
+    run_group,
+)
+
+# A child that logs on both streams, then waits; on SIGINT it says so and exits 0.
+WAITER = textwrap.dedent(
+    """
+    import signal, sys, time
+    name = sys.argv[1]
+    def bye(signum, frame):
+        print(f"{name} got {signal.Signals(signum).name}", flush=True)
+        sys.exit(0)
+    signal.signal(signal.SIGINT, bye)
+    signal.signal(signal.SIGTERM, bye)
+    print(f"{name} out line", flush=True)
+    print(f"{name} err line", file=sys.stderr, flush=True)
+    while True:
+        time.sleep(0.05)
+    """
+)
+CRASHER = "import sys, time; print('about to fail', flush=True); time.sleep(0.5); sys.exit(3)"
+STUBBORN = textwrap.dedent(
+    """
+    import signal, sys, time
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    print("ignoring SIGINT", flush=True)
+    while True:
+        time.sleep(0.05)
+    """
+)
+
+
+@pytest.fixture
+def scripts(tmp_path: Path) -> dict[str, Path]:
+    out = {}
+    for name, text in (("waiter", WAITER), ("crasher", CRASHER), ("stubborn", STUBBORN)):
+        path = tmp_path / f"{name}.py"
+        path.write_text(text)
+        out[name] = path
+    return out
+
+
+def _wait_for(predicate, timeout: float = 10.0) -> bool:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_dead_node_stops_the_rest(scripts: dict[str, Path]) -> None:
+    out, err = io.StringIO(), io.StringIO()
+    specs = [
+        ProcessSpec("alpha", [sys.executable, str(scripts["waiter"]), "alpha"]),
+        ProcessSpec("beta", [sys.executable, str(scripts["crasher"])]),
+    ]
+    group = ProcessGroup(specs, stdout=out, stderr=err, stop_timeout=5)
+    with group:
+        outcome = group.wait(timeout=30)
+    assert outcome.reason == "died" and outcome.node == "beta" and outcome.returncode == 3
+    assert outcome.exit_status() != 0
+    assert outcome.describe() == "node 'beta' died (exit status 3)"
+    lines = out.getvalue().splitlines()
+    assert "[alpha] alpha out line" in lines
+    assert "[beta] about to fail" in lines
+    assert "[alpha] alpha got SIGINT" in lines  # stopped politely
+    assert "[alpha] alpha err line" in err.getvalue().splitlines()
+    assert group.returncodes() == {"alpha": 0, "beta": 3}
+
+
+def test_run_group_reports_the_dead_node(
+    scripts: dict[str, Path], capfd: pytest.CaptureFixture[str]
+) -> None:
+    outcome = run_group([
+        ProcessSpec("alpha", [sys.executable, str(scripts["waiter"]), "alpha"]),
+        ProcessSpec("beta", [sys.executable, str(scripts["crasher"])]),
+    ], timeout=30)
+    assert outcome.exit_status() == 1
+    assert "[launch] node 'beta' died (exit status 3); stopping the other nodes" in (
+        capfd.readouterr().err
+    )
+
+
+def test_finishing_node_ends_the_run(scripts: dict[str, Path]) -> None:
+    quick = [sys.executable, "-c", "print('done')"]
+    out = io.StringIO()
+    group = ProcessGroup([
+        ProcessSpec("sim", quick, ends_run=True),
+        ProcessSpec("alpha", [sys.executable, str(scripts["waiter"]), "alpha"]),
+    ], stdout=out, stderr=io.StringIO())
+    with group:
+        outcome = group.wait(timeout=30)
+    assert (outcome.reason, outcome.node, outcome.exit_status()) == ("finished", "sim", 0)
+    assert "[sim] done" in out.getvalue().splitlines()
+
+
+def test_condition_and_timeout(scripts: dict[str, Path]) -> None:
+    spec = ProcessSpec("alpha", [sys.executable, str(scripts["waiter"]), "alpha"])
+    out = io.StringIO()
+    group = ProcessGroup([spec], stdout=out, stderr=io.StringIO())
+    with group:
+        outcome = group.wait(until=lambda: "[alpha] alpha out line" in out.getvalue(),
+                             timeout=30)
+    assert outcome.reason == "condition"
+    group = ProcessGroup([spec], stdout=io.StringIO(), stderr=io.StringIO())
+    with group:
+        started = time.monotonic()
+        outcome = group.wait(timeout=0.3)
+    assert outcome.reason == "timeout" and outcome.exit_status() == 3
+    assert time.monotonic() - started < 10
+
+
+def test_stubborn_child_gets_sigterm(scripts: dict[str, Path]) -> None:
+    out, err = io.StringIO(), io.StringIO()
+    group = ProcessGroup([ProcessSpec("mule", [sys.executable, str(scripts["stubborn"])])],
+                         stdout=out, stderr=err, stop_timeout=0.5)
+    group.start()
+    assert _wait_for(lambda: "ignoring" in out.getvalue())
+    codes = group.stop()
+    assert codes == {"mule": -signal.SIGTERM}
+    assert "mule still running after SIGINT; sending SIGTERM" in err.getvalue()
+
+
+LAUNCHER = textwrap.dedent(
+    """
+    import sys
+    from idiotypic_robot.cli.launch import ProcessSpec, run_group
+    waiter = sys.argv[1]
+    outcome = run_group([ProcessSpec(n, [sys.executable, waiter, n]) for n in ("a", "b")])
+    print("outcome", outcome.reason, outcome.returncodes, flush=True)
+    sys.exit(outcome.exit_status())
+    """
+)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_launcher_forwards_signals(
+    scripts: dict[str, Path], tmp_path: Path, signum: int
+) -> None:
+    launcher = tmp_path / "launcher.py"
+    launcher.write_text(LAUNCHER)
+    proc = subprocess.Popen([sys.executable, str(launcher), str(scripts["waiter"])],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    seen = []
+    while len([s for s in seen if "out line" in s]) < 2:
+        line = proc.stdout.readline()
+        assert line, "launcher ended early"
+        seen.append(line.strip())
+    proc.send_signal(signum)
+    rest, _ = proc.communicate(timeout=30)
+    lines = seen + rest.splitlines()
+    # The children see the signal once (they are in their own process group): SIGINT.
+    assert "[a] a got SIGINT" in lines and "[b] b got SIGINT" in lines
+    assert "outcome signal {'a': 0, 'b': 0}" in lines
+    assert proc.returncode == 128 + signum
+
+
+def test_children_die_with_a_killed_launcher(scripts: dict[str, Path], tmp_path: Path) -> None:
+    launcher = tmp_path / "launcher.py"
+    launcher.write_text(LAUNCHER.replace(
+        'print("outcome"', 'print("never", flush=True); print("outcome"'))
+    proc = subprocess.Popen([sys.executable, str(launcher), str(scripts["waiter"])],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    assert proc.stdout is not None
+    for _ in range(2):
+        assert "out line" in proc.stdout.readline()
+    children = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True)
+    pids = [int(p) for p in children.stdout.split()]
+    assert len(pids) == 2
+    proc.kill()
+    proc.wait(timeout=10)
+
+    def gone() -> bool:
+        for pid in pids:
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                continue
+            return False
+        return True
+
+    assert _wait_for(gone, timeout=10)
+
+
+def test_child_environment(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("ROS_AUTOMATIC_DISCOVERY_RANGE", raising=False)
+    base = {BOOTSTRAP_FLAG: "1", "PATH": os.environ["PATH"]}
+    same = child_environment([sys.executable, "-c", "pass"], base)
+    assert same[BOOTSTRAP_FLAG] == "1"
+    assert same["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert same["PYTHONUNBUFFERED"] == "1"
+    other = child_environment(["/usr/bin/python3", "-c", "pass"], base)
+    assert BOOTSTRAP_FLAG not in other
+    script = Path(sys.executable).with_name("idiotypic")  # a console script of this venv
+    assert child_environment([str(script)], base)[BOOTSTRAP_FLAG] == "1"
+    user = child_environment([sys.executable], {**base, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})
+    assert user["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET"
+
+
+ROS_NODE = textwrap.dedent(
+    """
+    import sys
+    from idiotypic_robot.nodes.common import ManagedNode, run_node
+
+    class Quiet(ManagedNode):
+        def __init__(self):
+            super().__init__("quiet", [])
+            self.get_logger().info("node up")
+
+        def on_stop(self):
+            print("on_stop ran", flush=True)
+
+    sys.exit(run_node(Quiet))
+    """
+)
+
+
+@pytest.mark.ros
+def test_real_ros_nodes_under_the_manager(ros_env: dict[str, str], tmp_path: Path) -> None:
+    """Two rclpy nodes (run_node) start, log with prefixes, and stop cleanly on SIGINT."""
+    script = tmp_path / "quiet.py"
+    script.write_text(ROS_NODE)
+    out, err = io.StringIO(), io.StringIO()
+    specs = [ProcessSpec(n, [sys.executable, str(script), "--ros-args", "-r", f"__node:={n}"])
+             for n in ("one", "two")]
+    group = ProcessGroup(specs, env=ros_env, stdout=out, stderr=err, stop_timeout=10)
+    with group:
+        outcome = group.wait(until=lambda: err.getvalue().count("node up") == 2, timeout=30)
+    assert outcome.reason == "condition", err.getvalue()
+    assert group.returncodes() == {"one": 0, "two": 0}
+    assert "[one] on_stop ran" in out.getvalue().splitlines()
+    assert any(line.startswith("[two] [INFO]") and "node up" in line
+               for line in err.getvalue().splitlines())
