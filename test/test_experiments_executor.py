@@ -40,6 +40,8 @@ def fake_run(config: dict) -> dict:
     assert len(matrix) == 16 and all(len(r) == 8 for r in matrix)
     if config["system"] == "S2" and config["seed"] == 1:
         raise RuntimeError("boom (fake failure)")
+    if os.environ.get("FAKE_RUN_CRASH") and config["system"] == "S3" and config["seed"] == 2:
+        os._exit(3)  # the worker process dies (a segfault in a real run)
     delay = float(os.environ.get("FAKE_RUN_DELAY", "0"))
     if delay:
         time.sleep(delay)
@@ -117,6 +119,21 @@ def test_every_run_recorded_once_failures_recorded_and_mirror_uses_maze_matrix(w
             expected = sum(map(sum, by_id[parent]["result"]["final_paratope"]))
             assert x["result"]["input_sum"] == pytest.approx(expected)
             assert x["result"]["input_sum"] != pytest.approx(by_id[parent]["result"]["input_sum"])
+
+
+def test_worker_death_is_pinned_on_the_run_that_causes_it(workspace, tmp_path, monkeypatch):
+    monkeypatch.setenv("FAKE_RUN_CRASH", "1")
+    monkeypatch.setenv("FAKE_RUN_DELAY", "0.05")
+    outcome = _run(workspace, tmp_path / "res")
+    lines = _lines(tmp_path / "res")
+    failed = {x["run_id"]: x["error"] for x in lines if x["status"] == "failed"}
+    assert len(lines) == len({x["run_id"] for x in lines}) == 15
+    crashed = "S3/maze/P1/s2/k1=0.625/b=80"
+    assert "worker process died" in failed[crashed] and "run alone" in failed[crashed]
+    assert "which failed" in failed["S3/mirror/P1/s2/k1=0.625/b=80"]
+    assert set(failed) == {crashed, "S3/mirror/P1/s2/k1=0.625/b=80",
+                           "S2/maze/P1/s1/k1=0.625/b=80"}
+    assert outcome.ok == 12
 
 
 def test_keep_trajectories_keeps_them(workspace, tmp_path):

@@ -6,4 +6,3 @@ t_test: welch                 # welch (unequal variances) or student (pooled var
 drop_keys: [trajectory, selections]   # run-summary keys not stored unless --keep-trajectories
 scheduler_timeout_s: 10.0     # s, connecting to a Dask scheduler before giving up (exit 2)
 stable_b_range: [40.0, 160.0] # the "stable" b region pooled in Fig. 6
-max_crash_retries: 1          # a run whose worker process dies is resubmitted this many times

@@ -191,7 +191,10 @@ def run_protocol(
     skipped = len(protocol.runs) - len(todo)
     specs = {r.run_id: r for r in protocol.runs}
     waiting = {r.run_id: r for r in todo}  # not yet submitted
-    crashes: dict[str, int] = {}
+    # When a worker process dies the pool cannot say which run killed it: every run that was
+    # in flight is rerun alone; one that kills its worker alone is recorded as failed.
+    suspects: list[str] = []
+    alone: list[str | None] = [None]
     budget = max_runs if max_runs is not None else len(todo)
     counts = {"ok": 0, "failed": 0}
 
@@ -223,6 +226,15 @@ def run_protocol(
 
     def submit_ready() -> None:
         nonlocal submitted
+        if suspects:
+            if not backend.pending:
+                rid = suspects.pop(0)
+                alone[0] = rid
+                spec = specs[rid]
+                parent = store.records.get(spec.depends_on) if spec.depends_on else None
+                matrix = ((parent or {}).get("result") or {}).get("final_paratope")
+                backend.submit(rid, spec.to_dict(), matrix, runner, drop)
+            return
         for rid in list(waiting):
             if submitted >= budget:
                 return
@@ -259,18 +271,16 @@ def run_protocol(
             for rid, rec, crash in backend.wait():
                 if rec is not None:
                     record(rec)
-                else:
-                    crashes[rid] = crashes.get(rid, 0) + 1
-                    if crashes[rid] > int(settings["max_crash_retries"]):
-                        fail(specs[rid], crash or "worker lost")
-                    else:
-                        waiting[rid] = specs[rid]
-                        submitted -= 1
+                elif alone[0] == rid:
+                    fail(specs[rid], f"{crash or 'worker lost'} (also when run alone)")
+                elif rid not in suspects:
+                    suspects.append(rid)
+                if alone[0] == rid:
+                    alone[0] = None
             if backend.broken():
                 for rid in backend.restart():
-                    crashes[rid] = crashes.get(rid, 0) + 1
-                    waiting[rid] = specs[rid]
-                    submitted -= 1
+                    if rid not in suspects:
+                        suspects.append(rid)
             submit_ready()
         stopped = bool(waiting)
     except KeyboardInterrupt:

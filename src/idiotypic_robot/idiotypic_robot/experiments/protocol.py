@@ -32,7 +32,6 @@ SETTINGS_KEYS = {
     "drop_keys",
     "scheduler_timeout_s",
     "stable_b_range",
-    "max_crash_retries",
 }
 
 
