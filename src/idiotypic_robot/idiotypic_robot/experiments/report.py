@@ -174,6 +174,9 @@ class Report:
                     world = items[0].spec["world"]
                     rows.append((f"{proto}: {label} ({Path(world).stem})", items))
         self.metric_rows("summary", rows)
+        unfinished = [r.run_id for r in self.runs if not r.result.get("finished", True)]
+        self.data["unfinished"] = unfinished
+        self.md += [f"Unfinished runs (timeout; t is the timeout): {len(unfinished)}", ""]
         ns = stats.describe([r.n_s for r in self.runs])["mean"]
         phi = stats.describe([r.t for r in self.runs])["mean"] / ns if ns else None
         self.data["phi_of_these_runs"] = phi
@@ -186,7 +189,7 @@ class Report:
                                for f in self.failed]
 
     def main(self) -> None:
-        proto = next((p for p in self.protocols() if p in ("main", "smoke")), None)
+        proto = next((m["protocol"] for m in self.metas if "main" in m.get("report", [])), None)
         if proto is None:
             return
         first = self.groups(self.select(protocol=proto, stage="first"))
