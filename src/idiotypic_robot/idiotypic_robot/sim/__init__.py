@@ -1,0 +1,26 @@
+"""Pioneer P3DX simulator: pymunk physics, numpy sensors, Maze/Mirror World (no ROS import).
+
+API (stable; see also worlds/README.md for the world-file format):
+
+- ``load_world(path, params=None) -> World``: read and validate a world file (InputError naming
+  file, key and value on any problem). ``mirror_world(world, name="mirror") -> World``;
+  ``write_world(world, path)``. ``World`` and its parts are frozen, hashable dataclasses.
+- ``SimParams.from_yaml(path=None, **overrides)``: config/params/sim.yaml (``sim_node:
+  ros__parameters:``), keyword overrides on top (e.g. ``laser_noise_std=0.0``).
+- ``Simulator(world, params=None, seed=0)``:
+  ``step(v, w)`` one control tick (params.control_dt) at commanded forward speed v (m/s) and yaw
+  rate w (rad/s, CCW +), acceleration-limited, in params.substeps physics substeps;
+  ``sense() -> SensorFrame`` (core.sensing) for the current tick (cached per tick; noise keyed by
+  (seed, tick)); ``time`` (s), ``tick``, ``pose`` (true x, y, yaw), ``velocity`` (achieved v, w),
+  ``stalled``, ``room`` (current room name), ``doorways_passed``, ``finished``, ``goal_area()``
+  (goal-marker blob area in px, 0 when out of reach), ``blobs()``, ``closed_lines``.
+  Passing doorway i (robot fully inside its to-room, clear of the gap) closes its blocking line
+  (physics and sensors). Same world/params/seed/commands -> bit-identical results.
+- ``plan_route(world, params) -> Route | None``: grid search proving a world solvable.
+"""
+
+from idiotypic_robot.sim.params import SimParams
+from idiotypic_robot.sim.simulator import Simulator
+from idiotypic_robot.sim.world import World, load_world, mirror_world, write_world
+
+__all__ = ["SimParams", "Simulator", "World", "load_world", "mirror_world", "write_world"]

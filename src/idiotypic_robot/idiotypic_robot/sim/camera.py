@@ -1,0 +1,127 @@
+"""Pinhole blob camera: square markers on walls -> Player-style blobs in an 80 x 60 image.
+
+A marker is a vertical square (side `size`, centre at `height` above the floor) standing at
+`position` with its face towards `facing`. It projects to a trapezoid with vertical sides; the
+blob is the set of pixel centres inside it (so `area` is a pixel count, as Player's blobfinder
+reports). Occlusion: `marker_samples` points across the marker are tested with rays from the
+camera; the blob covers the visible part only. Pixel coordinates: column 0 is the left edge of
+the image, row 0 the top; x and y are the mean pixel indices of the blob.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from idiotypic_robot.core.sensing import Blob
+from idiotypic_robot.sim.geometry import RayGeometry
+from idiotypic_robot.sim.params import SimParams
+
+NEAR = 0.02  # m, nearest depth the camera images
+
+
+def project_marker(marker, cam_x: float, cam_y: float, cam_yaw: float, params: SimParams,
+                   geometry: RayGeometry | None) -> Blob | None:
+    """The blob a marker makes in the image, or None if it is not seen.
+
+    `marker` is any object with position, height, size, facing_deg and color_value (see
+    sim.world.Marker). `geometry=None` skips the occlusion test.
+    """
+    mx, my = marker.position
+    phi = math.radians(marker.facing_deg)
+    nx, ny = math.cos(phi), math.sin(phi)
+    # Only the front face is coloured.
+    if nx * (cam_x - mx) + ny * (cam_y - my) <= 0.0:
+        return None
+    rng = math.hypot(mx - cam_x, my - cam_y)
+    if rng > params.camera_range_max:
+        return None
+    half = marker.size / 2.0
+    # End points across the marker's face, from its left edge (seen from the front) to its right.
+    tx, ty = -ny, nx
+    p1 = (mx - tx * half, my - ty * half)
+    p2 = (mx + tx * half, my + ty * half)
+    c, s = math.cos(cam_yaw), math.sin(cam_yaw)
+
+    def to_cam(px: float, py: float) -> tuple[float, float]:
+        dx, dy = px - cam_x, py - cam_y
+        return c * dx + s * dy, -s * dx + c * dy  # forward, left
+
+    f1, l1 = to_cam(*p1)
+    f2, l2 = to_cam(*p2)
+    if f1 <= NEAR and f2 <= NEAR:
+        return None
+    lo, hi = 0.0, 1.0  # fraction of the face between p1 and p2 in front of the camera
+    if f1 < NEAR:
+        lo = (NEAR - f1) / (f2 - f1)
+    elif f2 < NEAR:
+        hi = (NEAR - f1) / (f2 - f1)
+    focal = params.focal_px
+    width, height = params.camera_width, params.camera_height_px
+    cu = width / 2.0
+    # Quick reject: the face lies wholly outside the horizontal field of view.
+    ua = _column(f1 + lo * (f2 - f1), l1 + lo * (l2 - l1), cu, focal)
+    ub = _column(f1 + hi * (f2 - f1), l1 + hi * (l2 - l1), cu, focal)
+    if max(ua, ub) < 0.0 or min(ua, ub) > width:
+        return None
+    if geometry is not None:
+        k = params.marker_samples
+        fr = np.linspace(lo, hi, k)
+        # Sample points slightly in front of the face so the wall carrying it never occludes it.
+        sx = p1[0] + fr * (p2[0] - p1[0]) + nx * 1e-3
+        sy = p1[1] + fr * (p2[1] - p1[1]) + ny * 1e-3
+        visible = ~geometry.blocked(cam_x, cam_y, sx, sy)
+        if not visible.any():
+            return None
+        idx = np.flatnonzero(visible)
+        step = (hi - lo) / (k - 1)
+        lo2 = max(lo, fr[idx[0]] - step / 2.0)
+        hi2 = min(hi, fr[idx[-1]] + step / 2.0)
+        lo, hi = lo2, hi2
+    fa, la = f1 + lo * (f2 - f1), l1 + lo * (l2 - l1)
+    fb, lb = f1 + hi * (f2 - f1), l1 + hi * (l2 - l1)
+    ua, ub = _column(fa, la, cu, focal), _column(fb, lb, cu, focal)
+    wa, wb = 1.0 / fa, 1.0 / fb  # inverse depth is linear in image column
+    if ua > ub:
+        ua, ub, wa, wb = ub, ua, wb, wa
+    c0 = max(0, math.ceil(ua - 0.5))
+    c1 = min(width - 1, math.floor(ub - 0.5))
+    if c1 < c0:
+        return None
+    cols = np.arange(c0, c1 + 1)
+    centres = cols + 0.5
+    span = ub - ua
+    w = wa + (wb - wa) * ((centres - ua) / span if span > 0 else 0.0)
+    cv = height / 2.0
+    top_h = marker.height + half - params.camera_z
+    bot_h = marker.height - half - params.camera_z
+    v_top = cv - focal * top_h * w
+    v_bot = cv - focal * bot_h * w
+    r0 = np.maximum(np.ceil(v_top - 0.5), 0)
+    r1 = np.minimum(np.floor(v_bot - 0.5), height - 1)
+    counts = np.maximum(r1 - r0 + 1, 0)
+    area = int(counts.sum())
+    if area < max(1, params.blob_min_area):
+        return None
+    has = counts > 0
+    cols_h, r0h, r1h, nh = cols[has], r0[has], r1[has], counts[has]
+    x = float((cols_h * nh).sum() / area)
+    y = float((((r0h + r1h) / 2.0) * nh).sum() / area)
+    return Blob(color=marker.color_value, area=area, x=x, y=y,
+                left=int(cols_h[0]), right=int(cols_h[-1]),
+                top=int(r0h.min()), bottom=int(r1h.max()), range=rng)
+
+
+def _column(forward: float, left: float, cu: float, focal: float) -> float:
+    return cu - focal * left / forward
+
+
+def max_finish_distance(marker, params: SimParams, area: float) -> float:
+    """Robot-centre distance beyond which the marker's blob cannot exceed `area` px.
+
+    Head-on at camera distance d the face spans focal*size/d pixels each way; pixel counting can
+    add at most one row and one column, hence the -1.
+    """
+    root = math.sqrt(max(area, 4.0)) - 1.0
+    return params.focal_px * marker.size / root + abs(params.camera_x) + 1e-6

@@ -1,0 +1,364 @@
+"""Plane geometry for the simulator: shapes as polygons, and fast vectorised ray casting.
+
+The laser, sonars and camera occlusion all cast rays against one `RayGeometry`: a flat array
+of polygon edges (with outward normals) and an array of circles. A scan is a handful of numpy
+operations over (rays x edges) after culling the edges that cannot be hit first, which is
+far cheaper than one physics-engine query per ray (see benchmarks/bench_sim.py).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+Point = tuple[float, float]
+
+
+def segment_rectangle(a: Point, b: Point, thickness: float) -> tuple[Point, ...]:
+    """Corners (counter-clockwise) of the rectangle a thick segment a-b covers (square ends)."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    length = math.hypot(dx, dy)
+    ux, uy = dx / length, dy / length
+    nx, ny = -uy * thickness / 2.0, ux * thickness / 2.0
+    return ((a[0] - nx, a[1] - ny), (b[0] - nx, b[1] - ny),
+            (b[0] + nx, b[1] + ny), (a[0] + nx, a[1] + ny))
+
+
+def box_corners(center: Point, length: float, width: float, yaw: float) -> tuple[Point, ...]:
+    """Corners (counter-clockwise) of a box of `length` along `yaw` and `width` across it."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    hl, hw = length / 2.0, width / 2.0
+    out = []
+    for lx, ly in ((-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)):
+        out.append((center[0] + c * lx - s * ly, center[1] + s * lx + c * ly))
+    return tuple(out)
+
+
+def polygon_area(poly: Sequence[Point]) -> float:
+    """Signed area (positive when counter-clockwise)."""
+    total = 0.0
+    for i in range(len(poly)):
+        x1, y1 = poly[i]
+        x2, y2 = poly[(i + 1) % len(poly)]
+        total += x1 * y2 - x2 * y1
+    return total / 2.0
+
+
+def point_in_polygon(x: float, y: float, poly: Sequence[Point]) -> bool:
+    """Even-odd rule; works for any simple polygon, either orientation."""
+    inside = False
+    n = len(poly)
+    j = n - 1
+    for i in range(n):
+        xi, yi = poly[i]
+        xj, yj = poly[j]
+        if (yi > y) != (yj > y) and x < (xj - xi) * (y - yi) / (yj - yi) + xi:
+            inside = not inside
+        j = i
+    return inside
+
+
+def points_in_polygon(xs: np.ndarray, ys: np.ndarray, poly: Sequence[Point]) -> np.ndarray:
+    """Vectorised even-odd test for many points."""
+    inside = np.zeros(xs.shape, dtype=bool)
+    n = len(poly)
+    j = n - 1
+    for i in range(n):
+        xi, yi = poly[i]
+        xj, yj = poly[j]
+        if yi != yj:
+            crosses = (yi > ys) != (yj > ys)
+            xint = (xj - xi) * (ys - yi) / (yj - yi) + xi
+            inside ^= crosses & (xs < xint)
+        j = i
+    return inside
+
+
+def point_segment_distance(px: np.ndarray | float, py: np.ndarray | float,
+                           a: Point, b: Point) -> np.ndarray | float:
+    """Distance from point(s) to segment a-b."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    den = dx * dx + dy * dy
+    t = np.clip(((px - a[0]) * dx + (py - a[1]) * dy) / den, 0.0, 1.0)
+    return np.hypot(px - (a[0] + t * dx), py - (a[1] + t * dy))
+
+
+def convex_overlap(p: Sequence[Point], q: Sequence[Point]) -> bool:
+    """Separating-axis test for two convex polygons (touching counts as no overlap)."""
+    for poly in (p, q):
+        n = len(poly)
+        for i in range(n):
+            x1, y1 = poly[i]
+            x2, y2 = poly[(i + 1) % n]
+            ax, ay = y1 - y2, x2 - x1
+            pa = [ax * x + ay * y for x, y in p]
+            qa = [ax * x + ay * y for x, y in q]
+            if max(pa) <= min(qa) or max(qa) <= min(pa):
+                return False
+    return True
+
+
+def circle_polygon_overlap(center: Point, radius: float, poly: Sequence[Point]) -> bool:
+    """True when a disc and a convex polygon overlap."""
+    if point_in_polygon(center[0], center[1], poly):
+        return True
+    n = len(poly)
+    return any(
+        point_segment_distance(center[0], center[1], poly[i], poly[(i + 1) % n]) < radius
+        for i in range(n)
+    )
+
+
+def _beam_range(lo: np.ndarray, span: np.ndarray, half_fan: float, step: float, count: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """First and last beam index inside each angular interval [lo, lo+span] (angles relative to
+    the fan's centre, span < pi, fan within +-pi/2)."""
+    lo = (lo + np.pi) % (2.0 * np.pi) - np.pi
+    # An interval running past +pi wraps round to -pi; at most one of its two pieces can reach a
+    # fan of half-width <= pi/2, and it is the wrapped one exactly when that one reaches it.
+    lo = np.where(lo + span - 2.0 * np.pi >= -half_fan, lo - 2.0 * np.pi, lo)
+    i0 = np.maximum(np.ceil((lo + half_fan) / step - 1e-9), 0).astype(np.int64)
+    i1 = np.minimum(np.floor((lo + span + half_fan) / step + 1e-9), count - 1).astype(np.int64)
+    return i0, i1
+
+
+def _ccw(poly: Sequence[Point]) -> tuple[Point, ...]:
+    return tuple(poly) if polygon_area(poly) > 0 else tuple(reversed(poly))
+
+
+class RayGeometry:
+    """Static obstacles as arrays of edges and circles, for batched ray casting.
+
+    Polygons must be convex and closed; their edges get outward normals so a scan from a point
+    outside every polygon can drop the edges that face away from it (they are never the first hit).
+    """
+
+    def __init__(self) -> None:
+        self._edges: list[tuple[float, float, float, float]] = []
+        self._circles: list[tuple[float, float, float]] = []
+        self._table_key: tuple[float, int] | None = None
+        self._table: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
+        self._rebuild()
+
+    def add_polygon(self, poly: Sequence[Point]) -> None:
+        poly = _ccw(poly)
+        n = len(poly)
+        for i in range(n):
+            x1, y1 = poly[i]
+            x2, y2 = poly[(i + 1) % n]
+            self._edges.append((x1, y1, x2, y2))
+        self._rebuild()
+
+    def add_circle(self, center: Point, radius: float) -> None:
+        self._circles.append((center[0], center[1], radius))
+        self._rebuild()
+
+    @property
+    def edges(self) -> np.ndarray:
+        return self.e
+
+    @property
+    def circles(self) -> np.ndarray:
+        return self.c
+
+    def _rebuild(self) -> None:
+        e = np.array(self._edges, dtype=float).reshape(-1, 4)
+        self.e = e
+        self.ex = e[:, 2] - e[:, 0]
+        self.ey = e[:, 3] - e[:, 1]
+        # Outward normal of a counter-clockwise polygon edge (dx, dy) is (dy, -dx).
+        self.nx = self.ey
+        self.ny = -self.ex
+        c = np.array(self._circles, dtype=float).reshape(-1, 3)
+        self.c = c
+
+    # ---- casting ----------------------------------------------------------------------
+    def cast_fan(self, ox: float, oy: float, angles: np.ndarray, max_range: float,
+                 forward: float | None = None) -> np.ndarray:
+        """Distance along each ray from one origin to the first hit; inf beyond max_range.
+
+        `forward` (a heading) says every ray lies within +-90 deg of it, so edges wholly behind
+        the origin are skipped. Assumes the origin lies outside every polygon.
+        """
+        e = self.e
+        x1, y1 = e[:, 0] - ox, e[:, 1] - oy
+        x2, y2 = e[:, 2] - ox, e[:, 3] - oy
+        # Front-facing: the origin is on the outer side of the edge.
+        keep = (x1 * self.nx + y1 * self.ny) < 0.0
+        # Within range: the closest point of the edge is nearer than max_range.
+        ex, ey = self.ex, self.ey
+        den = ex * ex + ey * ey
+        t = np.clip(-(x1 * ex + y1 * ey) / den, 0.0, 1.0)
+        keep &= (x1 + t * ex) ** 2 + (y1 + t * ey) ** 2 < max_range * max_range
+        if forward is not None:
+            fx, fy = math.cos(forward), math.sin(forward)
+            keep &= (x1 * fx + y1 * fy >= 0.0) | (x2 * fx + y2 * fy >= 0.0)
+        ca = np.cos(angles)
+        sa = np.sin(angles)
+        best = np.full(angles.shape, np.inf)
+        if keep.any():
+            qx, qy = x1[keep], y1[keep]
+            sx, sy = ex[keep], ey[keep]
+            c = ca[:, None]
+            s = sa[:, None]
+            denom = c * sy - s * sx  # cross(d, e); < 0 for front-facing hits
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv = 1.0 / denom
+                tt = (qx * sy - qy * sx) * inv
+                ss = (qx * s - qy * c) * inv
+            ok = (ss >= 0.0) & (ss <= 1.0) & (tt > 0.0)
+            best = np.where(ok, tt, np.inf).min(axis=1)
+        if len(self.c):
+            best = np.minimum(best, self._cast_circles(ox, oy, ca, sa, max_range))
+        best[best > max_range] = np.inf
+        return best
+
+    def scan(self, ox: float, oy: float, start: float, step: float, count: int,
+             max_range: float) -> np.ndarray:
+        """A laser scan: `count` beams at angles start + i*step (world frame, span <= 180 deg).
+
+        Each front-facing edge in range is drawn into the beams its angular extent covers, so
+        the work is proportional to the beams each edge actually spans, not rays x edges.
+        Matches `cast_fan` (tested); assumes the origin lies outside every polygon.
+        """
+        e = self.e
+        best = np.full(count, np.inf)
+        half_fan = (count - 1) * step / 2.0
+        centre = start + half_fan
+        tc, ts = self._beam_table(step, count)
+        c0, s0 = math.cos(start), math.sin(start)
+        cos_b = tc * c0 - ts * s0  # cos(start + i*step) by the angle-addition formula
+        sin_b = ts * c0 + tc * s0
+        x1, y1 = e[:, 0] - ox, e[:, 1] - oy
+        ex, ey = self.ex, self.ey
+        keep = (x1 * self.nx + y1 * self.ny) < 0.0
+        den = ex * ex + ey * ey
+        t = np.clip(-(x1 * ex + y1 * ey) / den, 0.0, 1.0)
+        keep &= (x1 + t * ex) ** 2 + (y1 + t * ey) ** 2 < max_range * max_range
+        if keep.any():
+            qx, qy, sx, sy = x1[keep], y1[keep], ex[keep], ey[keep]
+            a1 = np.arctan2(qy, qx) - centre
+            a2 = np.arctan2(qy + sy, qx + sx) - centre
+            d = (a2 - a1 + np.pi) % (2.0 * np.pi) - np.pi
+            lo = np.where(d >= 0.0, a1, a1 + d)
+            i0, i1 = _beam_range(lo, np.abs(d), half_fan, step, count)
+            n = np.maximum(i1 - i0 + 1, 0)
+            total = int(n.sum())
+            if total:
+                which = np.repeat(np.arange(len(n)), n)
+                first = np.cumsum(n) - n
+                beam = np.arange(total) - np.repeat(first - i0, n)
+                ca, sa = cos_b[beam], sin_b[beam]
+                wx, wy = sx[which], sy[which]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    tt = (qx[which] * wy - qy[which] * wx) / (ca * wy - sa * wx)
+                tt = np.where(tt > 0.0, tt, np.inf)
+                np.minimum.at(best, beam, tt)
+        if len(self.c):
+            cx = self.c[:, 0] - ox
+            cy = self.c[:, 1] - oy
+            r = self.c[:, 2]
+            dist = np.hypot(cx, cy)
+            near = (dist - r < max_range) & (dist > r)
+            if near.any():
+                cx, cy, r, dist = cx[near], cy[near], r[near], dist[near]
+                half = np.arcsin(r / dist)
+                lo = np.arctan2(cy, cx) - centre - half
+                i0, i1 = _beam_range(lo, 2.0 * half, half_fan, step, count)
+                n = np.maximum(i1 - i0 + 1, 0)
+                total = int(n.sum())
+                if total:
+                    which = np.repeat(np.arange(len(n)), n)
+                    beam = np.arange(total) - np.repeat(np.cumsum(n) - n - i0, n)
+                    px, py = cx[which], cy[which]
+                    b = cos_b[beam] * px + sin_b[beam] * py
+                    disc = b * b - (px * px + py * py - r[which] ** 2)
+                    tt = np.where(disc >= 0.0, b - np.sqrt(np.maximum(disc, 0.0)), np.inf)
+                    np.minimum.at(best, beam, tt)
+        best[best > max_range] = np.inf
+        return best
+
+    def _beam_table(self, step: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+        key = (step, count)
+        if self._table_key != key:
+            rel = step * np.arange(count)
+            self._table = (np.cos(rel), np.sin(rel))
+            self._table_key = key
+        return self._table
+
+    def _cast_circles(self, ox: float, oy: float, ca: np.ndarray, sa: np.ndarray,
+                      max_range: float) -> np.ndarray:
+        cx = self.c[:, 0] - ox
+        cy = self.c[:, 1] - oy
+        r = self.c[:, 2]
+        near = np.hypot(cx, cy) - r < max_range
+        if not near.any():
+            return np.full(ca.shape, np.inf)
+        cx, cy, r = cx[near], cy[near], r[near]
+        b = ca[:, None] * cx + sa[:, None] * cy
+        disc = b * b - (cx * cx + cy * cy - r * r)
+        with np.errstate(invalid="ignore"):
+            root = np.sqrt(disc)
+        t = b - root
+        t = np.where(t > 0.0, t, b + root)  # origin inside a circle: the exit point
+        ok = (disc >= 0.0) & (t > 0.0)
+        return np.where(ok, t, np.inf).min(axis=1)
+
+    def cast_rays(self, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray,
+                  max_range: float, box: tuple[float, float, float, float] | None = None
+                  ) -> np.ndarray:
+        """Like cast_fan but each ray has its own origin (no back-face culling: the origin
+        may graze a wall). `box` (xmin, ymin, xmax, ymax) bounds every ray: edges outside it
+        are skipped."""
+        ca = np.cos(angles)[:, None]
+        sa = np.sin(angles)[:, None]
+        best = np.full(angles.shape, np.inf)
+        e = self.e
+        sel = None
+        if box is not None and len(e):
+            sel = ((np.maximum(e[:, 0], e[:, 2]) >= box[0])
+                   & (np.minimum(e[:, 0], e[:, 2]) <= box[2])
+                   & (np.maximum(e[:, 1], e[:, 3]) >= box[1])
+                   & (np.minimum(e[:, 1], e[:, 3]) <= box[3]))
+            e = e[sel]
+        if len(e):
+            qx = e[None, :, 0] - ox[:, None]
+            qy = e[None, :, 1] - oy[:, None]
+            sx = (e[:, 2] - e[:, 0])[None, :]
+            sy = (e[:, 3] - e[:, 1])[None, :]
+            denom = ca * sy - sa * sx
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv = 1.0 / denom
+                tt = (qx * sy - qy * sx) * inv
+                ss = (qx * sa - qy * ca) * inv
+            ok = (ss >= 0.0) & (ss <= 1.0) & (tt >= 0.0)
+            best = np.where(ok, tt, np.inf).min(axis=1)
+        if len(self.c):
+            cx = self.c[None, :, 0] - ox[:, None]
+            cy = self.c[None, :, 1] - oy[:, None]
+            r = self.c[None, :, 2]
+            b = ca * cx + sa * cy
+            disc = b * b - (cx * cx + cy * cy - r * r)
+            with np.errstate(invalid="ignore"):
+                root = np.sqrt(disc)
+            t = b - root
+            t = np.where(t >= 0.0, t, b + root)
+            ok = (disc >= 0.0) & (t >= 0.0)
+            best = np.minimum(best, np.where(ok, t, np.inf).min(axis=1))
+        best[best > max_range] = np.inf
+        return best
+
+    def blocked(self, ox: float, oy: float, tx: np.ndarray, ty: np.ndarray,
+                margin: float = 1e-6) -> np.ndarray:
+        """For each target point, whether the straight line from the origin hits anything first."""
+        dx = tx - ox
+        dy = ty - oy
+        dist = np.hypot(dx, dy)
+        ang = np.arctan2(dy, dx)
+        box = (min(ox, float(tx.min())), min(oy, float(ty.min())),
+               max(ox, float(tx.max())), max(oy, float(ty.max())))
+        hit = self.cast_rays(np.full(tx.shape, ox), np.full(ty.shape, oy), ang,
+                             float(dist.max()) + 1.0, box)
+        return hit < dist - margin

@@ -1,0 +1,278 @@
+"""The simulated Pioneer P3DX in a world: pymunk physics, numpy sensors, the task's bookkeeping.
+
+One `step(v, w)` is one control tick (params.control_dt). Inside it the physics runs
+`params.substeps` substeps: a kinematic "drive" body carries the commanded velocity (ramped by
+the acceleration limits) and pulls the robot along through a pivot joint and a gear joint, so the
+contact solver, not the command, has the last word when the robot meets a wall.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pymunk
+
+from idiotypic_robot.core.sensing import Blob, SensorFrame
+from idiotypic_robot.sim import world as wmod
+from idiotypic_robot.sim.camera import max_finish_distance, project_marker
+from idiotypic_robot.sim.geometry import point_in_polygon
+from idiotypic_robot.sim.params import SimParams
+from idiotypic_robot.sim.world import World
+
+ROBOT = 1  # pymunk collision type of the robot's shape
+DRIVE_ACCEL = 60.0  # m/s^2 (and rad/s^2 per kg m^2) the drive joints may apply: wheels grip
+
+
+class Simulator:
+    """A deterministic simulation: same world, params, seed and commands -> identical results."""
+
+    def __init__(self, world: World, params: SimParams | None = None, seed: int = 0) -> None:
+        self.world = world
+        self.params = p = params if params is not None else SimParams.from_yaml()
+        self.seed = int(seed)
+        if self.seed < 0:
+            raise ValueError("seed must be >= 0")
+        space = pymunk.Space()
+        space.iterations = 10
+        space.collision_slop = 0.001  # m (pymunk's default of 0.1 assumes pixels)
+        space.damping = 1.0
+        self._space = space
+        for poly in wmod.static_polygons(world):
+            self._add_static(pymunk.Poly(space.static_body, poly))
+        for cyl in world.cylinders:
+            self._add_static(pymunk.Circle(space.static_body, cyl.radius, cyl.center))
+        body = pymunk.Body(p.robot_mass, pymunk.moment_for_box(p.robot_mass,
+                                                               (p.robot_length, p.robot_width)))
+        body.position = (world.start.x, world.start.y)
+        body.angle = math.radians(world.start.yaw_deg)
+        shape = pymunk.Poly.create_box(body, (p.robot_length, p.robot_width))
+        shape.friction = p.wall_friction
+        shape.collision_type = ROBOT
+        self._touching = False
+        space.on_collision(ROBOT, None, post_solve=self._on_contact)
+        drive = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        pivot = pymunk.PivotJoint(drive, body, (0.0, 0.0), (0.0, 0.0))
+        pivot.max_bias = 0.0
+        pivot.max_force = p.robot_mass * DRIVE_ACCEL
+        gear = pymunk.GearJoint(drive, body, 0.0, 1.0)
+        gear.max_bias = 0.0
+        gear.max_force = body.moment * DRIVE_ACCEL * 4.0
+        space.add(body, shape, drive, pivot, gear)
+        self._body, self._shape, self._drive = body, shape, drive
+        self._rays = wmod.build_ray_geometry(world, 0)
+        self._v = 0.0  # wheel-level linear and angular speed (after acceleration limits)
+        self._w = 0.0
+        self._tick = 0
+        self._passed = 0
+        self._stalled = False
+        self._finished = False
+        order = world.room_order
+        self._room = order[0]
+        self._last_room = order[-1]
+        self._rooms = {r.name: r.polygon for r in world.rooms}
+        self._finish_reach = max_finish_distance(world.goal.marker, p, world.finish_area)
+        self._frame: SensorFrame | None = None
+        self._markers = (*(d.marker for d in world.doorways), world.goal.marker)
+        half = math.radians(p.laser_fov_deg) / 2.0
+        self._laser_rel = np.linspace(-half, half, p.laser_beams)
+        self._laser_step = 2.0 * half / (p.laser_beams - 1) if p.laser_beams > 1 else 0.0
+        k = p.sonar_rays
+        cone = math.radians(p.sonar_cone_deg)
+        spread = np.linspace(-cone / 2.0, cone / 2.0, k) if k > 1 else np.zeros(1)
+        self._sonar_x = np.repeat(np.array(p.sonar_x), k)
+        self._sonar_y = np.repeat(np.array(p.sonar_y), k)
+        self._sonar_rel = (np.repeat(np.radians(np.array(p.sonar_heading_deg)), k)
+                           + np.tile(spread, len(p.sonar_x)))
+        self._n_sonar = len(p.sonar_x)
+
+    @classmethod
+    def from_files(cls, world_file: str | Path, params_file: str | Path | None = None,
+                   seed: int = 0) -> Simulator:
+        params = SimParams.from_yaml(params_file)
+        return cls(wmod.load_world(world_file, params), params, seed)
+
+    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+        self._touching = True
+
+    def _add_static(self, shape: pymunk.Shape) -> None:
+        shape.friction = self.params.wall_friction
+        self._space.add(shape)
+
+    # ---- state --------------------------------------------------------------------------
+    @property
+    def tick(self) -> int:
+        """Control ticks done so far."""
+        return self._tick
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds (tick x control_dt)."""
+        return self._tick * self.params.control_dt
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """True pose (x, y, yaw), yaw in (-pi, pi]."""
+        b = self._body
+        return (b.position.x, b.position.y, _wrap(b.angle))
+
+    @property
+    def velocity(self) -> tuple[float, float]:
+        """Achieved (forward speed m/s, yaw rate rad/s) in the robot frame."""
+        b = self._body
+        a = b.angle
+        return (b.velocity.x * math.cos(a) + b.velocity.y * math.sin(a), b.angular_velocity)
+
+    @property
+    def stalled(self) -> bool:
+        """Player/Stage stall: contact in the last tick and the commanded motion not achieved."""
+        return self._stalled
+
+    @property
+    def room(self) -> str:
+        """Room the robot centre is in (the previous one while it is on a room boundary)."""
+        return self._room
+
+    @property
+    def doorways_passed(self) -> int:
+        return self._passed
+
+    @property
+    def finished(self) -> bool:
+        """The goal marker's blob has exceeded the world's finish_area (stays True)."""
+        return self._finished
+
+    # ---- stepping -----------------------------------------------------------------------
+    def step(self, v: float, w: float) -> None:
+        """Advance one control tick at commanded forward speed v (m/s) and yaw rate w (rad/s)."""
+        p = self.params
+        v = min(max(float(v), -p.max_linear_speed), p.max_linear_speed)
+        w = min(max(float(w), -p.max_angular_speed), p.max_angular_speed)
+        dt = p.substep_dt
+        dv, dw = p.max_linear_accel * dt, p.max_angular_accel * dt
+        body, drive, space = self._body, self._drive, self._space
+        exp_lin = exp_rot = got_lin = got_rot = 0.0
+        self._touching = False
+        for _ in range(p.substeps):
+            self._v += min(max(v - self._v, -dv), dv)
+            self._w += min(max(w - self._w, -dw), dw)
+            a = body.angle
+            c, s = math.cos(a), math.sin(a)
+            drive.velocity = (self._v * c, self._v * s)
+            drive.angular_velocity = self._w
+            x0, y0, a0 = body.position.x, body.position.y, a
+            space.step(dt)
+            pos = body.position
+            exp_lin += self._v * dt
+            exp_rot += self._w * dt
+            got_lin += (pos.x - x0) * c + (pos.y - y0) * s
+            got_rot += body.angle - a0
+        self._tick += 1
+        self._stalled = self._touching and (
+            (abs(exp_lin) >= p.stall_min_speed * p.control_dt
+             and got_lin / exp_lin < p.stall_fraction)
+            or (abs(exp_rot) >= p.stall_min_rate * p.control_dt
+                and got_rot / exp_rot < p.stall_fraction))
+        self._frame = None
+        self._update_task()
+
+    def _update_task(self) -> None:
+        x, y = self._body.position
+        if not point_in_polygon(x, y, self._rooms[self._room]):
+            for name, poly in self._rooms.items():
+                if point_in_polygon(x, y, poly):
+                    self._room = name
+                    break
+        world = self.world
+        if (self._passed < len(world.doorways)
+                and wmod.fully_passed(world, self._passed, x, y, self.params.robot_radius)):
+            poly = wmod.blocking_polygon(world, self._passed)
+            self._add_static(pymunk.Poly(self._space.static_body, poly))
+            self._rays.add_polygon(poly)
+            self._passed += 1
+        if (not self._finished and self._passed == len(world.doorways)
+                and self._room == self._last_room):
+            self._finished = self.goal_area() > world.finish_area
+
+    # ---- sensing ------------------------------------------------------------------------
+    def _camera_pose(self) -> tuple[float, float, float]:
+        x, y, yaw = self.pose
+        cx = self.params.camera_x
+        return x + cx * math.cos(yaw), y + cx * math.sin(yaw), yaw
+
+    def goal_area(self) -> int:
+        """Current blob area (px) of the goal marker, 0 when unseen or out of finishing reach."""
+        x, y, _ = self.pose
+        m = self.world.goal.marker
+        if math.hypot(m.position[0] - x, m.position[1] - y) > self._finish_reach:
+            return 0
+        blob = project_marker(m, *self._camera_pose(), self.params, self._rays)
+        return blob.area if blob is not None else 0
+
+    def blobs(self) -> tuple[Blob, ...]:
+        """Blobs of the markers seen now, largest first (doorways not yet passed, and the goal)."""
+        cam = self._camera_pose()
+        found = []
+        for m in self._markers[self._passed:]:
+            blob = project_marker(m, *cam, self.params, self._rays)
+            if blob is not None:
+                found.append(blob)
+        found.sort(key=lambda b: (-b.area, b.x))
+        return tuple(found)
+
+    def sense(self) -> SensorFrame:
+        """All sensors at the current tick; noise depends only on (seed, tick)."""
+        if self._frame is not None:
+            return self._frame
+        p = self.params
+        x, y, yaw = self.pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        # Counter-based generator keyed by the seed at counter = tick: the noise of a tick never
+        # depends on how often (or whether) earlier ticks were sensed.
+        rng = np.random.Generator(np.random.Philox(key=self.seed, counter=self._tick))
+        lx, ly = x + p.laser_x * c, y + p.laser_x * s
+        if p.laser_fov_deg <= 180.0:
+            ranges = self._rays.scan(lx, ly, yaw + self._laser_rel[0], self._laser_step,
+                                     p.laser_beams, p.laser_range_max)
+        else:
+            ranges = self._rays.cast_fan(lx, ly, yaw + self._laser_rel, p.laser_range_max)
+        noise = rng.normal(0.0, 1.0, ranges.shape)  # always drawn: later draws stay aligned
+        if p.laser_noise_std > 0.0:
+            finite = np.isfinite(ranges)
+            ranges[finite] = np.clip(ranges[finite] + p.laser_noise_std * noise[finite],
+                                     p.laser_range_min, p.laser_range_max)
+        else:
+            ranges = np.maximum(ranges, p.laser_range_min)
+        ox = x + c * self._sonar_x - s * self._sonar_y
+        oy = y + s * self._sonar_x + c * self._sonar_y
+        reach = p.sonar_range_max + p.robot_radius
+        echo = self._rays.cast_rays(ox, oy, yaw + self._sonar_rel, p.sonar_range_max,
+                                    (x - reach, y - reach, x + reach, y + reach))
+        rear = echo.reshape(self._n_sonar, -1).min(axis=1)
+        snoise = rng.normal(0.0, 1.0, rear.shape)
+        if p.sonar_noise_std > 0.0:
+            finite = np.isfinite(rear)
+            rear[finite] = np.clip(rear[finite] + p.sonar_noise_std * snoise[finite], 0.0,
+                                   p.sonar_range_max)
+        ranges.flags.writeable = False
+        rear.flags.writeable = False
+        self._frame = SensorFrame(
+            ranges=ranges, range_max=p.laser_range_max, rear=rear, stalled=self._stalled,
+            blobs=self.blobs(), image_width=p.camera_width, image_height=p.camera_height_px,
+            pose=(x, y, yaw), sonar_max=p.sonar_range_max)
+        return self._frame
+
+    @property
+    def closed_lines(self) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
+        """Gaps of the doorways closed so far (for drawing)."""
+        return tuple(g.gap for g in wmod.doorway_geometry(self.world)[:self._passed])
+
+
+def _wrap(a: float) -> float:
+    a = math.fmod(a, 2.0 * math.pi)
+    if a <= -math.pi:
+        a += 2.0 * math.pi
+    elif a > math.pi:
+        a -= 2.0 * math.pi
+    return a
