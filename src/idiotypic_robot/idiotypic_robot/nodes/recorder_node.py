@@ -17,7 +17,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -274,7 +274,10 @@ def param_specs() -> list[Any]:
         ParamSpec("sim_params_file", "string", "", "sim params file with the sensor poses; "
                   "empty = config/params/sim.yaml"),
     ]
-    return with_defaults_from(specs, config_path("params", PARAMS_FILE), NODE_NAME)
+    specs = with_defaults_from(specs, config_path("params", PARAMS_FILE), NODE_NAME)
+    # rclpy types an empty list default as a byte array; [""] keeps it a string array.
+    return [replace(s, default=[""]) if s.type == "string[]" and not s.default else s
+            for s in specs]
 
 
 def _make_node() -> Any:

@@ -1,0 +1,146 @@
+"""Bag speed: messages per second the recorder keeps up with, and `bag play --rate 10` timing.
+
+1. Throughput: a publisher with KEEP_ALL reliable QoS (it cannot drop, so it waits for the
+   slowest reader) sends LaserScans (361 beams, like /scan) as fast as it can to
+   recorder_node; the bag's receive times give the sustained rate, and the count shows none
+   was lost.
+2. Lossless at the graph's QoS: the graph publishers' KEEP_LAST 10 at fixed rates
+   (BENCH_BAG_RATES, default 1000,2000,3000 msg/s); counts published vs in the bag.
+3. Play timing: a 100 Hz, 20 s bag replayed at --rate 10 in-process; lateness of each
+   message against its schedule (median, 99th percentile, max).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+BIN = Path(sys.executable).parent
+DOMAIN = os.environ.get("BENCH_BAG_DOMAIN", "97")
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env["ROS_DOMAIN_ID"] = DOMAIN
+    env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
+    return env
+
+
+def _scan(i: int) -> object:
+    from sensor_msgs.msg import LaserScan
+
+    msg = LaserScan()
+    msg.header.stamp.sec = i
+    msg.header.frame_id = "laser"
+    msg.ranges = [float(i % 8)] * 361
+    return msg
+
+
+def record(count: int, keep_all: bool, rate: float | None, folder: Path) -> tuple[float, int]:
+    """(receive rate in msg/s, messages in the bag) for `count` scans sent to the recorder."""
+    import rclpy
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import LaserScan
+
+    from idiotypic_robot.bag.reader import BagReader
+
+    bag = folder / f"bench-{'all' if keep_all else 'last'}-{time.monotonic_ns()}.mcap"
+    rec = subprocess.Popen(
+        [str(BIN / "recorder_node"), "--ros-args", "-p", f"output:={bag}", "-p",
+         "all_topics:=false", "-p", "topics:=[/bench]", "-p", "tf_from_odom:=false"],
+        env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("bench_bag_pub", context=context)
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST)
+    pub = node.create_publisher(LaserScan, "/bench", qos)
+    try:
+        deadline = time.monotonic() + 30
+        while pub.get_subscription_count() == 0:
+            if time.monotonic() > deadline or rec.poll() is not None:
+                raise RuntimeError("recorder_node did not subscribe")
+            time.sleep(0.05)
+        msgs = [_scan(i) for i in range(count)]
+        start = time.perf_counter()
+        for i, msg in enumerate(msgs):
+            pub.publish(msg)
+            if rate is not None:
+                due = start + (i + 1) / rate
+                while time.perf_counter() < due:
+                    pass
+        pub.wait_for_all_acked() if hasattr(pub, "wait_for_all_acked") else None
+        time.sleep(1.0)
+    finally:
+        rec.send_signal(signal.SIGINT)
+        rec.wait(timeout=60)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    with BagReader(bag) as reader:
+        info = reader.info()
+    topic = info.topics.get("/bench")
+    if topic is None or topic.count < 2:
+        return 0.0, 0 if topic is None else topic.count
+    return topic.frequency, topic.count
+
+
+def play_timing(folder: Path, rate: float = 10.0) -> list[float]:
+    import rclpy
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    from idiotypic_robot.bag import qos as qosmod
+    from idiotypic_robot.bag.play import Player, PlayOptions
+    from idiotypic_robot.bag.writer import BagWriter
+
+    bag = folder / "play.mcap"
+    with BagWriter(bag, overwrite=True) as writer:
+        writer.add_topic("/bench_play", "std_msgs/msg/String", [qosmod.default_profile()])
+        for i in range(2000):  # 100 Hz for 20 s of bag time
+            writer.write("/bench_play", serialize_message(String(data=str(i))), 10**9 + i * 10**7)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("bench_bag_play", context=context)
+    try:
+        opts = PlayOptions(rate=rate, delay=0.2, linger=0.0, progress=False, interactive=False)
+        return Player(node, bag, opts).play().lateness
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def _pct(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+def main() -> None:
+    os.environ.update({k: v for k, v in _env().items() if k.startswith("ROS_")})
+    count = int(os.environ.get("BENCH_BAG_COUNT", "20000"))
+    rates = [float(r) for r in os.environ.get("BENCH_BAG_RATES", "1000,2000,3000").split(",")]
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        hz, got = record(count, keep_all=True, rate=None, folder=folder)
+        print(f"record, publisher flat out (LaserScan, 361 beams): recorder sustained "
+              f"{hz:.0f} msg/s while backlogged; {got}/{count} kept (the rest overflowed the "
+              "subscription queue: the publisher was faster than the recorder)", flush=True)
+        for rate in rates:
+            n = int(rate * 4)
+            _hz, got = record(n, keep_all=False, rate=rate, folder=folder)
+            print(f"record, KEEP_LAST 10 publisher at {rate:.0f} msg/s for 4 s: {got}/{n} in "
+                  f"the bag ({'no loss' if got == n else f'{n - got} lost'})", flush=True)
+        late = [x * 1e3 for x in play_timing(folder)]
+        print(f"play --rate 10, {len(late)} messages: lateness median {statistics.median(late):.3f}"
+              f" ms, p99 {_pct(late, 0.99):.3f} ms, max {max(late):.3f} ms "
+              f"(target within 10 ms)", flush=True)
+
+
+if __name__ == "__main__":
+    main()
