@@ -69,7 +69,6 @@ def extract_run(path: str | Path) -> RunData:
     last_t = 0.0
     topics = [ODOM, STATE, STALL, STATUS, WORLD]
     with BagReader(path) as reader:
-        present = {c.topic for c in reader.channels.values()}
         for raw, msg in reader.decoded(topics):
             if raw.topic == ODOM:
                 t = _stamp(msg.header)
@@ -108,6 +107,7 @@ def extract_run(path: str | Path) -> RunData:
                 }
             elif raw.topic == WORLD:
                 data.markers = [_marker(m) for m in msg.markers]
+        present = {c.topic for c in reader.channels.values()}
         assert reader.recovery is not None
         data.recovery = reader.recovery.describe()
     if STATE not in present:
