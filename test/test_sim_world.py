@@ -1,0 +1,233 @@
+"""World files: validation of each kind of bad input, the mirror image, solvability."""
+
+import copy
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.paths import world_path
+from idiotypic_robot.sim import SimParams, load_world, mirror_world
+from idiotypic_robot.sim.camera import project_marker
+from idiotypic_robot.sim.planning import plan_route
+from idiotypic_robot.sim.world import (
+    blocking_polygon,
+    build_ray_geometry,
+    clearance,
+    doorway_geometry,
+    parse_world,
+    wall_pieces,
+)
+
+PARAMS = SimParams.from_yaml()
+
+
+def small_world_doc() -> dict:
+    """Two 5 x 4 m rooms, A (x 0-5) and B (x 5-10), a 1 m doorway at (5, 2), goal board at x=8."""
+    return {
+        "name": "small",
+        "finish_area": 1000,
+        "doorway_width": 1.0,
+        "blocking_thickness": 0.05,
+        "marker_defaults": {"size": 0.25, "height": 0.8, "color": "cyan"},
+        "start": {"x": 2.5, "y": 2.0, "yaw_deg": 0.0},
+        "walls": [
+            {"from": [0, 0], "to": [10, 0], "thickness": 0.2},
+            {"from": [10, 0], "to": [10, 4], "thickness": 0.2},
+            {"from": [10, 4], "to": [0, 4], "thickness": 0.2},
+            {"from": [0, 4], "to": [0, 0], "thickness": 0.2},
+            {"from": [5, 0], "to": [5, 4], "thickness": 0.15},
+        ],
+        "obstacles": [],
+        "rooms": [
+            {"name": "A", "polygon": [[0, 0], [5, 0], [5, 4], [0, 4]]},
+            {"name": "B", "polygon": [[5, 0], [10, 0], [10, 4], [5, 4]]},
+        ],
+        "doorways": [{"from": "A", "to": "B", "at": [5, 2], "marker": {}}],
+        "goal": {"line": [[8, 1.5], [8, 2.5]], "thickness": 0.05,
+                 "marker": {"size": 0.5, "height": 0.45}},
+    }
+
+
+def small_world(**changes):
+    doc = small_world_doc()
+    doc.update(changes)
+    return parse_world(doc, "small.yaml", PARAMS)
+
+
+def test_small_world_loads_and_places_marker_above_gap():
+    w = small_world()
+    d = w.doorways[0]
+    assert d.marker.position == pytest.approx((5 - 0.075 - 0.01, 2.0))
+    assert d.marker.facing_deg == pytest.approx(180.0)  # faces room A
+    assert d.marker.color_value == 0x00FFFF
+    # the partition is cut in two around the 1 m gap
+    pieces = [p for p in wall_pieces(w) if p.start[0] == 5 and p.end[0] == 5]
+    assert sorted((p.start[1], p.end[1]) for p in pieces) == [(0, 1.5), (2.5, 4)]
+    assert doorway_geometry(w)[0].gap == ((5.0, 1.5), (5.0, 2.5))
+    assert w.goal.marker.facing_deg == pytest.approx(180.0)  # towards the doorway
+
+
+def bad(mutate, *fragments):
+    doc = small_world_doc()
+    mutate(doc)
+    with pytest.raises(InputError) as info:
+        parse_world(doc, "bad.yaml", PARAMS)
+    msg = str(info.value)
+    assert msg.startswith("bad.yaml: "), msg
+    assert "\n" not in msg
+    for frag in fragments:
+        assert frag in msg, msg
+    return msg
+
+
+def test_missing_key():
+    bad(lambda d: d.pop("finish_area"), "'finish_area'", "missing")
+    bad(lambda d: d["walls"][2].pop("thickness"), "'walls[2].thickness'", "missing")
+
+
+def test_unknown_key():
+    bad(lambda d: d.update(colour="red"), "'colour'", "unknown key")
+    bad(lambda d: d["start"].update(theta=1), "'start.theta'", "unknown key")
+
+
+def test_not_a_number():
+    bad(lambda d: d["start"].update(x="two"), "'start.x'", "'two'")
+    bad(lambda d: d["walls"][0].update(thickness=True), "'walls[0].thickness'", "True")
+    bad(lambda d: d["obstacles"].append({"type": "cylinder", "center": [2, "a"], "radius": 1}),
+        "'obstacles[0].center[1]'", "'a'")
+    bad(lambda d: d.update(doorway_width=-1), "'doorway_width'", "-1")
+
+
+def test_start_inside_obstacle_or_wall():
+    bad(lambda d: d["obstacles"].append({"type": "box", "center": [2.6, 2.1], "size": [0.4, 0.4],
+                                         "yaw_deg": 10}), "'start'", "overlaps")
+    bad(lambda d: d["obstacles"].append({"type": "cylinder", "center": [2.9, 2.0],
+                                         "radius": 0.2}), "'start'", "cylinder")
+    bad(lambda d: d["start"].update(x=0.2), "'start'", "overlaps")
+    bad(lambda d: d["start"].update(x=7.0), "'start'", "not inside room 'A'")
+
+
+def test_doorway_without_marker_or_misplaced():
+    bad(lambda d: d["doorways"][0].pop("marker"), "'doorways[0].marker'", "missing")
+    bad(lambda d: d["doorways"][0].update(at=[4.0, 2.0]), "'doorways[0].at'", "not on any wall")
+    bad(lambda d: d["doorways"][0].update(to="C"), "'doorways[0].to'", "'C'")
+    bad(lambda d: d["doorways"][0].update(width=4.5), "'doorways[0].width'", "4.5")
+    bad(lambda d: d["doorways"][0]["marker"].update(facing_deg=0.0),
+        "'doorways[0].marker.facing_deg'", "faces away")
+
+
+def test_unknown_colour():
+    bad(lambda d: d["doorways"][0]["marker"].update(color="cyna"),
+        "'doorways[0].marker.color'", "'cyna'", "cyan")
+    bad(lambda d: d["marker_defaults"].update(color="teal"), "'marker_defaults.color'", "'teal'")
+
+
+def test_goal_that_cannot_be_seen():
+    # Marker turned to face the east wall, 0.2 m from it: no robot pose can see it.
+    def away(d):
+        d["goal"]["line"] = [[9.7, 1.5], [9.7, 2.5]]
+        d["goal"]["marker"].update(position=[9.735, 2.0], facing_deg=0.0)
+    bad(away, "'goal.marker'", "1000")
+    # A marker too small to ever reach 1000 px from a pose the robot can take.
+    bad(lambda d: d["goal"]["marker"].update(size=0.1), "'goal.marker'", "never exceed")
+    bad(lambda d: d["goal"].update(line=[[3, 1], [3, 2]]), "'goal.line[0]'", "room 'B'")
+
+
+def test_file_errors(tmp_path):
+    with pytest.raises(InputError, match=r"nope\.yaml"):
+        load_world(tmp_path / "nope.yaml")
+    f = tmp_path / "broken.yaml"
+    f.write_text("name: [unclosed\n")
+    with pytest.raises(InputError, match=r"broken\.yaml: not valid YAML"):
+        load_world(f)
+    f.write_text(yaml.safe_dump(small_world_doc()))
+    assert load_world(f).name == "small"
+
+
+def test_maze_and_mirror_load():
+    maze = load_world(world_path("maze.yaml"), PARAMS)
+    assert [r.name for r in maze.rooms] == list("ABCDEF")
+    assert maze.room_order == tuple("ABCDEF")
+    assert len(maze.doorways) == 5
+    xmin, ymin, xmax, ymax = maze.bounds
+    assert 15 <= xmax - xmin <= 22 and 10 <= ymax - ymin <= 14
+    for d in maze.doorways:
+        assert 0.9 <= d.width <= 1.1
+        assert d.width > PARAMS.robot_width  # passable, but only just
+        assert d.width < 2.0 * PARAMS.robot_radius + 0.5
+
+
+def test_mirror_file_is_the_mirror_image():
+    maze = load_world(world_path("maze.yaml"), PARAMS)
+    mirror = load_world(world_path("mirror.yaml"), PARAMS)
+    assert mirror == mirror_world(maze)
+    assert mirror != maze
+    # reflection in x = 9: the start and every doorway move across, y stays
+    xmin, _, xmax, _ = maze.bounds
+    assert mirror.start.x == pytest.approx(xmin + xmax - maze.start.x)
+    assert mirror.start.y == maze.start.y
+    assert math.cos(math.radians(mirror.start.yaw_deg)) == pytest.approx(
+        -math.cos(math.radians(maze.start.yaw_deg)))
+    for a, b in zip(maze.doorways, mirror.doorways, strict=True):
+        assert b.at == pytest.approx((xmin + xmax - a.at[0], a.at[1]))
+    # mirroring twice gives the maze back
+    twice = mirror_world(mirror, name="maze")
+    assert (twice.start.x, twice.start.y) == pytest.approx((maze.start.x, maze.start.y))
+    assert twice.start.yaw_deg == pytest.approx(maze.start.yaw_deg, abs=1e-9)
+    for got, want in zip(twice.walls, maze.walls, strict=True):
+        assert np.allclose([got.start, got.end], [want.start, want.end])
+    for got, want in zip(twice.doorways, maze.doorways, strict=True):
+        assert np.allclose(got.marker.position, want.marker.position)
+        assert got.marker.facing_deg == pytest.approx(want.marker.facing_deg, abs=1e-9)
+
+
+def _check_route(world):
+    route = plan_route(world, PARAMS)
+    assert route is not None, f"{world.name} is not solvable"
+    pts = np.array(route.points)
+    steps = np.hypot(*np.diff(pts, axis=0).T)
+    assert steps.max() <= PARAMS.plan_resolution * math.sqrt(2) + 1e-9
+    legs = [0, *route.legs, len(pts)]
+    # Independent check: every route point keeps the robot disc clear of everything solid,
+    # with the doorways passed so far closed.
+    for closed in range(len(world.doorways) + 1):
+        seg = pts[legs[closed]:legs[closed + 1]]
+        assert (clearance(world, seg[:, 0], seg[:, 1], closed) > PARAMS.robot_radius).all()
+    # The doorways are passed in order: each leg ends in the doorway's target room.
+    from idiotypic_robot.sim.geometry import point_in_polygon
+    for i, door in enumerate(world.doorways):
+        x, y = pts[route.legs[i]]
+        assert point_in_polygon(x, y, world.room(door.to_room).polygon)
+    # The finish pose sees the goal marker larger than finish_area.
+    x, y = pts[-1]
+    yaw = route.finish_yaw
+    rays = build_ray_geometry(world, len(world.doorways))
+    cam = (x + PARAMS.camera_x * math.cos(yaw), y + PARAMS.camera_x * math.sin(yaw), yaw)
+    blob = project_marker(world.goal.marker, *cam, PARAMS, rays)
+    assert blob is not None and blob.area > world.finish_area
+
+
+def test_maze_and_mirror_are_solvable():
+    maze = load_world(world_path("maze.yaml"), PARAMS)
+    _check_route(maze)
+    _check_route(load_world(world_path("mirror.yaml"), PARAMS))
+
+
+def test_blocked_doorway_is_not_solvable():
+    doc = copy.deepcopy(small_world_doc())
+    doc["obstacles"].append({"type": "cylinder", "center": [5.6, 2.0], "radius": 0.3})
+    world = parse_world(doc, "blocked.yaml", PARAMS)
+    assert plan_route(world, PARAMS) is None
+    assert plan_route(small_world(), PARAMS) is not None
+
+
+def test_blocking_polygon_spans_the_gap():
+    w = small_world()
+    poly = blocking_polygon(w, 0)
+    xs = sorted(p[0] for p in poly)
+    ys = sorted(p[1] for p in poly)
+    assert xs[0] == pytest.approx(4.975) and xs[-1] == pytest.approx(5.025)
+    assert ys[0] == pytest.approx(1.5) and ys[-1] == pytest.approx(2.5)
