@@ -28,6 +28,71 @@ def project_marker(marker, cam_x: float, cam_y: float, cam_yaw: float, params: S
     `marker` is any object with position, height, size, facing_deg and color_value (see
     sim.world.Marker). `geometry=None` skips the occlusion test.
     """
+    return project_markers([marker], (cam_x, cam_y, cam_yaw), params, geometry)[0][0]
+
+
+def project_markers(markers, cam: tuple[float, float, float], params: SimParams,
+                    geometry: RayGeometry | None, extra_rays: tuple | None = None
+                    ) -> tuple[list[Blob | None], np.ndarray | None]:
+    """Blobs of several markers, with all occlusion rays cast in one batch.
+
+    `extra_rays` (ox, oy, angles, max_range arrays) are cast in the same batch (the simulator
+    adds its sonar rays) and their distances returned second.
+    """
+    cands = [_prepare(m, cam, params) for m in markers]
+    live = [i for i, c in enumerate(cands) if c is not None]
+    extra_hits = None
+    spans = {i: (cands[i][0], cands[i][1]) for i in live}
+    if geometry is not None and (live or extra_rays is not None):
+        k = params.marker_samples
+        cx, cy = cam[0], cam[1]
+        oxs, oys, angs, lims, frs = [], [], [], [], []
+        for i in live:
+            lo, hi, p1, p2, nx, ny = cands[i][:6]
+            fr = np.linspace(lo, hi, k)
+            # Sample points slightly in front of the face: the wall carrying it never occludes.
+            sx = p1[0] + fr * (p2[0] - p1[0]) + nx * 1e-3
+            sy = p1[1] + fr * (p2[1] - p1[1]) + ny * 1e-3
+            dx, dy = sx - cx, sy - cy
+            oxs.append(np.full(k, cx))
+            oys.append(np.full(k, cy))
+            angs.append(np.arctan2(dy, dx))
+            lims.append(np.hypot(dx, dy))
+            frs.append(fr)
+        n_extra = 0
+        if extra_rays is not None:
+            ex, ey, ea, el = extra_rays
+            n_extra = len(ea)
+            oxs.append(ex)
+            oys.append(ey)
+            angs.append(ea)
+            lims.append(el)
+        lim = np.concatenate(lims)
+        hit = geometry.cast_rays(np.concatenate(oxs), np.concatenate(oys),
+                                 np.concatenate(angs), lim)
+        if n_extra:
+            extra_hits = hit[len(hit) - n_extra:]
+        blocked = hit[:len(hit) - n_extra] < lim[:len(lim) - n_extra] - 1e-6
+        for j, i in enumerate(live):
+            visible = ~blocked[j * k:(j + 1) * k]
+            if not visible.any():
+                spans[i] = None
+                continue
+            idx = np.flatnonzero(visible)
+            lo, hi = cands[i][0], cands[i][1]
+            fr = frs[j]
+            step = (hi - lo) / (k - 1)
+            spans[i] = (max(lo, fr[idx[0]] - step / 2.0), min(hi, fr[idx[-1]] + step / 2.0))
+    out: list[Blob | None] = [None] * len(markers)
+    for i in live:
+        if spans[i] is not None:
+            out[i] = _rasterise(markers[i], cands[i], *spans[i], params)
+    return out, extra_hits
+
+
+def _prepare(marker, cam: tuple[float, float, float], params: SimParams):
+    """Cheap geometric tests; the marker face's end points in the camera frame, or None."""
+    cam_x, cam_y, cam_yaw = cam
     mx, my = marker.position
     phi = math.radians(marker.facing_deg)
     nx, ny = math.cos(phi), math.sin(phi)
@@ -43,13 +108,10 @@ def project_marker(marker, cam_x: float, cam_y: float, cam_yaw: float, params: S
     p1 = (mx - tx * half, my - ty * half)
     p2 = (mx + tx * half, my + ty * half)
     c, s = math.cos(cam_yaw), math.sin(cam_yaw)
-
-    def to_cam(px: float, py: float) -> tuple[float, float]:
-        dx, dy = px - cam_x, py - cam_y
-        return c * dx + s * dy, -s * dx + c * dy  # forward, left
-
-    f1, l1 = to_cam(*p1)
-    f2, l2 = to_cam(*p2)
+    d1x, d1y = p1[0] - cam_x, p1[1] - cam_y
+    d2x, d2y = p2[0] - cam_x, p2[1] - cam_y
+    f1, l1 = c * d1x + s * d1y, -s * d1x + c * d1y  # forward, left
+    f2, l2 = c * d2x + s * d2y, -s * d2x + c * d2y
     if f1 <= NEAR and f2 <= NEAR:
         return None
     lo, hi = 0.0, 1.0  # fraction of the face between p1 and p2 in front of the camera
@@ -58,27 +120,21 @@ def project_marker(marker, cam_x: float, cam_y: float, cam_yaw: float, params: S
     elif f2 < NEAR:
         hi = (NEAR - f1) / (f2 - f1)
     focal = params.focal_px
-    width, height = params.camera_width, params.camera_height_px
-    cu = width / 2.0
-    # Quick reject: the face lies wholly outside the horizontal field of view.
+    cu = params.camera_width / 2.0
     ua = _column(f1 + lo * (f2 - f1), l1 + lo * (l2 - l1), cu, focal)
     ub = _column(f1 + hi * (f2 - f1), l1 + hi * (l2 - l1), cu, focal)
-    if max(ua, ub) < 0.0 or min(ua, ub) > width:
-        return None
-    if geometry is not None:
-        k = params.marker_samples
-        fr = np.linspace(lo, hi, k)
-        # Sample points slightly in front of the face so the wall carrying it never occludes it.
-        sx = p1[0] + fr * (p2[0] - p1[0]) + nx * 1e-3
-        sy = p1[1] + fr * (p2[1] - p1[1]) + ny * 1e-3
-        visible = ~geometry.blocked(cam_x, cam_y, sx, sy)
-        if not visible.any():
-            return None
-        idx = np.flatnonzero(visible)
-        step = (hi - lo) / (k - 1)
-        lo2 = max(lo, fr[idx[0]] - step / 2.0)
-        hi2 = min(hi, fr[idx[-1]] + step / 2.0)
-        lo, hi = lo2, hi2
+    if max(ua, ub) < 0.0 or min(ua, ub) > params.camera_width:
+        return None  # wholly outside the horizontal field of view
+    return (lo, hi, p1, p2, nx, ny, f1, l1, f2, l2, rng)
+
+
+def _rasterise(marker, cand, lo: float, hi: float, params: SimParams) -> Blob | None:
+    """Count the pixel centres inside the projected part [lo, hi] of the marker face."""
+    f1, l1, f2, l2, rng = cand[6:]
+    focal = params.focal_px
+    width, height = params.camera_width, params.camera_height_px
+    cu = width / 2.0
+    half = marker.size / 2.0
     fa, la = f1 + lo * (f2 - f1), l1 + lo * (l2 - l1)
     fb, lb = f1 + hi * (f2 - f1), l1 + hi * (l2 - l1)
     ua, ub = _column(fa, la, cu, focal), _column(fb, lb, cu, focal)
@@ -96,10 +152,8 @@ def project_marker(marker, cam_x: float, cam_y: float, cam_yaw: float, params: S
     cv = height / 2.0
     top_h = marker.height + half - params.camera_z
     bot_h = marker.height - half - params.camera_z
-    v_top = cv - focal * top_h * w
-    v_bot = cv - focal * bot_h * w
-    r0 = np.maximum(np.ceil(v_top - 0.5), 0)
-    r1 = np.minimum(np.floor(v_bot - 0.5), height - 1)
+    r0 = np.maximum(np.ceil(cv - focal * top_h * w - 0.5), 0)
+    r1 = np.minimum(np.floor(cv - focal * bot_h * w - 0.5), height - 1)
     counts = np.maximum(r1 - r0 + 1, 0)
     area = int(counts.sum())
     if area < max(1, params.blob_min_area):

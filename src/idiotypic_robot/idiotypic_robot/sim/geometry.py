@@ -171,6 +171,7 @@ class RayGeometry:
         # Outward normal of a counter-clockwise polygon edge (dx, dy) is (dy, -dx).
         self.nx = self.ey
         self.ny = -self.ex
+        self.length = np.hypot(self.ex, self.ey)
         c = np.array(self._circles, dtype=float).reshape(-1, 3)
         self.c = c
 
@@ -307,21 +308,35 @@ class RayGeometry:
         return np.where(ok, t, np.inf).min(axis=1)
 
     def cast_rays(self, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray,
-                  max_range: float, box: tuple[float, float, float, float] | None = None
-                  ) -> np.ndarray:
-        """Like cast_fan but each ray has its own origin (no back-face culling: the origin
-        may graze a wall). `box` (xmin, ymin, xmax, ymax) bounds every ray: edges outside it
-        are skipped."""
-        ca = np.cos(angles)[:, None]
-        sa = np.sin(angles)[:, None]
+                  max_range: float | np.ndarray, cull: bool = True) -> np.ndarray:
+        """Like cast_fan but each ray has its own origin (and may have its own max_range).
+
+        With `cull`, edges outside the rays' bounding box and edges facing away from every
+        origin are skipped (exact when each origin lies outside every polygon; an origin inside
+        one reads 0 m either way).
+        """
+        ca1 = np.cos(angles)
+        sa1 = np.sin(angles)
+        ca = ca1[:, None]
+        sa = sa1[:, None]
         best = np.full(angles.shape, np.inf)
         e = self.e
-        sel = None
-        if box is not None and len(e):
-            sel = ((np.maximum(e[:, 0], e[:, 2]) >= box[0])
-                   & (np.minimum(e[:, 0], e[:, 2]) <= box[2])
-                   & (np.maximum(e[:, 1], e[:, 3]) >= box[1])
-                   & (np.minimum(e[:, 1], e[:, 3]) <= box[3]))
+        if cull and len(e):
+            ex_, ey_ = ox + max_range * ca1, oy + max_range * sa1
+            x0 = min(float(ox.min()), float(ex_.min()))
+            x1 = max(float(ox.max()), float(ex_.max()))
+            y0 = min(float(oy.min()), float(ey_.min()))
+            y1 = max(float(oy.max()), float(ey_.max()))
+            sel = ((np.maximum(e[:, 0], e[:, 2]) >= x0) & (np.minimum(e[:, 0], e[:, 2]) <= x1)
+                   & (np.maximum(e[:, 1], e[:, 3]) >= y0) & (np.minimum(e[:, 1], e[:, 3]) <= y1))
+            # An edge can be a first hit only for an origin on its outer side (or inside the
+            # polygon, where the exit edge is behind it). If the origins' centre c is on the
+            # inner side, an origin on the outer side means the edge's line passes within
+            # `spread` of c: keep such edges too, so the cull stays exact.
+            mx, my = float(ox.mean()), float(oy.mean())
+            spread = float(np.hypot(ox - mx, oy - my).max())
+            sd = ((e[:, 0] - mx) * self.nx + (e[:, 1] - my) * self.ny) / self.length
+            sel &= (sd < 0.0) | (np.abs(sd) <= spread + 1e-9)
             e = e[sel]
         if len(e):
             qx = e[None, :, 0] - ox[:, None]
@@ -357,8 +372,6 @@ class RayGeometry:
         dy = ty - oy
         dist = np.hypot(dx, dy)
         ang = np.arctan2(dy, dx)
-        box = (min(ox, float(tx.min())), min(oy, float(ty.min())),
-               max(ox, float(tx.max())), max(oy, float(ty.max())))
         hit = self.cast_rays(np.full(tx.shape, ox), np.full(ty.shape, oy), ang,
-                             float(dist.max()) + 1.0, box)
+                             float(dist.max()) + 1e-3)
         return hit < dist - margin

@@ -16,7 +16,7 @@ import pymunk
 
 from idiotypic_robot.core.sensing import Blob, SensorFrame
 from idiotypic_robot.sim import world as wmod
-from idiotypic_robot.sim.camera import max_finish_distance, project_marker
+from idiotypic_robot.sim.camera import max_finish_distance, project_marker, project_markers
 from idiotypic_robot.sim.geometry import point_in_polygon
 from idiotypic_robot.sim.params import SimParams
 from idiotypic_robot.sim.world import World
@@ -86,6 +86,7 @@ class Simulator:
         self._sonar_rel = (np.repeat(np.radians(np.array(p.sonar_heading_deg)), k)
                            + np.tile(spread, len(p.sonar_x)))
         self._n_sonar = len(p.sonar_x)
+        self._sonar_limit = np.full(len(self._sonar_rel), p.sonar_range_max)
 
     @classmethod
     def from_files(cls, world_file: str | Path, params_file: str | Path | None = None,
@@ -152,22 +153,23 @@ class Simulator:
         dt = p.substep_dt
         dv, dw = p.max_linear_accel * dt, p.max_angular_accel * dt
         body, drive, space = self._body, self._drive, self._space
-        exp_lin = exp_rot = got_lin = got_rot = 0.0
+        exp_lin = exp_rot = 0.0
         self._touching = False
+        pos0 = body.position
+        ang0 = body.angle
         for _ in range(p.substeps):
             self._v += min(max(v - self._v, -dv), dv)
             self._w += min(max(w - self._w, -dw), dw)
             a = body.angle
-            c, s = math.cos(a), math.sin(a)
-            drive.velocity = (self._v * c, self._v * s)
+            drive.velocity = (self._v * math.cos(a), self._v * math.sin(a))
             drive.angular_velocity = self._w
-            x0, y0, a0 = body.position.x, body.position.y, a
             space.step(dt)
-            pos = body.position
             exp_lin += self._v * dt
             exp_rot += self._w * dt
-            got_lin += (pos.x - x0) * c + (pos.y - y0) * s
-            got_rot += body.angle - a0
+        pos = body.position
+        got_rot = body.angle - ang0
+        mid = ang0 + got_rot / 2.0
+        got_lin = (pos.x - pos0.x) * math.cos(mid) + (pos.y - pos0.y) * math.sin(mid)
         self._tick += 1
         self._stalled = self._touching and (
             (abs(exp_lin) >= p.stall_min_speed * p.control_dt
@@ -212,14 +214,9 @@ class Simulator:
 
     def blobs(self) -> tuple[Blob, ...]:
         """Blobs of the markers seen now, largest first (doorways not yet passed, and the goal)."""
-        cam = self._camera_pose()
-        found = []
-        for m in self._markers[self._passed:]:
-            blob = project_marker(m, *cam, self.params, self._rays)
-            if blob is not None:
-                found.append(blob)
-        found.sort(key=lambda b: (-b.area, b.x))
-        return tuple(found)
+        found, _ = project_markers(self._markers[self._passed:], self._camera_pose(),
+                                   self.params, self._rays)
+        return _sorted_blobs(found)
 
     def sense(self) -> SensorFrame:
         """All sensors at the current tick; noise depends only on (seed, tick)."""
@@ -246,9 +243,11 @@ class Simulator:
             ranges = np.maximum(ranges, p.laser_range_min)
         ox = x + c * self._sonar_x - s * self._sonar_y
         oy = y + s * self._sonar_x + c * self._sonar_y
-        reach = p.sonar_range_max + p.robot_radius
-        echo = self._rays.cast_rays(ox, oy, yaw + self._sonar_rel, p.sonar_range_max,
-                                    (x - reach, y - reach, x + reach, y + reach))
+        # Sonar rays and the camera's occlusion rays go to the ray caster in one batch.
+        found, echo = project_markers(
+            self._markers[self._passed:], self._camera_pose(), p, self._rays,
+            (ox, oy, yaw + self._sonar_rel, self._sonar_limit))
+        echo[echo > p.sonar_range_max] = np.inf
         rear = echo.reshape(self._n_sonar, -1).min(axis=1)
         snoise = rng.normal(0.0, 1.0, rear.shape)
         if p.sonar_noise_std > 0.0:
@@ -259,7 +258,7 @@ class Simulator:
         rear.flags.writeable = False
         self._frame = SensorFrame(
             ranges=ranges, range_max=p.laser_range_max, rear=rear, stalled=self._stalled,
-            blobs=self.blobs(), image_width=p.camera_width, image_height=p.camera_height_px,
+            blobs=_sorted_blobs(found), image_width=p.camera_width, image_height=p.camera_height_px,
             pose=(x, y, yaw), sonar_max=p.sonar_range_max)
         return self._frame
 
@@ -267,6 +266,10 @@ class Simulator:
     def closed_lines(self) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
         """Gaps of the doorways closed so far (for drawing)."""
         return tuple(g.gap for g in wmod.doorway_geometry(self.world)[:self._passed])
+
+
+def _sorted_blobs(found: list[Blob | None]) -> tuple[Blob, ...]:
+    return tuple(sorted((b for b in found if b is not None), key=lambda b: (-b.area, b.x)))
 
 
 def _wrap(a: float) -> float:

@@ -1,0 +1,121 @@
+"""Simulator speed: one 361-beam scan (numpy vs per-ray pymunk), and ticks per second.
+
+Run: .venv/bin/python -m benchmarks sim
+"""
+
+import math
+import statistics
+import time
+
+import numpy as np
+import pymunk
+
+from idiotypic_robot.paths import world_path
+from idiotypic_robot.sim import SimParams, Simulator, load_world
+from idiotypic_robot.sim.world import build_ray_geometry, clearance, static_polygons
+
+
+def _poses(world, n, seed=0):
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        x, y = rng.uniform(0.3, 17.7), rng.uniform(0.3, 11.7)
+        if clearance(world, np.array([x]), np.array([y]))[0] > 0.35:
+            out.append((x, y, rng.uniform(-math.pi, math.pi)))
+    return out
+
+
+def _median_us(fn, poses, repeat=5):
+    times = []
+    for _ in range(repeat):
+        for pose in poses:
+            t0 = time.perf_counter()
+            fn(*pose)
+            times.append(time.perf_counter() - t0)
+    return statistics.median(times) * 1e6
+
+
+def bench_scan(world, params):
+    rays = build_ray_geometry(world)
+    step = math.radians(params.laser_fov_deg) / (params.laser_beams - 1)
+    half = math.radians(params.laser_fov_deg) / 2
+    rel = np.linspace(-half, half, params.laser_beams)
+    space = pymunk.Space()
+    for poly in static_polygons(world):
+        space.add(pymunk.Poly(space.static_body, poly))
+    for cyl in world.cylinders:
+        space.add(pymunk.Circle(space.static_body, cyl.radius, cyl.center))
+    rmax = params.laser_range_max
+    flt = pymunk.ShapeFilter()
+
+    def numpy_scan(x, y, yaw):
+        return rays.scan(x, y, yaw - half, step, params.laser_beams, rmax)
+
+    def dense_scan(x, y, yaw):
+        return rays.cast_fan(x, y, yaw + rel, rmax, yaw)
+
+    def pymunk_scan(x, y, yaw):
+        out = np.empty(len(rel))
+        for i, a in enumerate(yaw + rel):
+            hit = space.segment_query_first((x, y), (x + rmax * math.cos(a),
+                                                     y + rmax * math.sin(a)), 0.0, flt)
+            out[i] = math.inf if hit is None else hit.alpha * rmax
+        return out
+
+    poses = _poses(world, 200)
+    # same answers first (pymunk reports the hit fraction along the query segment)
+    worst = 0.0
+    for pose in poses[:50]:
+        a, b = numpy_scan(*pose), pymunk_scan(*pose)
+        fin = np.isfinite(a)
+        assert np.array_equal(fin, np.isfinite(b))
+        worst = max(worst, float(np.abs(a[fin] - b[fin]).max(initial=0.0)))
+    t_np = _median_us(numpy_scan, poses)
+    t_dense = _median_us(dense_scan, poses)
+    t_pm = _median_us(pymunk_scan, poses, repeat=1)
+    print(f"scan, {params.laser_beams} beams, {len(rays.edges)} edges + {len(rays.circles)} "
+          f"circles, median over {len(poses)} poses:")
+    print(f"  numpy (beam-span raster, used)  {t_np:8.1f} us")
+    print(f"  numpy (dense rays x edges)      {t_dense:8.1f} us")
+    print(f"  pymunk segment_query_first/ray  {t_pm:8.1f} us")
+    print(f"  ratio pymunk / numpy            {t_pm / t_np:8.1f} x   (max |diff| {worst:.1e} m)")
+
+
+def bench_ticks(world, params, ticks=6000):
+    sim = Simulator(world, params, seed=1)
+    rng = np.random.default_rng(3)
+    step_t, sense_t = [], []
+    stall_ticks = 0
+    t_all = time.perf_counter()
+    for t in range(ticks):
+        if t % 10 == 0:
+            v, w = rng.uniform(-0.5, 2.0), rng.uniform(-1.5, 1.5)
+        t0 = time.perf_counter()
+        sim.step(v, w)
+        t1 = time.perf_counter()
+        sim.sense()
+        t2 = time.perf_counter()
+        step_t.append(t1 - t0)
+        sense_t.append(t2 - t1)
+        stall_ticks += sim.stalled
+    wall = time.perf_counter() - t_all
+    print(f"random driving in {world.name}, {ticks} ticks ({ticks * params.control_dt:.0f} "
+          f"simulated s), rooms reached: {sim.room}, doorways passed {sim.doorways_passed}, "
+          f"stalled ticks {stall_ticks}:")
+    print(f"  step()  median {statistics.median(step_t) * 1e6:7.1f} us   "
+          f"mean {statistics.fmean(step_t) * 1e6:7.1f} us")
+    print(f"  sense() median {statistics.median(sense_t) * 1e6:7.1f} us   "
+          f"mean {statistics.fmean(sense_t) * 1e6:7.1f} us")
+    print(f"  step+sense: {ticks / wall:7.0f} ticks per wall second = "
+          f"{ticks * params.control_dt / wall:6.0f} x real time (simulator only)")
+
+
+def main() -> None:
+    params = SimParams.from_yaml()
+    world = load_world(world_path("maze.yaml"), params)
+    bench_scan(world, params)
+    bench_ticks(world, params)
+
+
+if __name__ == "__main__":
+    main()
