@@ -1,6 +1,6 @@
 """Experiment throughput: runs per minute per worker, and the speed-up from 1 to 2 workers.
 
-A small protocol (S1, S2, S3 x 4 seeds, 60 s simulated runs in Maze World) is run through the
+A small protocol (S1, S2, S3 x 4 seeds, 300 s simulated runs in Maze World) is run through the
 real executor and headless runner with 1 and then 2 local workers. The full `main` protocol
 (180 runs, issue target <= 10 min with 2 workers) is timed only with BENCH_EXPERIMENTS_FULL=1:
 
@@ -25,7 +25,7 @@ from idiotypic_robot.experiments.protocol import (
 from idiotypic_robot.experiments.store import ResultsStore
 
 SEEDS = 4
-TIMEOUT_S = 60.0
+TIMEOUT_S = 300.0
 FULL_TARGET_S = 600.0
 
 
