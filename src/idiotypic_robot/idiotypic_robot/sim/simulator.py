@@ -157,6 +157,11 @@ class Simulator:
         self._touching = False
         pos0 = body.position
         ang0 = body.angle
+        # The wheels turn at the speed the body achieved: a blocked robot's motors stall, so
+        # a new command ramps from rest, not from the speed it could not reach.
+        vel = body.velocity
+        self._v = vel.x * math.cos(ang0) + vel.y * math.sin(ang0)
+        self._w = body.angular_velocity
         for _ in range(p.substeps):
             self._v += min(max(v - self._v, -dv), dv)
             self._w += min(max(w - self._w, -dw), dw)
