@@ -13,12 +13,14 @@ from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import Simulator, load_world
 from idiotypic_robot.sim.world import parse_world
 
+EXACT = {"motion_noise_std": 0.0, "turn_noise_std": 0.0}  # kinematics checked analytically
+
 
 def sim_at(x, y, yaw_deg, obstacles=(), seed=0, **param_changes):
     doc = small_world_doc()
     doc["start"] = {"x": x, "y": y, "yaw_deg": yaw_deg}
     doc["obstacles"] = list(obstacles)
-    params = PARAMS if not param_changes else type(PARAMS).from_yaml(**param_changes)
+    params = type(PARAMS).from_yaml(**{**EXACT, **param_changes})
     return Simulator(parse_world(doc, "t.yaml", params), params, seed)
 
 
@@ -162,3 +164,14 @@ def test_noise_depends_only_on_seed_and_tick():
     c = sim_at(2.5, 2.0, 90.0, seed=5)
     c.step(0.0, 0.0)
     assert not np.array_equal(c.sense().ranges, a.sense().ranges)  # another tick, other noise
+
+
+def test_actuation_noise_follows_the_seed():
+    noisy = {"motion_noise_std": 0.05, "turn_noise_std": 0.05}
+    a = drive(sim_at(2.0, 2.0, 0.0, seed=1, **noisy), 0.5, 0.2, 30)
+    b = drive(sim_at(2.0, 2.0, 0.0, seed=1, **noisy), 0.5, 0.2, 30)
+    c = drive(sim_at(2.0, 2.0, 0.0, seed=2, **noisy), 0.5, 0.2, 30)
+    exact = drive(sim_at(2.0, 2.0, 0.0, seed=1), 0.5, 0.2, 30)
+    assert a == b
+    assert a[-1] != c[-1] and a[-1] != exact[-1]
+    assert math.dist(a[-1][:2], exact[-1][:2]) < 0.2  # noise, not a different motion

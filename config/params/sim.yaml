@@ -13,6 +13,11 @@ sim_node:
     max_angular_speed: 3.0     # rad/s
     max_linear_accel: 4.0      # m/s^2, wheel speed ramps towards the command at most this fast
     max_angular_accel: 8.0     # rad/s^2
+    # Actuation noise, drawn once per tick from the run's seed: the commanded speed is scaled
+    # by (1 + N(0, motion_noise_std)) and N(0, turn_noise_std) rad/s is added to the yaw rate.
+    # It stands for wheel slip and makes runs with different seeds differ; 0 = exact.
+    motion_noise_std: 0.05
+    turn_noise_std: 0.05       # rad/s
     wall_friction: 0.5         # Coulomb friction robot/wall (how much it slides along walls)
     # Stall flag (Player/Stage position2d "stall"): contact with the world during the tick and
     # the achieved motion below stall_fraction of the commanded motion.

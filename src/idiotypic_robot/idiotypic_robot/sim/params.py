@@ -50,6 +50,8 @@ class SimParams:
     sonar_cone_deg: float = 20.0
     sonar_rays: int = 3
     sonar_noise_std: float = 0.0
+    motion_noise_std: float = 0.05
+    turn_noise_std: float = 0.05
     camera_fov_deg: float = 60.0
     camera_width: int = 80
     camera_height_px: int = 60
@@ -129,7 +131,8 @@ class SimParams:
             if getattr(self, key) <= 0:
                 raise InputError(f"{where}: key '{NODE}.ros__parameters.{key}' must be > 0, "
                                  f"got {getattr(self, key)!r}")
-        for key in ("laser_noise_std", "sonar_noise_std", "wall_friction", "laser_range_min",
+        for key in ("laser_noise_std", "sonar_noise_std", "motion_noise_std", "turn_noise_std",
+                    "wall_friction", "laser_range_min",
                     "sonar_cone_deg", "stall_min_speed", "stall_min_rate", "blob_min_area"):
             if getattr(self, key) < 0:
                 raise InputError(f"{where}: key '{NODE}.ros__parameters.{key}' must be >= 0, "

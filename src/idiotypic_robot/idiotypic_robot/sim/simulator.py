@@ -22,6 +22,7 @@ from idiotypic_robot.sim.params import SimParams
 from idiotypic_robot.sim.world import World
 
 ROBOT = 1  # pymunk collision type of the robot's shape
+MOTION_NOISE_BATCH = 1024  # actuation-noise draws made at a time
 DRIVE_ACCEL = 60.0  # m/s^2 (and rad/s^2 per kg m^2) the drive joints may apply: wheels grip
 
 
@@ -62,6 +63,9 @@ class Simulator:
         space.add(body, shape, drive, pivot, gear)
         self._body, self._shape, self._drive = body, shape, drive
         self._rays = wmod.build_ray_geometry(world, 0)
+        # Actuation noise: one draw per tick from a stream of the seed (step runs once a tick).
+        self._motion_rng = np.random.Generator(np.random.Philox(key=seed, counter=[0, 1, 0, 0]))
+        self._motion_noise = np.empty((0, 2))
         self._v = 0.0  # wheel-level linear and angular speed (after acceleration limits)
         self._w = 0.0
         self._tick = 0
@@ -148,6 +152,12 @@ class Simulator:
     def step(self, v: float, w: float) -> None:
         """Advance one control tick at commanded forward speed v (m/s) and yaw rate w (rad/s)."""
         p = self.params
+        if p.motion_noise_std > 0.0 or p.turn_noise_std > 0.0:
+            k = self._tick % MOTION_NOISE_BATCH
+            if k == 0:
+                self._motion_noise = self._motion_rng.normal(0.0, 1.0, (MOTION_NOISE_BATCH, 2))
+            v = float(v) * (1.0 + p.motion_noise_std * self._motion_noise[k, 0])
+            w = float(w) + p.turn_noise_std * self._motion_noise[k, 1]
         v = min(max(float(v), -p.max_linear_speed), p.max_linear_speed)
         w = min(max(float(w), -p.max_angular_speed), p.max_angular_speed)
         dt = p.substep_dt
