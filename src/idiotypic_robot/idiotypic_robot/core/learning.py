@@ -46,6 +46,7 @@ class RewardParams:
     close_area: float = 150.0
     negative_speed_factor: float = 0.5
     negative_speed_penalty: float = 0.05
+    collision_penalty: float = 0.1
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "RewardParams":
@@ -111,14 +112,16 @@ def score(
             r -= params.reverse_penalty
     elif dominant == ENCLOSED:
         r = params.enclosed_gain * change_in_average
-        if reversing and change_in_average < 0.0:
-            r -= params.reverse_penalty
+        if reversing:  # reversing does not lead anywhere: discouraged, more so if it closed in
+            r -= params.reverse_penalty * (2.0 if change_in_average < 0.0 else 1.0)
     elif dominant in TRAPPED_ANTIGENS:
         distance = travelled(before, after)
-        if distance < params.move_threshold:
+        if distance < params.move_threshold or after.stalled:  # still blocked: did not move
             r = -params.no_move_penalty
         else:
             r = params.move_gain * distance
     else:  # open space (3) or door marker seen (7)
         r = tracking_score(antibody, before, after, params)
+    if after.stalled and dominant not in TRAPPED_ANTIGENS:
+        r -= params.collision_penalty  # the action drove the robot into something
     return r + params.global_gain * change_in_average

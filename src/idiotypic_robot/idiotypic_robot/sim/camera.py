@@ -160,11 +160,12 @@ def _rasterise(marker, cand, lo: float, hi: float, params: SimParams) -> Blob | 
         return None
     has = counts > 0
     cols_h, r0h, r1h, nh = cols[has], r0[has], r1[has], counts[has]
-    x = float((cols_h * nh).sum() / area)
-    y = float((((r0h + r1h) / 2.0) * nh).sum() / area)
+    # float32 like the blob finder's message fields, so a BlobArray carries them exactly
+    x = float(np.float32((cols_h * nh).sum() / area))
+    y = float(np.float32((((r0h + r1h) / 2.0) * nh).sum() / area))
     return Blob(color=marker.color_value, area=area, x=x, y=y,
                 left=int(cols_h[0]), right=int(cols_h[-1]),
-                top=int(r0h.min()), bottom=int(r1h.max()), range=rng)
+                top=int(r0h.min()), bottom=int(r1h.max()), range=float(np.float32(rng)))
 
 
 def _column(forward: float, left: float, cu: float, focal: float) -> float:

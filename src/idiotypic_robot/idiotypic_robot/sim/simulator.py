@@ -269,6 +269,10 @@ class Simulator:
             finite = np.isfinite(rear)
             rear[finite] = np.clip(rear[finite] + p.sonar_noise_std * snoise[finite], 0.0,
                                    p.sonar_range_max)
+        # Drivers report float32 (LaserScan.ranges, Range.range): the headless loop sees the
+        # very values the ROS messages carry.
+        ranges = ranges.astype(np.float32)
+        rear = rear.astype(np.float32)
         ranges.flags.writeable = False
         rear.flags.writeable = False
         self._frame = SensorFrame(
