@@ -4,7 +4,7 @@
 sim_node:
   ros__parameters:
     control_dt: 0.1            # s, one control tick (10 Hz loop)
-    substeps: 20               # physics substeps per tick (0.005 s: 1 cm per substep at 2 m/s)
+    substeps: 10               # physics substeps per tick (0.01 s: 2 cm per substep at 2 m/s)
     # Pioneer P3DX footprint (ARIA p3dx.p: length 511 mm, width 425 mm), 9 kg.
     robot_length: 0.511
     robot_width: 0.425
