@@ -22,10 +22,12 @@ EXPECTED_FIELDS = {
         "blobs": "sequence<idiotypic_interfaces/Blob>",
     },
     "ArbiterState": {
-        "header": "std_msgs/Header", "system": "string", "dominant": "uint8",
+        "header": "std_msgs/Header", "system": "string", "weak": "boolean", "k1": "double",
+        "b": "double", "k2": "double", "presenting": "boolean[8]", "dominant": "uint8",
         "stage1_winner": "uint8", "winner": "uint8",
         **{k: "double[16]" for k in ("t1", "t2", "t3", "tg", "concentrations", "activations")},
-        "reward": "double", "penalised": "boolean", "period": "uint32",
+        "paratope": "double[128]", "reward": "double", "penalised": "boolean",
+        "period": "uint32", "phase": "uint8", "linear": "double", "angular": "double",
     },
     "RunStatus": {
         "header": "std_msgs/Header", "finished": "boolean", "timed_out": "boolean",
@@ -56,7 +58,7 @@ def test_fresh_process_imports_every_message() -> None:
     assert antigens["presenting"] == "boolean[8]"
     assert antigens["marker"] == "idiotypic_interfaces/Blob"
     for key in ("min_range", "average", "rear_mean"):
-        assert antigens[key] == "float"
+        assert antigens[key] == "double"
     for key in ("x", "y", "yaw"):
         assert antigens[key] == "double"
     assert antigens["period"] == "uint32" and antigens["phase"] == "uint8"

@@ -12,11 +12,12 @@ bool[8] presenting        # index = antigen id (config/antigens.yaml)
 uint8 dominant            # the presenting antigen of highest priority
 
 # Sensor summary (metres; sectors 0 = leftmost .. 7 = rightmost of the front laser).
-float32 min_range         # minimum laser reading
+# float64, so the arbiter scores exactly the values the headless loop computes.
+float64 min_range         # minimum laser reading
 uint8 min_sector          # sector of the minimum reading
 uint8 max_sector          # sector with the maximum mean reading
-float32 average           # mean laser reading
-float32 rear_mean         # mean of the 8 rear sonar ranges
+float64 average           # mean laser reading
+float64 rear_mean         # mean of the 8 rear sonar ranges
 bool stalled              # the simulator's stall flag
 bool marker_visible       # a marker-coloured blob is in view; `marker` is valid only then
 Blob marker               # the largest marker-coloured blob
