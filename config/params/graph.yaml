@@ -1,0 +1,26 @@
+# The node graph's own parameters (ROS 2 params file for sim_node, antigen_node, arbiter_node).
+# The physics, thresholds, network and reward values live in sim.yaml, antigens.yaml,
+# network.yaml and learning.yaml; the loop timing in control.yaml. `idiotypic run` reads those
+# same files, so the graph and the headless loop agree.
+/**:
+  ros__parameters:
+    clock_offset: 1.0          # s of ROS time at simulated time 0 (the sim never publishes time 0)
+sim_node:
+  ros__parameters:
+    world: worlds/maze.yaml    # world file (relative: cwd, then the package share dir)
+    seed: 0                    # simulator noise seed
+    lockstep: false            # wait for the arbiter at every arbitration and learning point
+    real_time_factor: 1.0      # 1.0 = real time, 2.0 = twice as fast, 0 = as fast as possible
+    cmd_timeout: 0.2           # simulated s: a /cmd_vel older than this is replaced by zero
+    sync_timeout: 10.0         # wall s to wait for the arbiter in lockstep before going on
+    start_timeout: 30.0        # wall s to wait for the graph's subscribers before tick 0
+    sim_params_file: ""        # "" = config/params/sim.yaml (physics and sensors)
+antigen_node:
+  ros__parameters:
+    max_pending: 50            # incomplete ticks kept while waiting for their last message
+arbiter_node:
+  ros__parameters:
+    paratope_file: config/paratope/example.csv   # starting 16 x 8 paratope CSV
+    idiotope_file: ""          # "" = config/idiotope.csv
+    save_paratope_to: ""       # write the final paratope here (at shutdown / run end); "" = no
+    stale_periods: 2.0         # stop the robot when /antigens is older than this many periods

@@ -1,0 +1,215 @@
+"""antigen_node: the sensors of one tick -> the antigens presenting, on /antigens.
+
+The simulator publishes a scan, 8 rear sonar ranges, blobs, odometry (all stamped with the
+tick's time) and a stall flag (std_msgs/Bool, unstamped) per tick. Stamped messages are grouped
+by stamp; stall flags are matched in arrival order (each topic is a reliable FIFO, and the sim
+starts only once every sensor stream has a reader). A complete tick is summarised and
+classified with the core code the headless loop uses, and published with its period and phase
+(tick = (stamp - clock_offset) * control_rate). NaN and inf readings count as the sensor's
+maximum range (core.antigens.summarise), so they never crash the node.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from idiotypic_robot.core.antigens import Classifier, Thresholds, summarise
+from idiotypic_robot.core.sensing import SensorFrame
+from idiotypic_robot.nodes import graph
+from idiotypic_robot.nodes.common import (
+    ManagedNode,
+    ParamSpec,
+    qos_for,
+    run_node,
+    with_defaults_from,
+)
+from idiotypic_robot.paths import config_path
+
+NODE = "antigen_node"
+N_SONAR = 8
+SUB_DEPTH = 100  # generous reader queues: a burst of ticks is never dropped on our side
+
+
+def threshold_specs() -> list[ParamSpec]:
+    specs = [
+        ParamSpec("object_distance", "double", 0.7,
+                  "m, a laser minimum below this presents an obstacle antigen (0-2)",
+                  range=(0.0, 100.0)),
+        ParamSpec("average_threshold", "double", 2.0,
+                  "m, mean laser reading at or above: open space (3), else enclosed (4)",
+                  range=(0.0, 100.0)),
+        ParamSpec("rear_distance", "double", 0.3,
+                  "m, mean rear sonar reading below this presents 'blocked behind' (6)",
+                  range=(0.0, 100.0)),
+        ParamSpec("marker_min_area", "int", 1,
+                  "px, smallest marker blob that presents 'door marker seen' (7)",
+                  range=(0, 1_000_000)),
+    ]
+    return with_defaults_from(specs, config_path("params", "antigens.yaml"), NODE)
+
+
+def own_specs() -> list[ParamSpec]:
+    return graph.node_specs([
+        ParamSpec("max_pending", "int", 50,
+                  "incomplete ticks kept while waiting for their last message",
+                  range=(1, 100000)),
+    ], NODE)
+
+
+class _Tick:
+    __slots__ = ("blobs", "n_sonar", "odom", "scan", "sonar")
+
+    def __init__(self) -> None:
+        self.scan: Any = None
+        self.sonar: list[Any] = [None] * N_SONAR
+        self.n_sonar = 0
+        self.blobs: Any = None
+        self.odom: Any = None
+
+    def complete(self) -> bool:
+        return (self.scan is not None and self.n_sonar == N_SONAR and self.blobs is not None
+                and self.odom is not None)
+
+
+class AntigenNode(ManagedNode):
+    def __init__(self) -> None:
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import LaserScan, Range
+        from std_msgs.msg import Bool
+
+        from idiotypic_interfaces.msg import Antigens, BlobArray
+
+        self._thresholds = threshold_specs()
+        super().__init__(NODE, [*self._thresholds, *graph.timing_specs(), *own_specs()])
+        p = self.params
+        graph.check_timing(p)
+        self.classifier = Classifier(Thresholds(**{s.name: p[s.name] for s in self._thresholds}))
+        self.clock = graph.TickClock(p["control_rate"], p["clock_offset"])
+        self.every, self.learn_at = p["arbitration_every"], p["learning_offset"]
+        self.max_pending = p["max_pending"]
+        self.pending: dict[int, _Tick] = {}
+        self.stalls: deque[bool] = deque()
+        self.published = 0
+        self.msg = Antigens()
+        self.pub = self.create_publisher(Antigens, "/antigens", qos_for("/antigens"))
+        depth = SUB_DEPTH
+        sub = self.create_subscription
+        sub(LaserScan, "/scan", self._on_scan, depth)
+        for i in range(N_SONAR):
+            sub(Range, f"/sonar/rear_{i}", lambda m, i=i: self._on_sonar(i, m), depth)
+        sub(BlobArray, "/blobs", self._on_blobs, depth)
+        sub(Odometry, "/odom", self._on_odom, depth)
+        sub(Bool, "/stall", self._on_stall, depth)
+
+    # ---- grouping ------------------------------------------------------------------------
+
+    def _slot(self, header: Any) -> tuple[int, _Tick]:
+        ns = graph.to_ns(header.stamp)
+        tick = self.pending.get(ns)
+        if tick is None:
+            tick = self.pending[ns] = _Tick()
+            if len(self.pending) > self.max_pending:
+                self._evict()
+                self._drain()
+        return ns, tick
+
+    def _evict(self) -> None:
+        oldest = min(self.pending)
+        del self.pending[oldest]
+        if self.stalls:  # keep stall flags aligned with the ticks they belong to
+            self.stalls.popleft()
+        self.get_logger().warning(
+            f"dropped incomplete tick {self.clock.tick_of(oldest)} (a sensor message is missing)",
+            throttle_duration_sec=5.0,
+        )
+
+    def _on_scan(self, msg: Any) -> None:
+        ns, t = self._slot(msg.header)
+        t.scan = msg
+        self._try(ns, t)
+
+    def _on_sonar(self, i: int, msg: Any) -> None:
+        ns, t = self._slot(msg.header)
+        if t.sonar[i] is None:
+            t.n_sonar += 1
+        t.sonar[i] = msg
+        self._try(ns, t)
+
+    def _on_blobs(self, msg: Any) -> None:
+        ns, t = self._slot(msg.header)
+        t.blobs = msg
+        self._try(ns, t)
+
+    def _on_odom(self, msg: Any) -> None:
+        ns, t = self._slot(msg.header)
+        t.odom = msg
+        self._try(ns, t)
+
+    def _on_stall(self, msg: Any) -> None:
+        self.stalls.append(bool(msg.data))
+        self._drain()
+
+    def _try(self, ns: int, t: _Tick) -> None:
+        if t.complete() and self.stalls:
+            self._drain()
+
+    def _drain(self) -> None:
+        """Publish complete ticks in stamp order while their stall flags have arrived."""
+        while self.pending and self.stalls:
+            ns = min(self.pending)
+            t = self.pending[ns]
+            if not t.complete():
+                return
+            del self.pending[ns]
+            self._publish(ns, t, self.stalls.popleft())
+
+    # ---- classification ------------------------------------------------------------------
+
+    def _publish(self, ns: int, t: _Tick, stalled: bool) -> None:
+        frame = frame_of(t, stalled)
+        summary = summarise(frame)
+        flags, dominant = self.classifier.classify(summary)
+        msg = self.msg
+        msg.header.stamp = t.scan.header.stamp
+        msg.header.frame_id = "base_link"
+        graph.fill_antigens(msg, summary, flags, dominant)
+        tick = self.clock.tick_of(ns)
+        msg.period = tick // self.every
+        msg.phase = graph.phase_of(tick, self.every, self.learn_at)
+        self.pub.publish(msg)
+        self.published += 1
+
+
+def frame_of(t: _Tick, stalled: bool) -> SensorFrame:
+    """The SensorFrame the messages of one tick describe."""
+    from idiotypic_robot.nodes.graph import blob_from_msg, yaw_of
+
+    scan = t.scan
+    ranges = np.frombuffer(scan.ranges, dtype=np.float32) if len(scan.ranges) else np.zeros(0)
+    if ranges.size == 0:
+        ranges = np.full(1, scan.range_max, dtype=np.float32)  # an empty scan sees nothing
+    rear = np.array([s.range for s in t.sonar], dtype=np.float32)
+    pose = t.odom.pose.pose
+    return SensorFrame(
+        ranges=ranges,
+        range_max=float(scan.range_max),
+        rear=rear,
+        stalled=stalled,
+        blobs=tuple(blob_from_msg(b) for b in t.blobs.blobs),
+        image_width=t.blobs.image_width,
+        image_height=t.blobs.image_height,
+        pose=(pose.position.x, pose.position.y, yaw_of(pose.orientation)),
+        sonar_max=float(max(s.max_range for s in t.sonar)),
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(AntigenNode, argv, prog=NODE)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
