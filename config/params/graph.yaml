@@ -14,6 +14,7 @@ sim_node:
     cmd_timeout: 0.2           # simulated s: a /cmd_vel older than this is replaced by zero
     sync_timeout: 10.0         # wall s to wait for the arbiter in lockstep before going on
     start_timeout: 30.0        # wall s to wait for the graph's subscribers before tick 0
+    start_subscribers: ""      # also wait for TOPIC:N subscribers before tick 0 (comma-separated)
     sim_params_file: ""        # "" = config/params/sim.yaml (physics and sensors)
 antigen_node:
   ros__parameters:

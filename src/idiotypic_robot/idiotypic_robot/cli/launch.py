@@ -349,10 +349,143 @@ def run_group(
     return outcome
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """`idiotypic launch` is added here together with the graph's nodes (issue 4, part 2).
+# --------------------------------------------------------------------------------------------
+# The sub-command
+# --------------------------------------------------------------------------------------------
 
-    Until the node modules exist this module is a library (ProcessGroup, run_group) and adds
-    no sub-command, rather than one that cannot run.
-    """
-    del subparsers
+# Other features may add processes to every launch (e.g. a bag recorder): each factory gets the
+# parsed arguments and returns the extra ProcessSpecs to start with the graph ([] = none).
+EXTRA_PROCESSES: list[Callable[[argparse.Namespace], Sequence[ProcessSpec]]] = []
+
+GRAPH_NODES = ("sim_node", "antigen_node", "arbiter_node")
+FINAL_GRACE = 3.0  # wall s to wait for the last messages after /run/status says the run ended
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from idiotypic_robot.cli.run import add_run_arguments
+
+    parser = subparsers.add_parser(
+        "launch",
+        help="run the task through the ROS 2 node graph (sim, antigen, arbiter processes)",
+        description="Start sim_node, antigen_node and arbiter_node as separate processes, "
+        "end when /run/status says the run finished or timed out, print the same summary as "
+        "`idiotypic run`.",
+    )
+    add_run_arguments(parser)
+    parser.add_argument("--params", metavar="F", action="append", default=[],
+                        help="ROS 2 params file passed to every node (repeatable)")
+    parser.add_argument("--lockstep", action="store_true",
+                        help="the sim waits for the arbiter at every arbitration and learning "
+                        "point: deterministic, same result as `idiotypic run`")
+    parser.add_argument("--real-time-factor", type=float, metavar="X",
+                        help="simulated s per wall s (1 = real time, 0 = as fast as possible; "
+                        "default from config/params/graph.yaml)")
+    parser.set_defaults(func=launch)
+
+
+def _resolved(path: str, what: str) -> str:
+    from idiotypic_robot.errors import InputError
+
+    p = Path(path).expanduser()
+    if not p.is_file():
+        raise InputError(f"{what} {path}: no such file")
+    return str(p.resolve())
+
+
+def graph_process_specs(args: argparse.Namespace) -> list[ProcessSpec]:
+    """The three node processes with the arguments of `idiotypic launch`."""
+    common: list[str] = []
+    for f in args.params:
+        common += ["--params-file", _resolved(f, "--params")]
+    sim = [*common, "-p", f"world:={_resolved(args.world, '--world')}", "-p",
+           f"seed:={args.seed}", "-p", f"lockstep:={'true' if args.lockstep else 'false'}",
+           "-p", "start_subscribers:=/odom:2,/arbiter/state:2"]
+    if args.timeout is not None:
+        sim += ["-p", f"timeout:={float(args.timeout)!r}"]
+    if args.real_time_factor is not None:
+        sim += ["-p", f"real_time_factor:={float(args.real_time_factor)!r}"]
+    antigen = [*common, "-p", "use_sim_time:=true"]
+    arbiter = [*common, "-p", "use_sim_time:=true",
+               "-p", f"paratope_file:={_resolved(args.paratope, '--paratope')}"]
+    if args.system:
+        arbiter += ["-p", f"system:={args.system}"]
+    if args.weak:
+        arbiter += ["-p", "learning:=weak"]
+    for key in ("k1", "b", "k2"):
+        value = getattr(args, key)
+        if value is not None:
+            arbiter += ["-p", f"{key}:={float(value)!r}"]
+    return [
+        ProcessSpec("sim_node", node_command("sim_node", ros_args=sim)),
+        ProcessSpec("antigen_node", node_command("antigen_node", ros_args=antigen)),
+        ProcessSpec("arbiter_node", node_command("arbiter_node", ros_args=arbiter)),
+    ]
+
+
+def _check_inputs(args: argparse.Namespace) -> None:
+    """Bad input is reported before any process starts (one line, exit 2)."""
+    from idiotypic_robot.core.config import network_params
+    from idiotypic_robot.core.tables import read_paratope
+    from idiotypic_robot.errors import InputError
+    from idiotypic_robot.sim import load_world
+
+    load_world(args.world)
+    read_paratope(args.paratope)
+    network_params(system=args.system, k1=args.k1, b=args.b, k2=args.k2, weak=args.weak)
+    if args.timeout is not None and not args.timeout > 0:
+        raise InputError(f"--timeout: {args.timeout} must be > 0 simulated seconds")
+    if args.real_time_factor is not None and not args.real_time_factor >= 0:
+        raise InputError(f"--real-time-factor: {args.real_time_factor} must be >= 0")
+
+
+def launch(args: argparse.Namespace) -> int:
+    from idiotypic_robot.cli.run import report
+    from idiotypic_robot.nodes.graph_monitor import GraphMonitor
+
+    _check_inputs(args)
+    os.environ.setdefault(DISCOVERY_ENV, "LOCALHOST")
+    if not os.environ[DISCOVERY_ENV]:
+        os.environ[DISCOVERY_ENV] = "LOCALHOST"
+    specs = graph_process_specs(args)
+    for factory in EXTRA_PROCESSES:
+        specs += list(factory(args))
+    group = ProcessGroup(specs)
+    # Children are forked before any ROS thread exists in this process (see ProcessGroup).
+    group.start()
+    monitor: GraphMonitor | None = None
+    outcome = Outcome("signal", signum=signal.SIGINT)
+    try:
+        monitor = GraphMonitor(args)
+        monitor.start()
+        rtf = args.real_time_factor
+        wall_limit = None
+        if rtf is not None and rtf > 0 and args.timeout is not None:
+            wall_limit = args.timeout / rtf + 60.0
+        outcome = group.wait(until=monitor.ended, timeout=wall_limit)
+        if outcome.reason == "condition":
+            monitor.wait_complete(FINAL_GRACE)
+    finally:
+        if monitor is not None:
+            monitor.stop_spinning()
+        codes = group.stop()
+    if outcome.reason in ("died", "signal", "timeout"):
+        what = {
+            "died": f"{outcome.describe()}; stopped the other nodes",
+            "signal": f"{outcome.describe()}; stopped the nodes",
+            "timeout": "no end of run reported within the wall-time limit",
+        }[outcome.reason]
+        group.log(f"[launch] {what}", error=True)
+        if monitor is not None:
+            monitor.close()
+        return outcome.exit_status()
+    assert monitor is not None
+    bad = {n: c for n, c in codes.items() if c not in (0, None)}
+    summary = monitor.summary()
+    monitor.close()
+    report(summary, args)
+    state = "finished" if summary["finished"] else "timed out"
+    print(f"launch: {state} at t = {summary['t']:.1f} s", file=sys.stderr)
+    if bad:
+        group.log("[launch] nodes exited badly while stopping: " + ", ".join(
+            f"{n} ({describe_returncode(c)})" for n, c in bad.items()), error=True)
+    return 0

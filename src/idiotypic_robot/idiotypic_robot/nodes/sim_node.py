@@ -58,6 +58,9 @@ def own_specs() -> list[ParamSpec]:
         ParamSpec("start_timeout", "double", 30.0,
                   "wall s to wait for subscribers (and, in lockstep, the arbiter) before tick 0",
                   range=(0.0, 1e6)),
+        ParamSpec("start_subscribers", "string", "",
+                  "comma-separated TOPIC:N, e.g. '/odom:2': tick 0 also waits until TOPIC has "
+                  "N subscribers (a monitor that must see the whole run)"),
         ParamSpec("sim_params_file", "string", "",
                   "simulator params file; '' = config/params/sim.yaml"),
     ]
@@ -157,6 +160,7 @@ class SimNode(ManagedNode):
         self.wait_deadline = 0.0
         self.answered: set[tuple[int, int]] = set()
         self.stall_periods: set[int] = set()
+        self.start_counts = parse_start_subscribers(p["start_subscribers"])
         self.started = False
         self.done = False
         self.start_wall = time.monotonic()
@@ -310,6 +314,7 @@ class SimNode(ManagedNode):
         ready = all(pub.get_subscription_count() > 0 for pub in self._sensor_pubs)
         if self.lockstep:
             ready = ready and self.state_sub.get_publisher_count() > 0
+        ready = ready and all(self.count_subscribers(t) >= n for t, n in self.start_counts)
         waited = time.monotonic() - self.start_wall
         if not ready and waited < self.params["start_timeout"]:
             executor.spin_once(timeout_sec=0.05)
@@ -418,6 +423,17 @@ class SimNode(ManagedNode):
         s.room = sim.room
         s.doorways_passed = int(sim.doorways_passed)
         self.pub_status.publish(s)
+
+
+def parse_start_subscribers(text: str) -> list[tuple[str, int]]:
+    out = []
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        topic, _, count = item.rpartition(":")
+        if not topic.startswith("/") or not count.isdigit():
+            raise InputError(
+                f"parameter 'start_subscribers': {item!r} is not TOPIC:N (e.g. /odom:2)")
+        out.append((topic, int(count)))
+    return out
 
 
 class SimExecutor(SingleThreadedExecutor):

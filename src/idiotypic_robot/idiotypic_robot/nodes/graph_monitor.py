@@ -1,0 +1,182 @@
+"""The launcher's view of a graph run: selections, trajectory and end of run, from the topics.
+
+`idiotypic launch` runs this in-process (its own rclpy context, spun in a thread) and builds
+the same summary as `idiotypic run` from /arbiter/state (selections, rewards, final P and C),
+/odom (trajectory) and /run/status (t, finished, doorways).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import threading
+import time
+from typing import Any
+
+import numpy as np
+
+from idiotypic_robot.nodes import graph
+
+TRAJECTORY_DECIMALS = 4  # as headless.runner
+DEEP = 100_000  # reader queue depth: the monitor must never drop a message of the run
+
+
+class GraphMonitor:
+    def __init__(self, args: argparse.Namespace, node_name: str = "launch_monitor") -> None:
+        import rclpy
+        from nav_msgs.msg import Odometry
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile
+
+        from idiotypic_interfaces.msg import ArbiterState, RunStatus
+        from idiotypic_robot.nodes.common import QOS_STREAM, qos_for
+
+        self.args = args
+        values = {s.name: s.default for s in graph.timing_specs()}
+        self.every = int(values["arbitration_every"])
+        self.clock = graph.TickClock(values["control_rate"], values["clock_offset"])
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, args=[])
+        self.node = rclpy.create_node(node_name, context=self.context)
+        deep = QoSProfile(depth=DEEP, reliability=QOS_STREAM.reliability,
+                          durability=QOS_STREAM.durability, history=QOS_STREAM.history)
+        self.lock = threading.Lock()
+        self.arbitrations: dict[int, Any] = {}
+        self.learned: dict[int, float] = {}
+        self.last_state: Any = None
+        self.poses: dict[int, tuple[float, float, float]] = {}
+        self.status: Any = None
+        self.node.create_subscription(ArbiterState, "/arbiter/state", self._on_state, deep)
+        self.node.create_subscription(Odometry, "/odom", self._on_odom, deep)
+        self.node.create_subscription(RunStatus, "/run/status", self._on_status,
+                                      qos_for("/run/status"))
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._running = False
+        self._thread: threading.Thread | None = None
+
+    # ---- callbacks (executor thread) -------------------------------------------------------
+
+    def _on_state(self, msg: Any) -> None:
+        with self.lock:
+            if msg.phase == graph.PHASE_ARBITRATE:
+                self.arbitrations[msg.period] = msg
+            elif not math.isnan(msg.reward):
+                self.learned[msg.period] = msg.reward
+            self.last_state = msg
+
+    def _on_odom(self, msg: Any) -> None:
+        tick = self.clock.tick_of(graph.to_ns(msg.header.stamp))
+        p = msg.pose.pose
+        with self.lock:
+            self.poses[tick] = (p.position.x, p.position.y, graph.yaw_of(p.orientation))
+
+    def _on_status(self, msg: Any) -> None:
+        with self.lock:
+            self.status = msg
+
+    # ---- life cycle ------------------------------------------------------------------------
+
+    def start(self) -> None:
+        self._running = True
+        self._thread = threading.Thread(target=self._spin, name="launch-monitor", daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while self._running and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def ended(self) -> bool:
+        with self.lock:
+            return self.status is not None and bool(self.status.finished or self.status.timed_out)
+
+    def final_tick(self) -> int:
+        return round(self.status.time * self.clock_rate())
+
+    def clock_rate(self) -> float:
+        return graph.NS / self.clock.dt_ns
+
+    def complete(self) -> bool:
+        """Every message of the ended run has arrived (odometry of each tick, each state)."""
+        with self.lock:
+            n = self.final_tick()
+            periods = (n - 1) // self.every + 1 if n > 0 else 0
+            return (all(k in self.poses for k in range(1, n + 1))
+                    and all(p in self.arbitrations for p in range(periods)))
+
+    def wait_complete(self, grace: float) -> bool:
+        deadline = time.monotonic() + grace
+        while time.monotonic() < deadline:
+            if self.complete():
+                return True
+            time.sleep(0.01)
+        return self.complete()
+
+    def stop_spinning(self) -> None:
+        self._running = False
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+    def close(self) -> None:
+        self.stop_spinning()
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+    # ---- the summary -----------------------------------------------------------------------
+
+    def selections(self) -> list[dict[str, Any]]:
+        out = []
+        for period in sorted(self.arbitrations):
+            msg = self.arbitrations[period]
+            out.append({
+                "period": int(period),
+                "t": round(self.clock.sim_seconds(graph.to_ns(msg.header.stamp)), 6),
+                "dominant": int(msg.dominant),
+                "presenting": [i for i, f in enumerate(msg.presenting) if f],
+                "stage1_winner": int(msg.stage1_winner),
+                "winner": int(msg.winner),
+                "reward": self.learned.get(period),
+            })
+        return out
+
+    def trajectory(self) -> list[list[float]]:
+        """[t, x, y, yaw, winner] after each step, as the headless run records it."""
+        out = []
+        dt = 1.0 / self.clock_rate()
+        for k in sorted(self.poses):
+            if k < 1:
+                continue
+            state = self.arbitrations.get((k - 1) // self.every)
+            winner = int(state.winner) if state is not None else -1
+            x, y, yaw = self.poses[k]
+            out.append([round(v, TRAJECTORY_DECIMALS) for v in (k * dt, x, y, yaw)] + [winner])
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        from idiotypic_robot.sim import load_world
+
+        with self.lock:
+            status, last = self.status, self.last_state
+            selections = self.selections()
+            trajectory = self.trajectory()
+        if status is None or last is None:
+            from idiotypic_robot.errors import InputError
+
+            raise InputError("launch: the graph ended without a run status or arbiter state")
+        return graph.run_summary(
+            selections,
+            t=round(float(status.time), 6),
+            finished=bool(status.finished),
+            world=load_world(self.args.world).name,
+            system=last.system,
+            seed=int(self.args.seed),
+            weak=bool(last.weak),
+            k1=last.k1,
+            b=last.b,
+            k2=last.k2,
+            doorways_passed=int(status.doorways_passed),
+            trajectory=trajectory,
+            final_paratope=np.asarray(last.paratope, dtype=float).reshape(16, 8),
+            final_concentrations=np.asarray(last.concentrations, dtype=float),
+        )
