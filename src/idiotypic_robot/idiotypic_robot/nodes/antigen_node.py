@@ -208,7 +208,7 @@ def frame_of(t: _Tick, stalled: bool) -> SensorFrame:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(AntigenNode, argv, prog=NODE)
+    return run_node(AntigenNode, argv, prog=NODE, executor_factory=graph.fast_executor)
 
 
 if __name__ == "__main__":

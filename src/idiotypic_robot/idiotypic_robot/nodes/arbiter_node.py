@@ -199,7 +199,7 @@ class ArbiterNode(ManagedNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(ArbiterNode, argv, prog=NODE)
+    return run_node(ArbiterNode, argv, prog=NODE, executor_factory=graph.fast_executor)
 
 
 if __name__ == "__main__":

@@ -102,6 +102,22 @@ def resolve_file(value: str, default: Path | None = None) -> Path:
     return shared if shared.exists() else path
 
 
+def fast_executor() -> Any:
+    """rclpy's C++ EventsExecutor (far less per-callback overhead than the Python executors);
+    IDIOTYPIC_EXECUTOR=single selects the SingleThreadedExecutor instead."""
+    import os
+
+    from rclpy.executors import SingleThreadedExecutor
+
+    if os.environ.get("IDIOTYPIC_EXECUTOR", "events") == "single":
+        return SingleThreadedExecutor()
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # older rclpy
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+
+
 # --------------------------------------------------------------------------------------------
 # Time
 # --------------------------------------------------------------------------------------------
