@@ -1,6 +1,7 @@
 # Two commands set everything up on a fresh machine: `make demo` and `make test`.
 # The venv is rebuilt only when the lock file, the package metadata or the interfaces change.
 PYTHON ?= python3.11
+PIP_VERSION := 26.3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
@@ -14,8 +15,10 @@ setup: $(STAMP) $(IFACE_STAMP)
 
 $(STAMP): requirements.lock requirements.in src/idiotypic_robot/setup.py src/idiotypic_robot/package.xml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check pip==$(PIP_VERSION)
 	$(PY) -m pip install -q --disable-pip-version-check -r requirements.in -c requirements.lock
 	$(PY) -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e src/idiotypic_robot
+	@test -x $(VENV)/bin/idiotypic || { echo "console scripts were not installed in $(VENV)/bin" >&2; exit 1; }
 	@touch $@
 
 $(IFACE_STAMP): $(STAMP) $(IFACE_SRC) scripts/build_interfaces.sh
