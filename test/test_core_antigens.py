@@ -154,8 +154,11 @@ def test_global_average_term_everywhere():
 
 
 def test_tracking_rule():
-    seen = score(7, AB[15], summary(marker=cyan(40)), summary(marker=cyan(40)), PARAMS)
-    off = score(7, AB[15], summary(marker=cyan(40)), summary(marker=cyan(75)), PARAMS)
+    seen = score(7, AB[15], summary(marker=cyan(40)), summary(marker=cyan(40, 150)), PARAMS)
+    still = score(7, AB[15], summary(marker=cyan(40)), summary(marker=cyan(40)), PARAMS)
+    off = score(7, AB[15], summary(marker=cyan(40)), summary(marker=cyan(75, 150)), PARAMS)
+    assert seen - still == pytest.approx(PARAMS.straight_reward)  # heading for it: it grows
+    assert off == pytest.approx(still)
     lost = score(7, AB[15], summary(marker=cyan(40, 400)), summary(), PARAMS)
     slow = score(3, AB[8], summary(), summary(), PARAMS)
     back = score(3, AB[13], summary(), summary(), PARAMS)

@@ -161,6 +161,7 @@ def test_sensor_frame_fields():
     sim = Simulator(world, PARAMS, seed=0)
     f = sim.sense()
     assert (f.image_width, f.image_height) == (80, 60)
-    assert f.pose == sim.pose == pytest.approx((1.2, 1.2, 0.0))
+    start = world.start
+    assert f.pose == sim.pose == pytest.approx((start.x, start.y, math.radians(start.yaw_deg)))
     assert not f.stalled and sim.room == "A" and sim.doorways_passed == 0
     assert not f.ranges.flags.writeable

@@ -153,11 +153,11 @@ def test_maze_and_mirror_load():
     assert maze.room_order == tuple("ABCDEF")
     assert len(maze.doorways) == 5
     xmin, ymin, xmax, ymax = maze.bounds
-    assert 15 <= xmax - xmin <= 22 and 10 <= ymax - ymin <= 14
+    assert 24 <= xmax - xmin <= 30 and 16 <= ymax - ymin <= 20
     for d in maze.doorways:
-        assert 0.9 <= d.width <= 1.1
+        assert 1.0 <= d.width <= 1.3
         assert d.width > PARAMS.robot_width  # passable, but only just
-        assert d.width < 2.0 * PARAMS.robot_radius + 0.5
+        assert d.width < 2.0 * PARAMS.robot_radius + 0.6
 
 
 def test_mirror_file_is_the_mirror_image():

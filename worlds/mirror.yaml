@@ -2,229 +2,229 @@
 # the exact mirror image of worlds/maze.yaml. Do not edit by hand; regenerate it.
 name: mirror
 finish_area: 1000.0
-doorway_width: 1.0
+doorway_width: 1.2
 blocking_thickness: 0.05
-marker_defaults: {size: 0.25, height: 0.8, color: cyan}
-start: {x: 16.8, y: 1.2, yaw_deg: 180.0}
+marker_defaults: {size: 0.25, height: 0.45, color: cyan}
+start: {x: 25.2, y: 1.8, yaw_deg: 180.0}
 walls:
-- from: [18.0, 0.0]
+- from: [27.0, 0.0]
   to: [0.0, 0.0]
   thickness: 0.2
 - from: [0.0, 0.0]
-  to: [0.0, 12.0]
+  to: [0.0, 18.0]
   thickness: 0.2
-- from: [0.0, 12.0]
-  to: [18.0, 12.0]
+- from: [0.0, 18.0]
+  to: [27.0, 18.0]
   thickness: 0.2
-- from: [18.0, 12.0]
-  to: [18.0, 0.0]
+- from: [27.0, 18.0]
+  to: [27.0, 0.0]
   thickness: 0.2
-- from: [12.0, 0.0]
-  to: [12.0, 6.0]
+- from: [18.0, 0.0]
+  to: [18.0, 9.0]
   thickness: 0.15
-- from: [6.0, 0.0]
-  to: [6.0, 6.0]
+- from: [9.0, 0.0]
+  to: [9.0, 9.0]
   thickness: 0.15
-- from: [6.0, 6.0]
-  to: [0.0, 6.0]
+- from: [9.0, 9.0]
+  to: [0.0, 9.0]
   thickness: 0.15
-- from: [6.0, 6.0]
-  to: [6.0, 12.0]
+- from: [9.0, 9.0]
+  to: [9.0, 18.0]
   thickness: 0.15
-- from: [12.0, 6.0]
-  to: [12.0, 12.0]
+- from: [18.0, 9.0]
+  to: [18.0, 18.0]
   thickness: 0.15
-- from: [18.0, 6.0]
-  to: [12.0, 6.0]
+- from: [27.0, 9.0]
+  to: [18.0, 9.0]
   thickness: 0.15
-- from: [12.0, 6.0]
-  to: [6.0, 6.0]
+- from: [18.0, 9.0]
+  to: [9.0, 9.0]
   thickness: 0.15
 obstacles:
 - type: box
-  center: [15.0, 2.8]
+  center: [22.5, 4.2]
   size: [1.2, 1.2]
   yaw_deg: -20.0
 - type: box
-  center: [16.8, 4.6]
+  center: [25.2, 6.9]
   size: [1.6, 0.5]
   yaw_deg: -0.0
 - type: box
-  center: [15.4, 5.5]
+  center: [23.1, 8.25]
   size: [1.0, 0.6]
   yaw_deg: -0.0
 - type: box
-  center: [9.8, 3.2]
+  center: [14.7, 4.8]
   size: [2.2, 0.4]
   yaw_deg: -0.0
 - type: box
-  center: [8.7, 1.1]
+  center: [13.05, 1.65]
   size: [0.8, 0.8]
   yaw_deg: -30.0
 - type: box
-  center: [6.699999999999999, 3.4]
+  center: [10.05, 5.1]
   size: [0.6, 1.6]
   yaw_deg: -0.0
 - type: box
-  center: [1.5, 3.2]
+  center: [2.25, 4.8]
   size: [1.6, 0.4]
   yaw_deg: -0.0
 - type: box
-  center: [4.4, 4.8]
+  center: [6.600000000000001, 7.2]
   size: [0.6, 0.6]
   yaw_deg: -45.0
 - type: box
-  center: [3.0, 9.0]
+  center: [4.5, 13.5]
   size: [1.5, 1.5]
   yaw_deg: -10.0
 - type: box
-  center: [1.6000000000000014, 7.6]
+  center: [2.3999999999999986, 11.4]
   size: [0.5, 1.0]
   yaw_deg: -0.0
 - type: box
-  center: [9.0, 9.2]
+  center: [13.5, 13.8]
   size: [3.0, 0.4]
   yaw_deg: 30.0
 - type: box
-  center: [7.4, 7.0]
+  center: [11.1, 10.5]
   size: [0.8, 0.8]
   yaw_deg: -0.0
 - type: box
-  center: [16.5, 7.4]
+  center: [24.75, 11.1]
   size: [1.0, 0.6]
   yaw_deg: -0.0
 - type: cylinder
-  center: [13.4, 1.3]
+  center: [20.1, 1.95]
   radius: 0.35
 - type: cylinder
-  center: [13.4, 3.5]
+  center: [20.1, 5.25]
   radius: 0.3
 - type: cylinder
-  center: [8.0, 4.3]
+  center: [12.0, 6.45]
   radius: 0.4
 - type: cylinder
-  center: [10.8, 1.2]
+  center: [16.2, 1.8]
   radius: 0.3
 - type: cylinder
-  center: [4.0, 2.4]
+  center: [6.0, 3.6]
   radius: 0.5
 - type: cylinder
-  center: [2.5999999999999996, 0.9]
+  center: [3.8999999999999986, 1.35]
   radius: 0.3
 - type: cylinder
-  center: [1.0, 10.6]
+  center: [1.5, 15.9]
   radius: 0.4
 - type: cylinder
-  center: [4.4, 7.6]
+  center: [6.600000000000001, 11.4]
   radius: 0.35
 - type: cylinder
-  center: [10.5, 10.6]
+  center: [15.75, 15.9]
   radius: 0.4
 - type: cylinder
-  center: [7.0, 9.3]
+  center: [10.5, 13.95]
   radius: 0.3
 - type: cylinder
-  center: [13.4, 10.0]
+  center: [20.1, 15.0]
   radius: 0.35
 - type: cylinder
-  center: [13.7, 6.9]
+  center: [20.55, 10.35]
   radius: 0.25
 rooms:
 - name: A
   polygon:
+  - [27.0, 0.0]
   - [18.0, 0.0]
-  - [12.0, 0.0]
-  - [12.0, 6.0]
-  - [18.0, 6.0]
+  - [18.0, 9.0]
+  - [27.0, 9.0]
 - name: B
   polygon:
-  - [12.0, 0.0]
-  - [6.0, 0.0]
-  - [6.0, 6.0]
-  - [12.0, 6.0]
+  - [18.0, 0.0]
+  - [9.0, 0.0]
+  - [9.0, 9.0]
+  - [18.0, 9.0]
 - name: C
   polygon:
-  - [6.0, 0.0]
+  - [9.0, 0.0]
   - [0.0, 0.0]
-  - [0.0, 6.0]
-  - [6.0, 6.0]
+  - [0.0, 9.0]
+  - [9.0, 9.0]
 - name: D
   polygon:
-  - [6.0, 6.0]
-  - [0.0, 6.0]
-  - [0.0, 12.0]
-  - [6.0, 12.0]
+  - [9.0, 9.0]
+  - [0.0, 9.0]
+  - [0.0, 18.0]
+  - [9.0, 18.0]
 - name: E
   polygon:
-  - [12.0, 6.0]
-  - [6.0, 6.0]
-  - [6.0, 12.0]
-  - [12.0, 12.0]
+  - [18.0, 9.0]
+  - [9.0, 9.0]
+  - [9.0, 18.0]
+  - [18.0, 18.0]
 - name: F
   polygon:
-  - [18.0, 6.0]
-  - [12.0, 6.0]
-  - [12.0, 12.0]
-  - [18.0, 12.0]
+  - [27.0, 9.0]
+  - [18.0, 9.0]
+  - [18.0, 18.0]
+  - [27.0, 18.0]
 doorways:
 - from: A
   to: B
-  at: [12.0, 4.8]
-  width: 1.0
+  at: [18.0, 7.2]
+  width: 1.2
   marker:
-    position: [12.085, 4.8]
+    position: [18.085, 7.2]
     facing_deg: 0.0
     size: 0.25
-    height: 0.8
+    height: 0.45
     color: cyan
 - from: B
   to: C
-  at: [6.0, 1.2]
-  width: 1.0
+  at: [9.0, 1.8]
+  width: 1.2
   marker:
-    position: [6.085000000000001, 1.2]
+    position: [9.085, 1.8]
     facing_deg: 0.0
     size: 0.25
-    height: 0.8
+    height: 0.45
     color: cyan
 - from: C
   to: D
-  at: [1.1999999999999993, 6.0]
-  width: 1.0
+  at: [1.8000000000000007, 9.0]
+  width: 1.2
   marker:
-    position: [1.1999999999999993, 5.915]
+    position: [1.8000000000000007, 8.915]
     facing_deg: -90.0
     size: 0.25
-    height: 0.8
+    height: 0.45
     color: cyan
 - from: D
   to: E
-  at: [6.0, 10.8]
-  width: 1.0
+  at: [9.0, 16.2]
+  width: 1.2
   marker:
-    position: [5.914999999999999, 10.8]
+    position: [8.915, 16.2]
     facing_deg: 180.0
     size: 0.25
-    height: 0.8
+    height: 0.45
     color: cyan
 - from: E
   to: F
-  at: [12.0, 7.2]
-  width: 1.0
+  at: [18.0, 10.8]
+  width: 1.2
   marker:
-    position: [11.915, 7.2]
+    position: [17.915, 10.8]
     facing_deg: 180.0
     size: 0.25
-    height: 0.8
+    height: 0.45
     color: cyan
 goal:
   line:
-  - [15.0, 8.4]
-  - [15.0, 9.6]
+  - [22.5, 12.6]
+  - [22.5, 14.4]
   thickness: 0.05
   marker:
-    position: [14.965, 9.0]
+    position: [22.465, 13.5]
     facing_deg: 180.0
-    size: 0.5
+    size: 0.7
     height: 0.45
     color: cyan

@@ -8,7 +8,7 @@ arbiter_node:
     sector_change_divisor: 4.0    # the obstacle score is divided by this if the min sector changed
     reverse_penalty: 0.05         # extra penalty for reverse antibodies (dominant 0-2, and 4 if avg fell)
     enclosed_gain: 0.2            # per m of change of the average reading (dominant 4)
-    global_gain: 0.05             # per m of change of the average reading, every case
+    global_gain: 0.15             # per m of change of the average reading, every case
     move_gain: 0.5                # per m travelled in the half period (dominant 5, 6)
     move_threshold: 0.02          # m, less than this counts as not moving
     no_move_penalty: 0.1          # fixed penalty for not moving (dominant 5, 6)
@@ -22,3 +22,4 @@ arbiter_node:
     close_area: 150               # px, a marker blob at least this big is "close"
     negative_speed_factor: 0.5    # positive scores of reversing antibodies are multiplied by this
     negative_speed_penalty: 0.05  # and this is subtracted from every reversing antibody's score
+    collision_penalty: 0.3        # the robot is stalled when scored (any dominant but 5, 6)

@@ -47,6 +47,7 @@ class RewardParams:
     negative_speed_factor: float = 0.5
     negative_speed_penalty: float = 0.05
     collision_penalty: float = 0.1
+    off_course_penalty: float = 0.0
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "RewardParams":
@@ -73,15 +74,16 @@ def travelled(before: SensorSummary, after: SensorSummary) -> float:
 def tracking_score(
     antibody: Antibody, before: SensorSummary, after: SensorSummary, params: RewardParams
 ) -> float:
-    """The dominant-3/7 rule: reward speed and keeping the marker in sight, straight ahead."""
+    """The dominant-3/7 rule: reward speed, keeping the marker in sight and heading for it."""
     score = params.fast_reward if antibody.speed >= params.fast_speed else -params.slow_penalty
     if before.marker is not None and after.marker is not None:
         score += params.in_sight_reward
-        if (
-            abs(after.marker.x - after.image_width / 2.0)
-            < params.centre_fraction * after.image_width
-        ):
+        offset = abs(after.marker.x - after.image_width / 2.0)
+        centred = offset < params.centre_fraction * after.image_width
+        if centred and after.marker.area > before.marker.area:  # moving directly toward it
             score += params.straight_reward
+        else:
+            score -= params.off_course_penalty
     elif before.marker is not None and before.marker.area >= params.close_area:
         score -= params.lost_penalty
     if antibody.speed < 0.0:  # reduced for negative speeds
