@@ -83,4 +83,4 @@ goal:
   # towards the E->F doorway, at camera height so it fills the image when the robot is close.
   line: [[4.5, 12.6], [4.5, 14.4]]
   thickness: 0.05
-  marker: {size: 0.7, height: 0.45}
+  marker: {size: 1.0, height: 0.45}

@@ -225,6 +225,6 @@ goal:
   marker:
     position: [22.465, 13.5]
     facing_deg: 180.0
-    size: 0.7
+    size: 1.0
     height: 0.45
     color: cyan

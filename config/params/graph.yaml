@@ -15,6 +15,7 @@ sim_node:
     sync_timeout: 10.0         # wall s to wait for the arbiter in lockstep before going on
     start_timeout: 30.0        # wall s to wait for the graph's subscribers before tick 0
     start_subscribers: ""      # also wait for TOPIC:N subscribers before tick 0 (comma-separated)
+    ready_topic: ""            # also wait for a true std_msgs/Bool here (launch's monitor)
     sim_params_file: ""        # "" = config/params/sim.yaml (physics and sensors)
 antigen_node:
   ros__parameters:
