@@ -31,12 +31,12 @@ TARGET_LATENCY_MS = 5.0
 def _observe(sim_s: float) -> dict[str, list[int]]:
     import rclpy
     from geometry_msgs.msg import Twist
-    from idiotypic_interfaces.msg import RunStatus
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import LaserScan
 
+    from idiotypic_interfaces.msg import RunStatus
     from idiotypic_robot.nodes.common import qos_for
 
     ctx = rclpy.Context()

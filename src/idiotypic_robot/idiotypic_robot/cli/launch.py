@@ -358,6 +358,7 @@ def run_group(
 EXTRA_PROCESSES: list[Callable[[argparse.Namespace], Sequence[ProcessSpec]]] = []
 
 GRAPH_NODES = ("sim_node", "antigen_node", "arbiter_node")
+READY_TOPIC = "/launch/ready"  # the monitor's "connected" signal the sim waits for at tick 0
 FINAL_GRACE = 3.0  # wall s to wait for the last messages after /run/status says the run ended
 
 
@@ -399,7 +400,7 @@ def graph_process_specs(args: argparse.Namespace) -> list[ProcessSpec]:
         common += ["--params-file", _resolved(f, "--params")]
     sim = [*common, "-p", f"world:={_resolved(args.world, '--world')}", "-p",
            f"seed:={args.seed}", "-p", f"lockstep:={'true' if args.lockstep else 'false'}",
-           "-p", "start_subscribers:=/odom:2,/arbiter/state:2"]
+           "-p", f"ready_topic:={READY_TOPIC}"]
     if args.timeout is not None:
         sim += ["-p", f"timeout:={float(args.timeout)!r}"]
     if args.real_time_factor is not None:
@@ -455,15 +456,16 @@ def launch(args: argparse.Namespace) -> int:
     monitor: GraphMonitor | None = None
     outcome = Outcome("signal", signum=signal.SIGINT)
     try:
-        monitor = GraphMonitor(args)
+        monitor = GraphMonitor(args, ready_topic=READY_TOPIC)
         monitor.start()
         rtf = args.real_time_factor
         wall_limit = None
         if rtf is not None and rtf > 0 and args.timeout is not None:
             wall_limit = args.timeout / rtf + 60.0
         outcome = group.wait(until=monitor.ended, timeout=wall_limit)
-        if outcome.reason == "condition":
-            monitor.wait_complete(FINAL_GRACE)
+        if outcome.reason == "condition" and not monitor.wait_complete(FINAL_GRACE):
+            group.log("[launch] warning: some /odom or /arbiter/state messages of the run "
+                      "never reached the launcher; the summary is incomplete", error=True)
     finally:
         if monitor is not None:
             monitor.stop_spinning()

@@ -106,7 +106,7 @@ class ArbiterNode(ManagedNode):
         self.save_to = p["save_paratope_to"]
         self.saved = False
         self.last_reward = math.nan
-        self.last_antigens_ns: int | None = None  # node clock when /antigens last arrived
+        self.last_antigens_ns: int | None = None  # stamp of the last /antigens
         self.stopped = False
 
         self.twist = Twist()
@@ -127,7 +127,9 @@ class ArbiterNode(ManagedNode):
             f"k2 {params.k2}, paratope {p['paratope_file']}")
 
     def _on_antigens(self, msg: Any) -> None:
-        self.last_antigens_ns = self.get_clock().now().nanoseconds
+        # The stamp (sim time of the tick), not the arrival time: the node clock may still be
+        # catching up with /clock when the first message arrives.
+        self.last_antigens_ns = graph.to_ns(msg.header.stamp)
         self.stopped = False
         if msg.phase == graph.PHASE_ARBITRATE:
             summary, flags, dominant = graph.summary_from_antigens(msg)

@@ -5,10 +5,12 @@ the wrong type or out of range stops the node at start with ONE line naming it (
 instead of a traceback. An integer given for a double parameter (`-p b:=80`) is accepted as
 80.0, as users expect.
 
-QoS: every stream is RELIABLE + VOLATILE, KEEP_LAST 10, so a subscriber with rclpy's default
-QoS (reliable, volatile, depth 10) matches, and lockstep runs lose nothing. The world's markers
-and the run status are RELIABLE + TRANSIENT_LOCAL (latched, depth 1): late joiners get the last
-value; a default-QoS (volatile) subscriber still matches and sees later updates.
+QoS: every stream is RELIABLE + VOLATILE, KEEP_LAST 100, so a subscriber with rclpy's default
+QoS (reliable, volatile, depth 10) matches, and lockstep runs lose nothing (the writer keeps
+100 samples for a reader that falls behind in a fast run; depth does not affect matching).
+The world's markers and the run status are RELIABLE + TRANSIENT_LOCAL (latched, depth 1):
+late joiners get the last value; a default-QoS (volatile) subscriber still matches and sees
+later updates.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ EXIT_BAD_PARAMETER = 2
 
 QOS_STREAM = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=10,
+    depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )

@@ -18,15 +18,18 @@ import numpy as np
 from idiotypic_robot.nodes import graph
 
 TRAJECTORY_DECIMALS = 4  # as headless.runner
+READY_SETTLE = 0.5  # wall s our readers must have been matched before we tell the sim to go
 DEEP = 100_000  # reader queue depth: the monitor must never drop a message of the run
 
 
 class GraphMonitor:
-    def __init__(self, args: argparse.Namespace, node_name: str = "launch_monitor") -> None:
+    def __init__(self, args: argparse.Namespace, node_name: str = "launch_monitor",
+                 ready_topic: str = "") -> None:
         import rclpy
         from nav_msgs.msg import Odometry
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile
+        from std_msgs.msg import Bool
 
         from idiotypic_interfaces.msg import ArbiterState, RunStatus
         from idiotypic_robot.nodes.common import QOS_STREAM, qos_for
@@ -46,8 +49,15 @@ class GraphMonitor:
         self.last_state: Any = None
         self.poses: dict[int, tuple[float, float, float]] = {}
         self.status: Any = None
-        self.node.create_subscription(ArbiterState, "/arbiter/state", self._on_state, deep)
-        self.node.create_subscription(Odometry, "/odom", self._on_odom, deep)
+        self.subs = [
+            self.node.create_subscription(ArbiterState, "/arbiter/state", self._on_state, deep),
+            self.node.create_subscription(Odometry, "/odom", self._on_odom, deep),
+        ]
+        # Tell the sim (ready_topic) once our readers are matched with the graph's writers, so
+        # no message of the run is published before we can receive it.
+        self.ready_pub = (self.node.create_publisher(Bool, ready_topic, qos_for("/world"))
+                          if ready_topic else None)
+        self.ready_sent = False
         self.node.create_subscription(RunStatus, "/run/status", self._on_status,
                                       qos_for("/run/status"))
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -83,8 +93,22 @@ class GraphMonitor:
         self._thread.start()
 
     def _spin(self) -> None:
+        from std_msgs.msg import Bool
+
+        matched_since: float | None = None
         while self._running and self.context.ok():
             self.executor.spin_once(timeout_sec=0.05)
+            if self.ready_pub is None or self.ready_sent:
+                continue
+            # Our readers see the writers; the writers see us a moment later (discovery is
+            # not symmetric in time), so wait READY_SETTLE before saying we are connected.
+            if not all(s.get_publisher_count() > 0 for s in self.subs):
+                matched_since = None
+            elif matched_since is None:
+                matched_since = time.monotonic()
+            elif time.monotonic() - matched_since >= READY_SETTLE:
+                self.ready_pub.publish(Bool(data=True))
+                self.ready_sent = True
 
     def ended(self) -> bool:
         with self.lock:

@@ -61,6 +61,9 @@ def own_specs() -> list[ParamSpec]:
         ParamSpec("start_subscribers", "string", "",
                   "comma-separated TOPIC:N, e.g. '/odom:2': tick 0 also waits until TOPIC has "
                   "N subscribers (a monitor that must see the whole run)"),
+        ParamSpec("ready_topic", "string", "",
+                  "if set, tick 0 also waits for a std_msgs/Bool true on this (latched) topic, "
+                  "e.g. from a monitor once it is connected; '' = no"),
         ParamSpec("sim_params_file", "string", "",
                   "simulator params file; '' = config/params/sim.yaml"),
     ]
@@ -161,6 +164,9 @@ class SimNode(ManagedNode):
         self.answered: set[tuple[int, int]] = set()
         self.stall_periods: set[int] = set()
         self.start_counts = parse_start_subscribers(p["start_subscribers"])
+        self.ready_signal = not p["ready_topic"]
+        if p["ready_topic"]:
+            self.create_subscription(Bool, p["ready_topic"], self._on_ready, qos_for("/world"))
         self.started = False
         self.done = False
         self.start_wall = time.monotonic()
@@ -252,6 +258,9 @@ class SimNode(ManagedNode):
 
     # ---- callbacks ---------------------------------------------------------------------------
 
+    def _on_ready(self, msg: Any) -> None:
+        self.ready_signal = self.ready_signal or bool(msg.data)
+
     def _on_cmd(self, msg: Any) -> None:
         self.cmd_vel = (msg.linear.x, msg.angular.z)
         self.cmd_time = self.sim.time
@@ -315,6 +324,7 @@ class SimNode(ManagedNode):
         if self.lockstep:
             ready = ready and self.state_sub.get_publisher_count() > 0
         ready = ready and all(self.count_subscribers(t) >= n for t, n in self.start_counts)
+        ready = ready and self.ready_signal
         waited = time.monotonic() - self.start_wall
         if not ready and waited < self.params["start_timeout"]:
             executor.spin_once(timeout_sec=0.05)

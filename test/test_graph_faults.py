@@ -1,0 +1,188 @@
+"""Faults: NaN/inf sensor values, dead nodes (watchdogs stop the robot), launch naming the dead."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from idiotypic_robot.cli.launch import ProcessGroup, ProcessSpec, node_command
+
+ROOT = Path(__file__).resolve().parents[1]
+PARATOPE = str(ROOT / "config" / "paratope" / "P1.csv")
+
+
+def _ros_node(name: str):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=[])
+    node = rclpy.create_node(name, context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    return ctx, node, ex
+
+
+def _close(ctx, node, ex) -> None:
+    ex.shutdown()
+    node.destroy_node()
+    ctx.try_shutdown()
+
+
+def _spin_until(ex, cond, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        ex.spin_once(timeout_sec=0.02)
+    return cond()
+
+
+def test_nan_and_inf_readings_do_not_crash_antigen_node(ros_env: dict[str, str]) -> None:
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import LaserScan, Range
+    from std_msgs.msg import Bool
+
+    from idiotypic_interfaces.msg import Antigens, BlobArray
+    from idiotypic_robot.nodes.common import qos_for
+
+    proc = subprocess.Popen(node_command("antigen_node"), env=ros_env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    ctx, node, ex = _ros_node("fake_sim")
+    try:
+        pubs = {t: node.create_publisher(m, t, qos_for(t)) for t, m in [
+            ("/scan", LaserScan), *((f"/sonar/rear_{i}", Range) for i in range(8)),
+            ("/blobs", BlobArray), ("/odom", Odometry), ("/stall", Bool)]}
+        got: list = []
+        node.create_subscription(Antigens, "/antigens", got.append, 10)
+        assert _spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()),
+                           30), "antigen_node did not subscribe"
+        assert _spin_until(ex, lambda: node.count_publishers("/antigens") > 0, 10)
+        specials = [math.nan, math.inf, -math.inf, 0.0]
+        for k in range(4):
+            sec, nsec = 1 + k // 10, (k % 10) * 100_000_000
+            scan = LaserScan(range_min=0.0, range_max=8.0, angle_min=-math.pi / 2,
+                             angle_max=math.pi / 2, angle_increment=math.pi / 360)
+            scan.header.stamp.sec, scan.header.stamp.nanosec = sec, nsec
+            scan.ranges = [specials[(i + k) % 4] if i % 7 == 0 else 3.0 for i in range(361)]
+            if k == 3:
+                scan.ranges = [math.nan] * 361  # nothing valid at all
+            pubs["/scan"].publish(scan)
+            for i in range(8):
+                r = Range(max_range=5.0, range=specials[(i + k) % 4])
+                r.header.stamp = scan.header.stamp
+                pubs[f"/sonar/rear_{i}"].publish(r)
+            blobs = BlobArray(image_width=80, image_height=60)
+            blobs.header.stamp = scan.header.stamp
+            pubs["/blobs"].publish(blobs)
+            odom = Odometry()
+            odom.header.stamp = scan.header.stamp
+            odom.pose.pose.position.x = math.nan if k == 2 else 1.0
+            odom.pose.pose.orientation.w = 1.0
+            pubs["/odom"].publish(odom)
+            pubs["/stall"].publish(Bool(data=False))
+        assert _spin_until(ex, lambda: len(got) == 4, 20), f"got {len(got)} /antigens"
+        assert [m.period for m in got] == [0, 0, 0, 0]
+        assert [m.phase for m in got] == [0, 2, 2, 2]  # tick 0 arbitrates
+        for m in got:
+            assert math.isfinite(m.min_range) and math.isfinite(m.average)
+            assert math.isfinite(m.rear_mean)
+            assert m.presenting[3] != m.presenting[4]  # open space xor enclosed
+        assert got[3].min_range == 8.0 and got[3].average == 8.0  # all NaN = maximum range
+        assert proc.poll() is None, "antigen_node died"
+    finally:
+        _close(ctx, node, ex)
+        proc.send_signal(signal.SIGINT)
+        try:
+            _, err = proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            _, err = proc.communicate()
+    assert "Traceback" not in err, err
+
+
+def _graph(extra_sim: list[str]) -> list[ProcessSpec]:
+    sim = ["-p", f"world:={ROOT / 'worlds' / 'maze.yaml'}", "-p", "real_time_factor:=1.0",
+           "-p", "start_subscribers:=/odom:2", *extra_sim]
+    return [
+        ProcessSpec("sim_node", node_command("sim_node", ros_args=sim)),
+        ProcessSpec("antigen_node", node_command("antigen_node",
+                                                 ros_args=["-p", "use_sim_time:=true"])),
+        ProcessSpec("arbiter_node", node_command("arbiter_node", ros_args=[
+            "-p", "use_sim_time:=true", "-p", f"paratope_file:={PARATOPE}"])),
+    ]
+
+
+@pytest.mark.parametrize("victim", ["arbiter_node", "antigen_node"])
+def test_killing_a_node_stops_the_robot_within_half_a_second(
+    ros_env: dict[str, str], shm_clean: None, victim: str
+) -> None:
+    from nav_msgs.msg import Odometry
+
+    devnull = open(os.devnull, "w")  # noqa: SIM115
+    # Actuation noise off: it would add yaw-rate jitter to a zero command (see README).
+    noise_off = ["-p", "motion_noise_std:=0.0", "-p", "turn_noise_std:=0.0"]
+    group = ProcessGroup(_graph(noise_off), env=ros_env, stdout=devnull, stderr=devnull)
+    group.start()
+    ctx, node, ex = _ros_node("watch")
+    odom: list[tuple[float, float, float]] = []
+
+    def on_odom(m: Odometry) -> None:
+        t = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+        odom.append((t, m.twist.twist.linear.x, m.twist.twist.angular.z))
+
+    node.create_subscription(Odometry, "/odom", on_odom, 1000)
+    try:
+        moving = lambda: len(odom) > 20 and any(abs(v) > 0.05 for _, v, _ in odom[-3:])  # noqa: E731
+        assert _spin_until(ex, moving, 60), "the robot never moved"
+        group.procs[victim].send_signal(signal.SIGKILL)
+        killed_at, v0, w0 = odom[-1]  # the state the robot had reached when the node died
+        assert _spin_until(ex, lambda: odom[-1][0] > killed_at + 1.5, 20)
+        assert group.procs["sim_node"].poll() is None
+        after = [o for o in odom if o[0] >= killed_at]
+        stopped = next(t for t, v, w in after if abs(v) < 1e-3 and abs(w) < 1e-3)
+        # The command is zeroed within 0.5 s; the wheels then ramp down at the
+        # acceleration limits (sim.yaml: 4 m/s^2, 8 rad/s^2) from the speed they had.
+        ramp = max(abs(v0) / 4.0, abs(w0) / 8.0)
+        assert stopped - killed_at <= 0.5 + ramp + 1e-6, (
+            f"stopped {stopped - killed_at:.2f} s after (v {v0:.2f}, w {w0:.2f})")
+        print(f"{victim}: stopped {stopped - killed_at:.2f} s after the kill "
+              f"(v {v0:.2f}, w {w0:.2f})")
+        assert all(abs(v) < 1e-3 for t, v, _ in after if t >= stopped)
+    finally:
+        _close(ctx, node, ex)
+        group.stop()
+        devnull.close()
+
+
+def test_launch_reports_the_dead_node(ros_env: dict[str, str], shm_clean: None) -> None:
+    cmd = [sys.executable, "-m", "idiotypic_robot.cli.main", "launch", "--world",
+           str(ROOT / "worlds" / "maze.yaml"), "--paratope", PARATOPE, "--timeout", "300"]
+    proc = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        victim = None
+        end = time.monotonic() + 30
+        while victim is None and time.monotonic() < end:
+            time.sleep(0.5)
+            for child in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split():
+                cmdline = Path(f"/proc/{child}/cmdline").read_bytes()
+                if b"nodes.arbiter_node" in cmdline:
+                    victim = int(child)
+        assert victim is not None, "arbiter_node not started"
+        time.sleep(2.0)
+        os.kill(victim, signal.SIGKILL)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode != 0
+    assert "arbiter_node" in err and "died" in err, err[-2000:]

@@ -1,0 +1,57 @@
+"""A lockstep run through the node graph reproduces the headless run exactly.
+
+Both runs are made here with the same arguments (no expected numbers: the calibration may
+change); the graph's summary must equal `idiotypic run`'s, selections and rewards included.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CLI = [sys.executable, "-m", "idiotypic_robot.cli.main"]
+# A full Maze World run bounded at 200 simulated s (a run that finishes earlier ends there).
+ARGS = ["--world", str(ROOT / "worlds" / "maze.yaml"), "--paratope",
+        str(ROOT / "config" / "paratope" / "P1.csv"), "--seed", "3", "--timeout", "200",
+        "--json"]
+
+
+def _json(cmd: list[str], env: dict[str, str], timeout: float) -> dict:
+    out = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+    assert len(lines) == 1, out.stdout[-2000:]
+    return json.loads(lines[0])
+
+
+@pytest.mark.timeout(180)
+def test_lockstep_graph_equals_headless(ros_env: dict[str, str], tmp_path: Path) -> None:
+    headless = _json([*CLI, "run", *ARGS], ros_env, 60)
+    saved = tmp_path / "final.csv"
+    graph = _json([*CLI, "launch", *ARGS, "--lockstep", "--real-time-factor", "0",
+                   "--save-paratope", str(saved)], ros_env, 150)
+    got = [s["period"] for s in graph["selections"]]
+    missing = sorted(set(range(headless["periods"])) - set(got))
+    assert not missing, f"graph missed periods {missing[:10]}... of {headless['periods']}"
+    assert graph["periods"] == headless["periods"] > 0
+    keys = ("period", "dominant", "stage1_winner", "winner", "reward", "t", "presenting")
+    for g, h in zip(graph["selections"], headless["selections"], strict=True):
+        assert {k: g[k] for k in keys} == {k: h[k] for k in keys}
+    assert graph["t"] == headless["t"]
+    assert graph["stalls"] == headless["stalls"]
+    assert graph["finished"] == headless["finished"]
+    # Trajectory: same length; poses equal to the 4 decimals kept (yaw goes through a
+    # quaternion, so allow one unit in the last place).
+    assert len(graph["trajectory"]) == len(headless["trajectory"])
+    for g, h in zip(graph["trajectory"], headless["trajectory"], strict=True):
+        assert g[0] == h[0] and g[4] == h[4]
+        assert all(abs(a - b) <= 1.01e-4 for a, b in zip(g[1:4], h[1:4], strict=True))
+    rest = {k: v for k, v in graph.items() if k != "trajectory"}
+    assert rest == {k: v for k, v in headless.items() if k != "trajectory"}
+    assert list(graph) == list(headless)  # same keys, same order
+    assert saved.read_text().count("\n") >= 16

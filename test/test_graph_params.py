@@ -1,0 +1,42 @@
+"""Bad parameters stop a node at start with exit status 2 and one line naming the parameter."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+CASES = [
+    ("sim_node", ["-p", "real_time_factor:=-1.0"], "real_time_factor"),
+    ("sim_node", ["-p", "lockstep:=maybe"], "lockstep"),
+    ("sim_node", ["-p", "world:=/no/such/world.yaml"], "world"),
+    ("sim_node", ["-p", "laser_beams:=2.5"], "laser_beams"),
+    ("antigen_node", ["-p", "object_distance:=-0.5"], "object_distance"),
+    ("antigen_node", ["-p", "learning_offset:=12"], "learning_offset"),
+    ("arbiter_node", ["-p", "system:=S9"], "system"),
+    ("arbiter_node", ["-p", "k1:=high"], "k1"),
+    ("arbiter_node", ["-p", "paratope_file:=/no/such.csv"], "/no/such.csv"),
+    ("arbiter_node", ["-p", "no_such_parameter:=1"], "no_such_parameter"),
+]
+
+
+@pytest.mark.parametrize(("node", "args", "named"), CASES)
+def test_bad_parameter_exits_2_naming_it(
+    ros_env: dict[str, str], node: str, args: list[str], named: str
+) -> None:
+    cmd = [sys.executable, "-m", f"idiotypic_robot.nodes.{node}", "--ros-args", *args]
+    out = subprocess.run(cmd, env=ros_env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2, out.stderr
+    lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, out.stderr
+    assert named in lines[0] and "Traceback" not in out.stderr
+
+
+def test_launch_bad_input_exits_2(ros_env: dict[str, str]) -> None:
+    cmd = [sys.executable, "-m", "idiotypic_robot.cli.main", "launch", "--world",
+           "/no/such/world.yaml", "--paratope", "config/paratope/P1.csv"]
+    out = subprocess.run(cmd, env=ros_env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2
+    lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "world.yaml" in lines[0], out.stderr

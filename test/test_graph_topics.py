@@ -1,0 +1,129 @@
+"""The running graph offers every documented topic with its type and QoS; /clock is never 0;
+antigen_node and arbiter_node run on simulated time."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from pathlib import Path
+
+from idiotypic_robot.cli.launch import ProcessGroup, ProcessSpec, node_command
+from idiotypic_robot.nodes.common import TOPICS
+
+ROOT = Path(__file__).resolve().parents[1]
+PARATOPE = str(ROOT / "config" / "paratope" / "P1.csv")
+
+
+def _node(name: str):
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=[])
+    node = rclpy.create_node(name, context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    return ctx, node, ex
+
+
+def _spin_until(ex, cond, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not cond():
+        ex.spin_once(timeout_sec=0.02)
+    return cond()
+
+
+def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
+    from rosgraph_msgs.msg import Clock
+
+    sim = ["-p", f"world:={ROOT / 'worlds' / 'maze.yaml'}", "-p", "real_time_factor:=5.0",
+           "-p", "lockstep:=true", "-p", "timeout:=20.0", "-p", "start_subscribers:=/clock:3"]
+    specs = [
+        ProcessSpec("sim_node", node_command("sim_node", ros_args=sim)),
+        ProcessSpec("antigen_node", node_command("antigen_node",
+                                                 ros_args=["-p", "use_sim_time:=true"])),
+        ProcessSpec("arbiter_node", node_command("arbiter_node", ros_args=[
+            "-p", "use_sim_time:=true", "-p", f"paratope_file:={PARATOPE}"])),
+    ]
+    devnull = open(os.devnull, "w")  # noqa: SIM115
+    group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
+    group.start()
+    ctx, node, ex = _node("inspect")
+    clocks: list[int] = []
+    node.create_subscription(Clock, "/clock", lambda m: clocks.append(
+        m.clock.sec * 10**9 + m.clock.nanosec), 1000)
+    try:
+        want = set(TOPICS)
+        have = lambda: {n for n, _ in node.get_topic_names_and_types()}  # noqa: E731
+        assert _spin_until(ex, lambda: want <= have() and len(clocks) > 20, 60), (
+            sorted(want - have()))
+        types = dict(node.get_topic_names_and_types())
+        for name, spec in TOPICS.items():
+            assert types[name] == [spec.type_name], name
+            pubs = node.get_publishers_info_by_topic(name)
+            assert pubs, name
+            for info in pubs:
+                q = info.qos_profile
+                assert (q.reliability, q.durability) == (spec.qos.reliability,
+                                                         spec.qos.durability), name
+        assert min(clocks) > 0 and clocks == sorted(clocks)
+        assert clocks[0] == 10**9  # clock_offset: simulated time 0 is published as 1 s
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+        group.stop()
+        devnull.close()
+
+
+def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
+    """The stale-/antigens stop runs on /clock time: wall time alone never triggers it."""
+    from geometry_msgs.msg import Twist
+    from rosgraph_msgs.msg import Clock
+
+    from idiotypic_interfaces.msg import Antigens
+
+    specs = [ProcessSpec("arbiter_node", node_command("arbiter_node", ros_args=[
+        "-p", "use_sim_time:=true", "-p", f"paratope_file:={PARATOPE}"]))]
+    devnull = open(os.devnull, "w")  # noqa: SIM115
+    group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
+    group.start()
+    ctx, node, ex = _node("fake_graph")
+    cmds: list[Twist] = []
+    node.create_subscription(Twist, "/cmd_vel", cmds.append, 100)
+    clock = node.create_publisher(Clock, "/clock", 10)
+    antigens = node.create_publisher(Antigens, "/antigens", 10)
+
+    def set_clock(seconds: float) -> None:
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = int(seconds), round((seconds % 1) * 1e9)
+        clock.publish(msg)
+
+    try:
+        assert _spin_until(ex, lambda: antigens.get_subscription_count() > 0
+                           and clock.get_subscription_count() > 0, 30)
+        set_clock(10.0)
+        ex.spin_once(timeout_sec=0.2)
+        msg = Antigens(dominant=3, min_range=5.0, min_sector=3, max_sector=4, average=5.0,
+                       rear_mean=5.0, image_width=80, image_height=60, period=0,
+                       phase=Antigens.PHASE_ARBITRATE)
+        msg.presenting = [False, False, False, True, False, False, False, False]
+        msg.header.stamp.sec = 10
+        antigens.publish(msg)
+        assert _spin_until(ex, lambda: len(cmds) >= 1, 10)
+        assert math.hypot(cmds[0].linear.x, cmds[0].angular.z) > 0  # antibody acting
+        for t in (10.5, 11.0, 11.5, 11.9):  # < 2 periods of sim time: no stop
+            set_clock(t)
+            _spin_until(ex, lambda: False, 0.3)
+        assert len(cmds) == 1, "stopped on wall time"
+        for t in (12.5, 13.0):
+            set_clock(t)
+            _spin_until(ex, lambda: False, 0.3)
+        assert len(cmds) >= 2 and cmds[-1].linear.x == 0.0 and cmds[-1].angular.z == 0.0
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+        group.stop()
+        devnull.close()
