@@ -175,3 +175,10 @@ def test_actuation_noise_follows_the_seed():
     assert a == b
     assert a[-1] != c[-1] and a[-1] != exact[-1]
     assert math.dist(a[-1][:2], exact[-1][:2]) < 0.2  # noise, not a different motion
+
+
+def test_actuation_noise_leaves_a_stopped_robot_still():
+    sim = sim_at(2.0, 2.0, 0.0, seed=1, motion_noise_std=0.05, turn_noise_std=0.05)
+    start = sim.pose
+    drive(sim, 0.0, 0.0, 30)
+    assert sim.pose == start

@@ -6,10 +6,12 @@ headless run, the node graph and bag reports, so their numbers agree by construc
 """
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import pairwise
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from idiotypic_robot.core.antigens import BLOCKED_BEHIND, STALLED
 from idiotypic_robot.core.tables import read_yaml
@@ -161,3 +163,44 @@ def summarise_selections(
             "untried_success": percent(sum(q["untried_success"] for q in ended), len(ended)),
         },
     }
+
+
+def run_summary(
+    selections: list[dict[str, Any]],
+    *,
+    t: float,
+    finished: bool,
+    world: str,
+    system: str,
+    seed: int,
+    weak: bool,
+    k1: float,
+    b: float,
+    k2: float,
+    doorways_passed: int,
+    trajectory: list[list[float]],
+    final_paratope: np.ndarray,
+    final_concentrations: np.ndarray,
+    phi: float | None = None,
+) -> dict[str, Any]:
+    """The summary object of `idiotypic run --json` (and of `idiotypic launch --json`)."""
+    params = ScoreParams.from_yaml()
+    if phi is not None:
+        params = replace(params, phi=float(phi))
+    out = summarise_selections(selections, t=round(float(t), 6), finished=bool(finished),
+                               params=params)
+    out.update(
+        world=world,
+        system=system,
+        seed=int(seed),
+        weak=bool(weak),
+        k1=float(k1),
+        b=float(b),
+        k2=float(k2),
+        doorways_passed=int(doorways_passed),
+        selections=selections,
+        trajectory=trajectory,
+        final_paratope=np.asarray(final_paratope, dtype=float).round(6).tolist(),
+        final_concentrations=np.asarray(final_concentrations, dtype=float).round(6).tolist(),
+    )
+    return out

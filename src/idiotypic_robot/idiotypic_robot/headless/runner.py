@@ -25,7 +25,7 @@ from idiotypic_robot.core.tables import (
     ros_params,
 )
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.headless.metrics import ScoreParams, summarise_selections
+from idiotypic_robot.headless.metrics import run_summary
 from idiotypic_robot.paths import config_path
 from idiotypic_robot.sim import SimParams, Simulator, load_world
 
@@ -116,10 +116,6 @@ class HeadlessRun:
             read_antibodies(),
         )
         self.classifier = Classifier(Thresholds.from_yaml())
-        score_params = ScoreParams.from_yaml()
-        if config.phi is not None:
-            score_params = replace(score_params, phi=float(config.phi))
-        self.score_params = score_params
         self.selections: list[dict[str, Any]] = []
         self.trajectory: list[list[float]] = []
         self.command = (0.0, 0.0)
@@ -165,26 +161,24 @@ class HeadlessRun:
         return self.summary()
 
     def summary(self) -> dict[str, Any]:
-        finished = bool(self.sim.finished)
-        t = round(float(self.sim.time), 6)
-        out = summarise_selections(
-            self.selections, t=t, finished=finished, params=self.score_params
-        )
-        out.update(
+        params = self.arbiter.params
+        return run_summary(
+            self.selections,
+            t=float(self.sim.time),
+            finished=bool(self.sim.finished),
             world=self.world.name,
-            system=self.arbiter.params.system,
+            system=params.system,
             seed=int(self.config.seed),
-            weak=self.arbiter.params.weak,
-            k1=self.arbiter.params.k1,
-            b=self.arbiter.params.b,
-            k2=self.arbiter.params.k2,
+            weak=params.weak,
+            k1=params.k1,
+            b=params.b,
+            k2=params.k2,
             doorways_passed=int(self.sim.doorways_passed),
-            selections=self.selections,
             trajectory=self.trajectory,
-            final_paratope=self.arbiter.paratope.round(6).tolist(),
-            final_concentrations=self.arbiter.concentrations.round(6).tolist(),
+            final_paratope=self.arbiter.paratope,
+            final_concentrations=self.arbiter.concentrations,
+            phi=self.config.phi,
         )
-        return out
 
 
 def run_headless(config: Mapping[str, Any] | RunConfig) -> dict[str, Any]:

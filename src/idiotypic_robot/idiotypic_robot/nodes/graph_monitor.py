@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from idiotypic_robot.headless.metrics import run_summary
 from idiotypic_robot.nodes import graph
 
 TRAJECTORY_DECIMALS = 4  # as headless.runner
@@ -188,7 +189,7 @@ class GraphMonitor:
             from idiotypic_robot.errors import InputError
 
             raise InputError("launch: the graph ended without a run status or arbiter state")
-        return graph.run_summary(
+        return run_summary(
             selections,
             t=round(float(status.time), 6),
             finished=bool(status.finished),

@@ -154,10 +154,11 @@ class Simulator:
         p = self.params
         if p.motion_noise_std > 0.0 or p.turn_noise_std > 0.0:
             k = self._tick % MOTION_NOISE_BATCH
-            if k == 0:
+            if k == 0:  # drawn every batch whatever the commands: the stream stays aligned
                 self._motion_noise = self._motion_rng.normal(0.0, 1.0, (MOTION_NOISE_BATCH, 2))
-            v = float(v) * (1.0 + p.motion_noise_std * self._motion_noise[k, 0])
-            w = float(w) + p.turn_noise_std * self._motion_noise[k, 1]
+            if v != 0.0 or w != 0.0:  # wheels told to stand still do stand still
+                v = float(v) * (1.0 + p.motion_noise_std * self._motion_noise[k, 0])
+                w = float(w) + p.turn_noise_std * self._motion_noise[k, 1]
         v = min(max(float(v), -p.max_linear_speed), p.max_linear_speed)
         w = min(max(float(w), -p.max_angular_speed), p.max_angular_speed)
         dt = p.substep_dt
