@@ -7,7 +7,7 @@ defaults:
   world: maze.yaml
   mirror: mirror.yaml
   paratopes: [P1, P2, P3, P4, P5]
-  seeds: 6
+  seeds: [10, 11, 12, 13, 14, 15]   # disjoint from the pre-trials (1, 2)
   k1: 0.625
   b: 80.0
   k2: 0.05
