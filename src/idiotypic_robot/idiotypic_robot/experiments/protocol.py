@@ -14,8 +14,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from idiotypic_robot.core.tables import read_yaml
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.paths import config_path, world_path
 
@@ -80,23 +79,10 @@ class Protocol:
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def _read_yaml(path: Path) -> Any:
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise InputError(f"{path}:{where} invalid YAML") from None
-
-
 def load_settings(path: Path | None = None) -> dict[str, Any]:
     """Experiment-wide parameters (thresholds, phi source, test type) from settings.yaml."""
     path = path or config_path("experiments", SETTINGS_FILE)
-    data = _read_yaml(path)
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a mapping of settings")
     for key in data:
@@ -108,7 +94,7 @@ def load_settings(path: Path | None = None) -> dict[str, Any]:
     score = Path(data["score_file"])
     score = score if score.is_absolute() else config_path(*score.parts)
     data["score_path"] = score
-    values = _read_yaml(score) if score.is_file() else None
+    values = read_yaml(score) if score.is_file() else None
     if not isinstance(values, dict):
         raise InputError(f"{path}: score_file {score}: missing or not a mapping")
     for key in ("good_score", "bad_score"):
@@ -199,7 +185,7 @@ def _resolve_phi(where: str, value: Any, settings: dict[str, Any]) -> float:
     """phi: a number fixed by the protocol, {from_results: DIR}, or (null) the config file."""
     if value is None:
         path = settings["score_path"]
-        found = _read_yaml(path).get("phi")
+        found = read_yaml(path).get("phi")
         if found is None:
             raise InputError(f"{path}: no key 'phi' (phi from the pre-trials)")
         phi = _number(str(path), "phi", found)
@@ -232,7 +218,7 @@ def load_protocol(name_or_path: str, settings: dict[str, Any] | None = None) -> 
     """Read, validate and expand a protocol. Raises InputError naming file, key and value."""
     settings = settings or load_settings()
     path = protocol_file(name_or_path)
-    doc = _read_yaml(path)
+    doc = read_yaml(path)
     return build_protocol(doc, str(path), settings)
 
 
