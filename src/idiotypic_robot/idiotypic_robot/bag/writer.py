@@ -6,7 +6,9 @@
   `topic_type_hash` (RIHS01_...);
 - zstd chunks, closed when full *and* at least once per `flush_period` of wall time, then
   flushed to the OS, so a SIGKILL loses at most about that much data;
-- summary, statistics and indexes at close, plus a `rosbag2` metadata record.
+- summary, statistics and indexes at close, plus a `rosbag2` metadata record;
+- optional run description (`run_metadata`): an `idiotypic_run` metadata record written at
+  start (so it survives a SIGKILL) and the same pairs in rosbag2's `custom_data`.
 
 No ROS import: the writer takes serialised CDR bytes and nanosecond timestamps.
 """
@@ -33,6 +35,7 @@ MESSAGE_ENCODING = "cdr"
 DEFAULT_CHUNK_SIZE = 768 * 1024  # bytes, rosbag2's MCAP default
 DEFAULT_FLUSH_PERIOD = 0.5  # s of wall time between forced chunk closes
 MIN_FREE_BYTES = 64 * 1024 * 1024  # refuse to start recording with less free space
+RUN_METADATA = "idiotypic_run"  # metadata record: world, seed, system, paratope of the run
 
 
 def library_string() -> str:
@@ -106,14 +109,18 @@ class BagWriter:
         flush_period: float = DEFAULT_FLUSH_PERIOD,
         overwrite: bool = False,
         min_free: int = MIN_FREE_BYTES,
+        run_metadata: dict[str, str] | None = None,
     ) -> None:
         self.path = check_output(path, min_free=min_free, overwrite=overwrite)
+        self.run_metadata = {str(k): str(v) for k, v in (run_metadata or {}).items()}
         try:
             self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         except OSError as exc:
             raise InputError(f"bag output {self.path}: {exc.strerror}") from None
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile=PROFILE, library=library_string())
+        if self.run_metadata:
+            self._writer.add_metadata(RUN_METADATA, self.run_metadata)
         self._lock = threading.Lock()
         self._schemas: dict[str, int] = {}
         self.topics: dict[str, TopicEntry] = {}
@@ -252,7 +259,7 @@ class BagWriter:
                     "duration": {"nanoseconds": max(0, stats.end_ns - start)},
                     "message_count": stats.count,
                 }],
-                "custom_data": {},
+                "custom_data": dict(self.run_metadata),
                 "ros_distro": "jazzy",
             }
         }

@@ -359,6 +359,10 @@ EXTRA_PROCESSES: list[Callable[[argparse.Namespace], Sequence[ProcessSpec]]] = [
 
 GRAPH_NODES = ("sim_node", "antigen_node", "arbiter_node")
 READY_TOPIC = "/launch/ready"  # the monitor's "connected" signal the sim waits for at tick 0
+RECORDER_READY_TOPIC = "/launch/recorder_ready"  # monitor ready and every topic recorded
+RECORDER = "recorder_node"
+AUTO_BAG = "\0auto"  # --record without a value: bags/<world>-<system>-<time>.mcap
+RECORDER_DRAIN = 10.0  # wall s the recorder may spend taking queued messages at the end
 FINAL_GRACE = 3.0  # wall s to wait for the last messages after /run/status says the run ended
 
 
@@ -381,6 +385,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--real-time-factor", type=float, metavar="X",
                         help="simulated s per wall s (1 = real time, 0 = as fast as possible; "
                         "default from config/params/graph.yaml)")
+    parser.add_argument("--record", nargs="?", const=AUTO_BAG, metavar="PATH",
+                        help="record every topic to this MCAP file with recorder_node (default "
+                        "bags/<world>-<system>-<time>.mcap when given without a value)")
     parser.set_defaults(func=launch)
 
 
@@ -398,9 +405,11 @@ def graph_process_specs(args: argparse.Namespace) -> list[ProcessSpec]:
     common: list[str] = []
     for f in args.params:
         common += ["--params-file", _resolved(f, "--params")]
+    # Recording: the recorder passes the monitor's "ready" on once it records every topic.
+    ready = RECORDER_READY_TOPIC if getattr(args, "record_path", None) else READY_TOPIC
     sim = [*common, "-p", f"world:={_resolved(args.world, '--world')}", "-p",
            f"seed:={args.seed}", "-p", f"lockstep:={'true' if args.lockstep else 'false'}",
-           "-p", f"ready_topic:={READY_TOPIC}"]
+           "-p", f"ready_topic:={ready}"]
     if args.timeout is not None:
         sim += ["-p", f"timeout:={float(args.timeout)!r}"]
     if args.real_time_factor is not None:
@@ -439,11 +448,83 @@ def _check_inputs(args: argparse.Namespace) -> None:
         raise InputError(f"--real-time-factor: {args.real_time_factor} must be >= 0")
 
 
+def prepare_record(args: argparse.Namespace) -> None:
+    """Resolve `--record` to `args.record_path` and check it can be written (exit 2 if not)."""
+    args.record_path = None
+    if not getattr(args, "record", None):
+        return
+    from datetime import datetime
+
+    from idiotypic_robot.bag.writer import check_output
+    from idiotypic_robot.core.config import network_params
+    from idiotypic_robot.sim import load_world
+
+    path = args.record
+    if path == AUTO_BAG:
+        system = network_params(system=args.system, k1=args.k1, b=args.b, k2=args.k2,
+                                weak=args.weak).system
+        world = load_world(args.world).name
+        path = f"bags/{world}-{system}-{datetime.now():%Y%m%d-%H%M%S}.mcap"
+    args.record_path = str(check_output(path).resolve())
+
+
+def _yaml_string(text: str) -> str:
+    """A -p value that ROS parses as this exact string (single-quoted YAML scalar)."""
+    return "'" + text.replace("'", "''") + "'"
+
+
+def recorder_specs(args: argparse.Namespace) -> list[ProcessSpec]:
+    """recorder_node for `--record`: every topic, sim time, part of the sim's start gate."""
+    import json
+
+    from idiotypic_robot.nodes.common import TOPICS
+    from idiotypic_robot.sim import load_world
+
+    if not getattr(args, "record_path", None):
+        return []
+    meta = {
+        "world": load_world(args.world).name, "world_file": _resolved(args.world, "--world"),
+        "seed": str(args.seed), "system": args.system or "", "weak": str(bool(args.weak)),
+        "paratope_file": _resolved(args.paratope, "--paratope"),
+        "lockstep": str(bool(args.lockstep)),
+        "timeout": "" if args.timeout is None else repr(float(args.timeout)),
+        "real_time_factor": "" if args.real_time_factor is None
+        else repr(float(args.real_time_factor)),
+    }
+    for key in ("k1", "b", "k2"):
+        value = getattr(args, key)
+        meta[key] = "" if value is None else repr(float(value))
+    ros = ["-p", "use_sim_time:=true", "-p", f"output:={args.record_path}",
+           "-p", f"wait_topics:=[{','.join(sorted(TOPICS))}]",
+           "-p", f"ready_input:={READY_TOPIC}", "-p", f"ready_output:={RECORDER_READY_TOPIC}",
+           "-p", f"exclude:=[/parameter_events,{READY_TOPIC},{RECORDER_READY_TOPIC}]",
+           "-p", f"drain_time:={RECORDER_DRAIN!r}",
+           "-p", f"run_metadata:={_yaml_string(json.dumps(meta))}"]
+    return [ProcessSpec(RECORDER, node_command("recorder_node", ros_args=ros))]
+
+
+EXTRA_PROCESSES.append(recorder_specs)
+
+
+def stop_recorder(group: ProcessGroup, timeout: float = RECORDER_DRAIN + 10.0) -> None:
+    """SIGINT the recorder alone and wait for it to finalise the file while the graph's
+    writers are still alive (so nothing they sent is lost before it is acknowledged)."""
+    proc = group.procs.get(RECORDER)
+    if proc is None or proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        group.log(f"[launch] {RECORDER} did not stop within {timeout:.0f} s", error=True)
+
+
 def launch(args: argparse.Namespace) -> int:
     from idiotypic_robot.cli.run import report
     from idiotypic_robot.nodes.graph_monitor import GraphMonitor
 
     _check_inputs(args)
+    prepare_record(args)
     os.environ.setdefault(DISCOVERY_ENV, "LOCALHOST")
     if not os.environ[DISCOVERY_ENV]:
         os.environ[DISCOVERY_ENV] = "LOCALHOST"
@@ -466,6 +547,8 @@ def launch(args: argparse.Namespace) -> int:
         if outcome.reason == "condition" and not monitor.wait_complete(FINAL_GRACE):
             group.log("[launch] warning: some /odom or /arbiter/state messages of the run "
                       "never reached the launcher; the summary is incomplete", error=True)
+        if outcome.reason == "condition":
+            stop_recorder(group)
     finally:
         if monitor is not None:
             monitor.stop_spinning()
@@ -487,6 +570,8 @@ def launch(args: argparse.Namespace) -> int:
     report(summary, args)
     state = "finished" if summary["finished"] else "timed out"
     print(f"launch: {state} at t = {summary['t']:.1f} s", file=sys.stderr)
+    if args.record_path:
+        print(f"launch: recorded {args.record_path}", file=sys.stderr)
     if bad:
         group.log("[launch] nodes exited badly while stopping: " + ", ".join(
             f"{n} ({describe_returncode(c)})" for n, c in bad.items()), error=True)

@@ -23,6 +23,90 @@ READY_SETTLE = 0.5  # wall s our readers must have been matched before we tell t
 DEEP = 100_000  # reader queue depth: the monitor must never drop a message of the run
 
 
+class RunTopics:
+    """The run as its topics tell it: /arbiter/state, /odom and /run/status messages in,
+    the `idiotypic run` summary out. No ROS needed (bag reports feed it decoded messages)."""
+
+    def __init__(self, clock: graph.TickClock | None = None, every: int | None = None) -> None:
+        values = {s.name: s.default for s in graph.timing_specs()}
+        self.every = int(values["arbitration_every"]) if every is None else every
+        self.clock = clock or graph.TickClock(values["control_rate"], values["clock_offset"])
+        self.arbitrations: dict[int, Any] = {}
+        self.learned: dict[int, float] = {}
+        self.last_state: Any = None
+        self.poses: dict[int, tuple[float, float, float]] = {}
+        self.status: Any = None
+
+    def on_state(self, msg: Any) -> None:
+        if msg.phase == graph.PHASE_ARBITRATE:
+            self.arbitrations[msg.period] = msg
+        elif not math.isnan(msg.reward):
+            self.learned[msg.period] = msg.reward
+        self.last_state = msg
+
+    def on_odom(self, msg: Any) -> None:
+        tick = self.clock.tick_of(graph.to_ns(msg.header.stamp))
+        p = msg.pose.pose
+        self.poses[tick] = (p.position.x, p.position.y, graph.yaw_of(p.orientation))
+
+    def on_status(self, msg: Any) -> None:
+        self.status = msg
+
+    def clock_rate(self) -> float:
+        return graph.NS / self.clock.dt_ns
+
+    def selections(self) -> list[dict[str, Any]]:
+        out = []
+        for period in sorted(self.arbitrations):
+            msg = self.arbitrations[period]
+            out.append({
+                "period": int(period),
+                "t": round(self.clock.sim_seconds(graph.to_ns(msg.header.stamp)), 6),
+                "dominant": int(msg.dominant),
+                "presenting": [i for i, f in enumerate(msg.presenting) if f],
+                "stage1_winner": int(msg.stage1_winner),
+                "winner": int(msg.winner),
+                "reward": self.learned.get(period),
+            })
+        return out
+
+    def trajectory(self) -> list[list[float]]:
+        """[t, x, y, yaw, winner] after each step, as the headless run records it."""
+        out = []
+        dt = 1.0 / self.clock_rate()
+        for k in sorted(self.poses):
+            if k < 1:
+                continue
+            state = self.arbitrations.get((k - 1) // self.every)
+            winner = int(state.winner) if state is not None else -1
+            x, y, yaw = self.poses[k]
+            out.append([round(v, TRAJECTORY_DECIMALS) for v in (k * dt, x, y, yaw)] + [winner])
+        return out
+
+    def summary(self, world: str, seed: int) -> dict[str, Any]:
+        status, last = self.status, self.last_state
+        if status is None or last is None:
+            from idiotypic_robot.errors import InputError
+
+            raise InputError("the run has no run status or arbiter state")
+        return run_summary(
+            self.selections(),
+            t=round(float(status.time), 6),
+            finished=bool(status.finished),
+            world=world,
+            system=last.system,
+            seed=int(seed),
+            weak=bool(last.weak),
+            k1=last.k1,
+            b=last.b,
+            k2=last.k2,
+            doorways_passed=int(status.doorways_passed),
+            trajectory=self.trajectory(),
+            final_paratope=np.asarray(last.paratope, dtype=float).reshape(16, 8),
+            final_concentrations=np.asarray(last.concentrations, dtype=float),
+        )
+
+
 class GraphMonitor:
     def __init__(self, args: argparse.Namespace, node_name: str = "launch_monitor",
                  ready_topic: str = "") -> None:
@@ -45,11 +129,8 @@ class GraphMonitor:
         deep = QoSProfile(depth=DEEP, reliability=QOS_STREAM.reliability,
                           durability=QOS_STREAM.durability, history=QOS_STREAM.history)
         self.lock = threading.Lock()
-        self.arbitrations: dict[int, Any] = {}
-        self.learned: dict[int, float] = {}
-        self.last_state: Any = None
-        self.poses: dict[int, tuple[float, float, float]] = {}
-        self.status: Any = None
+        self.run = RunTopics(self.clock, self.every)
+        self.arbitrations, self.poses = self.run.arbitrations, self.run.poses
         self.subs = [
             self.node.create_subscription(ArbiterState, "/arbiter/state", self._on_state, deep),
             self.node.create_subscription(Odometry, "/odom", self._on_odom, deep),
@@ -70,21 +151,19 @@ class GraphMonitor:
 
     def _on_state(self, msg: Any) -> None:
         with self.lock:
-            if msg.phase == graph.PHASE_ARBITRATE:
-                self.arbitrations[msg.period] = msg
-            elif not math.isnan(msg.reward):
-                self.learned[msg.period] = msg.reward
-            self.last_state = msg
+            self.run.on_state(msg)
 
     def _on_odom(self, msg: Any) -> None:
-        tick = self.clock.tick_of(graph.to_ns(msg.header.stamp))
-        p = msg.pose.pose
         with self.lock:
-            self.poses[tick] = (p.position.x, p.position.y, graph.yaw_of(p.orientation))
+            self.run.on_odom(msg)
 
     def _on_status(self, msg: Any) -> None:
         with self.lock:
-            self.status = msg
+            self.run.on_status(msg)
+
+    @property
+    def status(self) -> Any:
+        return self.run.status
 
     # ---- life cycle ------------------------------------------------------------------------
 
@@ -119,7 +198,7 @@ class GraphMonitor:
         return round(self.status.time * self.clock_rate())
 
     def clock_rate(self) -> float:
-        return graph.NS / self.clock.dt_ns
+        return self.run.clock_rate()
 
     def complete(self) -> bool:
         """Every message of the ended run has arrived (odometry of each tick, each state)."""
@@ -151,57 +230,18 @@ class GraphMonitor:
     # ---- the summary -----------------------------------------------------------------------
 
     def selections(self) -> list[dict[str, Any]]:
-        out = []
-        for period in sorted(self.arbitrations):
-            msg = self.arbitrations[period]
-            out.append({
-                "period": int(period),
-                "t": round(self.clock.sim_seconds(graph.to_ns(msg.header.stamp)), 6),
-                "dominant": int(msg.dominant),
-                "presenting": [i for i, f in enumerate(msg.presenting) if f],
-                "stage1_winner": int(msg.stage1_winner),
-                "winner": int(msg.winner),
-                "reward": self.learned.get(period),
-            })
-        return out
+        with self.lock:
+            return self.run.selections()
 
     def trajectory(self) -> list[list[float]]:
-        """[t, x, y, yaw, winner] after each step, as the headless run records it."""
-        out = []
-        dt = 1.0 / self.clock_rate()
-        for k in sorted(self.poses):
-            if k < 1:
-                continue
-            state = self.arbitrations.get((k - 1) // self.every)
-            winner = int(state.winner) if state is not None else -1
-            x, y, yaw = self.poses[k]
-            out.append([round(v, TRAJECTORY_DECIMALS) for v in (k * dt, x, y, yaw)] + [winner])
-        return out
+        with self.lock:
+            return self.run.trajectory()
 
     def summary(self) -> dict[str, Any]:
+        from idiotypic_robot.errors import InputError
         from idiotypic_robot.sim import load_world
 
         with self.lock:
-            status, last = self.status, self.last_state
-            selections = self.selections()
-            trajectory = self.trajectory()
-        if status is None or last is None:
-            from idiotypic_robot.errors import InputError
-
-            raise InputError("launch: the graph ended without a run status or arbiter state")
-        return run_summary(
-            selections,
-            t=round(float(status.time), 6),
-            finished=bool(status.finished),
-            world=load_world(self.args.world).name,
-            system=last.system,
-            seed=int(self.args.seed),
-            weak=bool(last.weak),
-            k1=last.k1,
-            b=last.b,
-            k2=last.k2,
-            doorways_passed=int(status.doorways_passed),
-            trajectory=trajectory,
-            final_paratope=np.asarray(last.paratope, dtype=float).reshape(16, 8),
-            final_concentrations=np.asarray(last.concentrations, dtype=float),
-        )
+            if self.run.status is None or self.run.last_state is None:
+                raise InputError("launch: the graph ended without a run status or arbiter state")
+            return self.run.summary(load_world(self.args.world).name, int(self.args.seed))

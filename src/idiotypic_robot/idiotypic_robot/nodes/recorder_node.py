@@ -6,6 +6,11 @@ each message is stamped with its receive time on the node clock (sim time when u
 Because tf2_msgs cannot be installed, /tf (odom -> base_link, from /odom) and /tf_static (the
 sensor frames) are written by the recorder itself.
 
+Start gate (for `idiotypic launch --record`): with `ready_output` set, the recorder publishes
+a latched Bool true there once every topic in `wait_topics` is subscribed and matched with a
+publisher (and, if `ready_input` is set, that topic said true), so a sim that waits for
+`ready_output` before tick 0 loses no message to the recording.
+
 Failure modes handled: an unwritable path or a nearly full disk stops the node at start with
 one line; SIGINT/SIGTERM drain the subscription queues and finalise the file; a SIGKILL loses
 at most `flush_period` of data (chunks are flushed on a wall-time timer).
@@ -39,6 +44,7 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.paths import config_path, share_dir
 
 NODE_NAME = "recorder_node"
+QUIET_S = 0.1  # wall s with no new message after which the shutdown drain stops
 PARAMS_FILE = "recorder.yaml"
 
 
@@ -236,6 +242,21 @@ class Recorder:
         self.writer.close()
 
 
+def parse_run_metadata(text: str) -> dict[str, str]:
+    """The `run_metadata` parameter: a JSON object, values kept as strings."""
+    import json
+
+    if not text:
+        return {}
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"parameter 'run_metadata': not JSON ({exc.msg})") from None
+    if not isinstance(data, dict):
+        raise InputError("parameter 'run_metadata': must be a JSON object")
+    return {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in data.items()}
+
+
 def default_output() -> Path:
     return share_dir() / "bags" / f"run-{datetime.now():%Y%m%d-%H%M%S}.mcap"
 
@@ -273,6 +294,17 @@ def param_specs() -> list[Any]:
         ParamSpec("sonar_z", "double", 0.2, "m, sonar height in base_link", range=(-5.0, 5.0)),
         ParamSpec("sim_params_file", "string", "", "sim params file with the sensor poses; "
                   "empty = config/params/sim.yaml"),
+        ParamSpec("wait_topics", "string[]", [""], "topics that must be recorded (subscribed, "
+                  "matched) before `ready_output` says true"),
+        ParamSpec("ready_input", "string", "", "latched Bool topic that must say true before "
+                  "`ready_output` does; '' = none"),
+        ParamSpec("ready_output", "string", "", "latched Bool topic: true once the recorder "
+                  "is ready (see wait_topics); '' = none"),
+        ParamSpec("ready_settle", "double", 0.5, "wall s every wait topic must have stayed "
+                  "matched before ready (writers match readers slightly later)",
+                  range=(0.0, 60.0)),
+        ParamSpec("run_metadata", "string", "", "JSON object of strings describing the run "
+                  "(world, seed, system, ...), stored in the bag's metadata"),
     ]
     specs = with_defaults_from(specs, config_path("params", PARAMS_FILE), NODE_NAME)
     # rclpy types an empty list default as a byte array; [""] keeps it a string array.
@@ -303,23 +335,64 @@ def _make_node() -> Any:
                 qos_depth=p["qos_depth"], tf_from_odom=p["tf_from_odom"],
                 odom_topic=p["odom_topic"], base_frame=p["base_frame"], static_frames=frames)
             writer = BagWriter(output, chunk_size=p["chunk_size"], flush_period=p["flush_period"],
-                               overwrite=p["overwrite"], min_free=p["min_free_mb"] * 2**20)
+                               overwrite=p["overwrite"], min_free=p["min_free_mb"] * 2**20,
+                               run_metadata=parse_run_metadata(p["run_metadata"]))
             self.recorder = Recorder(self, writer, options)
             self.drain_time = p["drain_time"]
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(p["discovery_period"], self.recorder.discover, clock=steady)
             self.create_timer(min(0.1, p["flush_period"]), self.recorder.tick, clock=steady)
             self.recorder.discover()
+            self.wait_topics = [t for t in p["wait_topics"] if t]
+            self.ready_settle = p["ready_settle"]
+            self.ready_pub = None
+            self.input_ready = not p["ready_input"]
+            self.matched_since: float | None = None
+            if p["ready_output"]:
+                from std_msgs.msg import Bool
+
+                from idiotypic_robot.nodes.common import QOS_LATCHED
+
+                self.ready_pub = self.create_publisher(Bool, p["ready_output"], QOS_LATCHED)
+                if p["ready_input"]:
+                    self.create_subscription(Bool, p["ready_input"], self._on_ready_input,
+                                             QOS_LATCHED)
+                self.ready_timer = self.create_timer(0.05, self._check_ready, clock=steady)
             self.get_logger().info(f"writing {output}")
+
+        def _on_ready_input(self, msg: Any) -> None:
+            self.input_ready = self.input_ready or bool(msg.data)
+
+        def _check_ready(self) -> None:
+            """Say ready once every wait topic has been matched for ready_settle s."""
+            from std_msgs.msg import Bool
+
+            self.recorder.discover()
+            subs = self.recorder.subscriptions
+            matched = all(t in subs and subs[t].get_publisher_count() > 0
+                          for t in self.wait_topics)
+            now = time.monotonic()
+            if not matched:
+                self.matched_since = None
+                return
+            if self.matched_since is None:
+                self.matched_since = now
+            if self.input_ready and now - self.matched_since >= self.ready_settle:
+                assert self.ready_pub is not None
+                self.ready_pub.publish(Bool(data=True))
+                self.ready_timer.cancel()
+                self.get_logger().info(f"ready: recording {len(subs)} topics")
 
         def on_stop(self) -> None:
             executor = self.executor
             deadline = time.monotonic() + self.drain_time
-            quiet = 0
-            while executor is not None and time.monotonic() < deadline and quiet < 3:
+            quiet_since = time.monotonic()
+            while executor is not None and time.monotonic() < deadline and \
+                    time.monotonic() - quiet_since < QUIET_S:
                 before = self.recorder.total_received
                 executor.spin_once(timeout_sec=0.02)
-                quiet = quiet + 1 if self.recorder.total_received == before else 0
+                if self.recorder.total_received != before:
+                    quiet_since = time.monotonic()
             self.recorder.close()
             w = self.recorder.writer
             self.get_logger().info(f"wrote {w.message_count} messages to {w.path}")
@@ -330,6 +403,8 @@ def _make_node() -> Any:
 def main(argv: Sequence[str] | None = None) -> int:
     from idiotypic_robot.nodes.common import run_node
 
+    # The Python executor: rclpy's EventsExecutor does not run this node's steady-clock
+    # discovery timers while it waits (measured: topics found only at shutdown).
     return run_node(_make_node, argv, prog=NODE_NAME)
 
 

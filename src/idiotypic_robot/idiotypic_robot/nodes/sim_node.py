@@ -39,6 +39,7 @@ from idiotypic_robot.paths import config_path
 NODE = "sim_node"
 SENSOR_TOPICS = ("/scan", *(f"/sonar/rear_{i}" for i in range(8)), "/blobs", "/odom", "/stall")
 STALL_ANTIGENS = (5, 6)
+PUBLISHED_LOG = "published per topic:"  # the end-of-run log line with the source counts
 
 
 def own_specs() -> list[ParamSpec]:
@@ -113,7 +114,8 @@ class SimNode(ManagedNode):
         self.lockstep = bool(p["lockstep"])
         self.rtf = p["real_time_factor"]
 
-        pub = self.create_publisher
+        self.published: dict[str, int] = {}  # messages sent per topic (logged at the end)
+        pub = self._counted_publisher
         self.pub_clock = pub(Clock, "/clock", qos_for("/clock"))
         self.pub_scan = pub(LaserScan, "/scan", qos_for("/scan"))
         self.pub_sonar = [pub(Range, f"/sonar/rear_{i}", qos_for(f"/sonar/rear_{i}"))
@@ -201,6 +203,10 @@ class SimNode(ManagedNode):
             raise InputError(f"parameter 'world': no such file {p['world']!r}")
         world = load_world(world_file, params)
         return Simulator(world, params, p["seed"])
+
+    def _counted_publisher(self, msg_type: Any, topic: str, qos: Any) -> _Counted:
+        self.published[topic] = 0
+        return _Counted(self.create_publisher(msg_type, topic, qos), topic, self.published)
 
     def _publish_world(self) -> None:
         from geometry_msgs.msg import Point
@@ -380,6 +386,9 @@ class SimNode(ManagedNode):
         self.get_logger().info(
             f"run {state} at t = {self.sim.time:.1f} s, doorways passed "
             f"{self.sim.doorways_passed}, stalls {len(self.stall_periods)}")
+        import json
+
+        self.get_logger().info(f"{PUBLISHED_LOG} {json.dumps(self.published, sort_keys=True)}")
 
     # ---- publishing --------------------------------------------------------------------------
 
@@ -433,6 +442,20 @@ class SimNode(ManagedNode):
         s.room = sim.room
         s.doorways_passed = int(sim.doorways_passed)
         self.pub_status.publish(s)
+
+
+class _Counted:
+    """A publisher that counts what it sends (the source count a recording is checked by)."""
+
+    def __init__(self, pub: Any, topic: str, counts: dict[str, int]) -> None:
+        self._pub, self._topic, self._counts = pub, topic, counts
+
+    def publish(self, msg: Any) -> None:
+        self._pub.publish(msg)
+        self._counts[self._topic] += 1
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._pub, name)
 
 
 def parse_start_subscribers(text: str) -> list[tuple[str, int]]:
