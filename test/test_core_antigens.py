@@ -184,3 +184,14 @@ def test_thresholds_file_errors(tmp_path):
     bad.write_text("antigen_node:\n  ros__parameters:\n    object_distance: near\n")
     with pytest.raises(InputError, match="object_distance"):
         Thresholds.from_yaml(bad)
+
+
+def test_collision_penalty_when_left_stalled():
+    free = score(3, AB[0], summary(), summary(), PARAMS)
+    blocked = score(3, AB[0], summary(), summary(stalled=True), PARAMS)
+    assert free - blocked == pytest.approx(PARAMS.collision_penalty)
+    # the strong trapped rule already penalises not moving; the weak scheme has no such rule
+    trapped = score(5, AB[0], summary(stalled=True), summary(stalled=True), PARAMS)
+    assert trapped == pytest.approx(-PARAMS.no_move_penalty)
+    weak = score(5, AB[0], summary(stalled=True), summary(stalled=True), PARAMS, weak=True)
+    assert weak == pytest.approx(PARAMS.fast_reward - PARAMS.collision_penalty)

@@ -124,6 +124,7 @@ def score(
             r = params.move_gain * distance
     else:  # open space (3) or door marker seen (7)
         r = tracking_score(antibody, before, after, params)
-    if after.stalled and dominant not in TRAPPED_ANTIGENS:
-        r -= params.collision_penalty  # the action drove the robot into something
+    if after.stalled and (weak or dominant not in TRAPPED_ANTIGENS):
+        # The action left the robot blocked (the trapped rule already scores that itself).
+        r -= params.collision_penalty
     return r + params.global_gain * change_in_average
