@@ -13,8 +13,9 @@ from idiotypic_robot.bag.report import extract_run
 from idiotypic_robot.bag.writer import BagWriter
 from idiotypic_robot.cli.main import main
 
-# (dominant, stage1_winner, winner, reward for the previous period's action)
-PERIODS = [(3, 0, 0, 0.0), (5, 2, 4, 1.5), (6, 4, 4, -0.5), (5, 4, 9, -1.0), (1, 9, 9, 2.0)]
+# (dominant, stage1_winner, winner, reward of this period's action on its LEARN state;
+# None = the run ended before the learning point)
+PERIODS = [(3, 0, 0, 1.5), (5, 2, 4, -0.5), (6, 4, 4, -1.0), (5, 4, 9, 2.0), (1, 9, 9, None)]
 
 
 def write_run_bag(path: Path) -> None:
@@ -24,7 +25,7 @@ def write_run_bag(path: Path) -> None:
     from idiotypic_interfaces.msg import ArbiterState, RunStatus
 
     offer = [qosmod.default_profile()]
-    with BagWriter(path) as w:
+    with BagWriter(path, run_metadata={"world": "maze", "seed": "7"}) as w:
         w.add_topic("/arbiter/state", "idiotypic_interfaces/msg/ArbiterState", offer)
         w.add_topic("/odom", "nav_msgs/msg/Odometry", offer)
         w.add_topic("/run/status", "idiotypic_interfaces/msg/RunStatus", offer)
@@ -40,11 +41,12 @@ def write_run_bag(path: Path) -> None:
             odom.pose.pose.position.x = 0.05 * k
             odom.pose.pose.orientation.w = 1.0
             w.write("/odom", serialize_message(odom), ns)
-            if k % 10 == 0:
-                p = k // 10
-                dominant, w1, winner, reward = PERIODS[p]
+            p, phase = divmod(k, 10)
+            dominant, w1, winner, reward = PERIODS[p]
+            if phase == 0 or (phase == 5 and reward is not None):
                 state = ArbiterState(system="S3", dominant=dominant, stage1_winner=w1,
-                                     winner=winner, reward=reward, period=p)
+                                     winner=winner, period=p, phase=min(phase, 1),
+                                     reward=reward if phase else float("nan"))
                 state.header.stamp = odom.header.stamp
                 state.concentrations = [1.0 + 0.1 * p + 0.01 * i for i in range(16)]
                 w.write("/arbiter/state", serialize_message(state), ns)
@@ -52,17 +54,20 @@ def write_run_bag(path: Path) -> None:
         w.write("/run/status", serialize_message(status), round(6.5e9))
 
 
-def test_extraction_pairs_rewards_with_the_previous_selection(tmp_path: Path) -> None:
+def test_extraction_pairs_rewards_with_their_learn_state(tmp_path: Path) -> None:
     bag = tmp_path / "run.mcap"
     write_run_bag(bag)
     data = extract_run(bag)
     assert [s["winner"] for s in data.selections] == [p[2] for p in PERIODS]
-    # The reward carried by state p scores period p - 1; the last period is unscored.
+    # The LEARN state of period p carries the reward of p's action; the last is unscored.
     assert [s["reward"] for s in data.selections] == [1.5, -0.5, -1.0, 2.0, None]
-    assert len(data.trajectory) == 50 and data.trajectory[10][1] == pytest.approx(0.5)
+    assert [s["t"] for s in data.selections] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    # Poses after each step (tick 0 is the start pose, as in the headless trajectory).
+    assert len(data.trajectory) == 49 and data.trajectory[9][1] == pytest.approx(0.5)
+    assert data.trajectory[9][4] == 0 and data.trajectory[10][4] == 4  # winner acting
     assert data.concentrations[2][3] == pytest.approx(1.23)
     assert data.period_s == pytest.approx(1.0)
-    assert data.status is not None and data.status["finished"]
+    assert data.status is not None and data.status.finished
 
 
 def test_report_writes_summary_and_plots(tmp_path: Path) -> None:
@@ -78,6 +83,7 @@ def test_report_writes_summary_and_plots(tmp_path: Path) -> None:
     for key in ("stalls", "score", "periods", "rates", "long_stall_sequences"):
         assert summary[key] == expected[key], key
     assert summary["stalls"] == 3 and summary["t"] == 5.4
+    assert summary["world"] == "maze" and summary["seed"] == 7 and summary["doorways_passed"] == 5
     for name in ("trajectory.png", "timeline.png", "concentrations.png"):
         data = (out / name).read_bytes()
         assert data.startswith(b"\x89PNG") and len(data) > 5000

@@ -35,6 +35,7 @@ class PlayOptions:
     clock_hz: float | None = None  # publish /clock at this wall rate; None = do not
     remap: dict[str, str] = field(default_factory=dict)
     delay: float = 0.5  # s to wait after creating publishers (discovery) before playing
+    wait_subscribers: float = 0.0  # s: first wait (at most this) until every topic has a reader
     linger: float = 0.5  # s to keep publishers alive at the end (reliable delivery)
     progress: bool = True
     interactive: bool | None = None  # space toggles pause; None = when stdin is a terminal
@@ -163,6 +164,7 @@ class Player:
         interactive = opts.interactive
         if interactive is None:
             interactive = sys.stdin.isatty()
+        self._wait_for_subscribers(opts.wait_subscribers)
         time.sleep(opts.delay)
         try:
             with _Keyboard(interactive) as keys:
@@ -178,6 +180,20 @@ class Player:
                 print(file=sys.stderr) if sys.stderr.isatty() else None
             time.sleep(opts.linger)
         return self.result
+
+    def _wait_for_subscribers(self, timeout: float) -> None:
+        """Replaying into nodes: a message sent before its reader matched would be lost."""
+        if timeout <= 0:
+            return
+        deadline = time.monotonic() + timeout
+        missing = list(self.publishers)
+        while missing and time.monotonic() < deadline:
+            missing = [t for t, pub in self.publishers.items() if pub.get_subscription_count() == 0]
+            if missing:
+                time.sleep(0.02)
+        if missing:
+            print(f"idiotypic bag play: warning: no subscriber after {timeout:g} s on "
+                  f"{', '.join(missing)}; playing anyway", file=sys.stderr)
 
     def _play_once(self, keys: _Keyboard) -> None:
         opts = self.options

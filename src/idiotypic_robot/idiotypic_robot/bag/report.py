@@ -1,10 +1,11 @@
 """A recorded run turned into numbers and pictures, with no ROS node running.
 
-Extraction (`extract_run`) decodes the bag with its own schemas (mcap_ros2) and returns plain
-lists: the trajectory from /odom, one selection per /arbiter/state (the same dict layout as
-the headless runner's `selections`, so `headless.metrics.summarise_selections` scores both
-identically), concentrations over time, /stall intervals, the last /run/status and the world
-markers. `write_report` adds the summary JSON and three PNGs.
+Extraction (`extract_run`) decodes the bag with its own schemas (mcap_ros2) and feeds
+/arbiter/state, /odom and /run/status to `nodes.graph_monitor.RunTopics`, the very code that
+turns the live topics into `idiotypic launch`'s summary, so a recorded run's report equals the
+summary printed when it ran (`headless.metrics.run_summary`). World name and seed come from the
+bag's `idiotypic_run` metadata (written by `idiotypic launch --record`). `write_report` adds
+three PNGs: trajectory on the world map, antibody timeline, concentrations.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.bag.reader import BagReader
+from idiotypic_robot.bag.writer import RUN_METADATA
 from idiotypic_robot.errors import InputError
 
 ODOM = "/odom"
@@ -30,20 +32,30 @@ WORLD = "/world"
 class RunData:
     """What a bag says about one run (times in seconds of the recording's clock)."""
 
-    trajectory: list[list[float]] = field(default_factory=list)  # [t, x, y, yaw]
-    selections: list[dict[str, Any]] = field(default_factory=list)
+    run: Any  # nodes.graph_monitor.RunTopics fed with the bag's messages
+    metadata: dict[str, str] = field(default_factory=dict)  # the `idiotypic_run` record
     concentration_t: list[float] = field(default_factory=list)
     concentrations: list[list[float]] = field(default_factory=list)  # one row per period
     stall_flag_intervals: list[list[float]] = field(default_factory=list)  # [[t0, t1], ...]
-    status: dict[str, Any] | None = None
-    system: str | None = None
     markers: list[dict[str, Any]] = field(default_factory=list)
-    period_s: float = 1.0  # arbitration period, estimated from the states
     recovery: str = ""
 
+    @property
+    def selections(self) -> list[dict[str, Any]]:
+        return self.run.selections()
 
-def _stamp(header: Any) -> float:
-    return float(header.stamp.sec) + float(header.stamp.nanosec) * 1e-9
+    @property
+    def trajectory(self) -> list[list[float]]:
+        """[t, x, y, yaw, winner] after each step (as `idiotypic run` records it)."""
+        return self.run.trajectory()
+
+    @property
+    def status(self) -> Any:
+        return self.run.status
+
+    @property
+    def period_s(self) -> float:
+        return self.run.every / self.run.clock_rate()
 
 
 def _yaw(q: Any) -> float:
@@ -62,84 +74,66 @@ def _marker(m: Any) -> dict[str, Any]:
 
 
 def extract_run(path: str | Path) -> RunData:
-    """Decode the run topics of a bag into plain lists (InputError if it has no run data)."""
-    data = RunData()
-    pending_reward: dict[int, int] = {}  # period -> index in selections
+    """Decode the run topics of a bag (InputError if it has no arbiter states)."""
+    from idiotypic_robot.nodes import graph
+    from idiotypic_robot.nodes.graph_monitor import RunTopics
+
+    data = RunData(RunTopics())
+    run = data.run
     stall_on: float | None = None
     last_t = 0.0
-    topics = [ODOM, STATE, STALL, STATUS, WORLD]
     with BagReader(path) as reader:
-        for raw, msg in reader.decoded(topics):
+        for raw, msg in reader.decoded([ODOM, STATE, STALL, STATUS, WORLD]):
             if raw.topic == ODOM:
-                t = _stamp(msg.header)
-                p = msg.pose.pose
-                data.trajectory.append([t, float(p.position.x), float(p.position.y),
-                                        _yaw(p.orientation)])
-                last_t = max(last_t, t)
+                run.on_odom(msg)
+                last_t = max(last_t, run.clock.sim_seconds(graph.to_ns(msg.header.stamp)))
             elif raw.topic == STATE:
-                t = _stamp(msg.header)
-                period = int(msg.period)
-                # The reward on state p scores the action chosen at period p - 1.
-                prev = pending_reward.get(period - 1)
-                if prev is not None and period > 0:
-                    data.selections[prev]["reward"] = float(msg.reward)
-                data.selections.append({
-                    "period": period, "t": round(t, 6), "dominant": int(msg.dominant),
-                    "stage1_winner": int(msg.stage1_winner), "winner": int(msg.winner),
-                    "reward": None,
-                })
-                pending_reward[period] = len(data.selections) - 1
-                data.concentration_t.append(t)
-                data.concentrations.append([float(c) for c in msg.concentrations])
-                data.system = str(msg.system)
+                run.on_state(msg)
+                if msg.phase == graph.PHASE_ARBITRATE:
+                    data.concentration_t.append(
+                        run.clock.sim_seconds(graph.to_ns(msg.header.stamp)))
+                    data.concentrations.append([float(c) for c in msg.concentrations])
             elif raw.topic == STALL:
-                t = raw.log_time_ns * 1e-9
+                t = run.clock.sim_seconds(raw.log_time_ns)
                 if msg.data and stall_on is None:
                     stall_on = t
                 elif not msg.data and stall_on is not None:
                     data.stall_flag_intervals.append([stall_on, t])
                     stall_on = None
             elif raw.topic == STATUS:
-                data.status = {
-                    "finished": bool(msg.finished), "timed_out": bool(msg.timed_out),
-                    "time": float(msg.time), "stalls": int(msg.stalls), "room": str(msg.room),
-                    "doorways_passed": int(msg.doorways_passed),
-                }
+                run.on_status(msg)
             elif raw.topic == WORLD:
                 data.markers = [_marker(m) for m in msg.markers]
         present = {c.topic for c in reader.channels.values()}
+        data.metadata = dict(reader.metadata.get(RUN_METADATA, {}))
         assert reader.recovery is not None
         data.recovery = reader.recovery.describe()
-    if STATE not in present:
-        raise InputError(f"bag {path}: no {STATE} topic, so no selections to report")
+    if STATE not in present or run.last_state is None:
+        raise InputError(f"bag {path}: no {STATE} messages, so no selections to report")
     if stall_on is not None:
         data.stall_flag_intervals.append([stall_on, max(stall_on, last_t)])
-    if len(data.concentration_t) > 1:
-        gaps = sorted(b - a for a, b in pairwise(data.concentration_t))
-        data.period_s = gaps[len(gaps) // 2] or 1.0
     return data
 
 
-def run_time(data: RunData) -> float:
-    """t of the summary: the run status time if recorded, else the last state or pose."""
-    if data.status is not None:
-        return round(data.status["time"], 6)
-    times = [s["t"] for s in data.selections[-1:]] + [p[0] for p in data.trajectory[-1:]]
-    return round(max(times), 6) if times else 0.0
-
-
 def summary(data: RunData) -> dict[str, Any]:
-    """The same summary object as `idiotypic run` (lead's metrics), plus bag provenance."""
-    from idiotypic_robot.headless.metrics import ScoreParams, summarise_selections
+    """The summary object `idiotypic run --json` / `idiotypic launch --json` print.
 
-    finished = bool(data.status and data.status["finished"])
-    out = summarise_selections(data.selections, t=run_time(data), finished=finished,
-                               params=ScoreParams.from_yaml())
-    out.update(system=data.system, selections=data.selections,
-               trajectory=[[round(v, 4) for v in p] for p in data.trajectory],
-               final_concentrations=data.concentrations[-1] if data.concentrations else None)
-    if data.status is not None:
-        out["doorways_passed"] = data.status["doorways_passed"]
+    A bag cut short (no /run/status) uses the last arbitration time as t, unfinished; a bag
+    without run metadata has world and seed null.
+    """
+    from types import SimpleNamespace
+
+    run = data.run
+    if run.status is None:
+        last = data.selections[-1]["t"] if run.arbitrations else 0.0
+        run.status = SimpleNamespace(time=last, finished=False, doorways_passed=0)
+    meta = data.metadata
+    seed = meta.get("seed", "")
+    out = run.summary(meta.get("world", ""), int(seed) if seed.lstrip("-").isdigit() else 0)
+    if "world" not in meta:
+        out["world"] = None
+    if not seed.lstrip("-").isdigit():
+        out["seed"] = None
     return out
 
 

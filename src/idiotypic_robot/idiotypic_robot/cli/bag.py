@@ -44,6 +44,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="rename topics")
     p.add_argument("--delay", type=_non_negative_float, default=0.5, metavar="S",
                    help="wait S seconds after creating publishers (discovery)")
+    p.add_argument("--wait-for-subscribers", type=_non_negative_float, default=0.0,
+                   metavar="S", help="first wait (up to S s) until every played topic has a "
+                   "subscriber (replaying into nodes); then --delay")
     p.add_argument("--no-progress", action="store_true", help="no progress line")
     p.set_defaults(func=cmd_play)
 
@@ -155,6 +158,7 @@ def cmd_play(args: argparse.Namespace) -> int:
     options = PlayOptions(
         rate=args.rate, loop=args.loop, topics=args.topics, start_offset=args.start_offset,
         clock_hz=args.clock, remap=parse_remaps(args.remap), delay=args.delay,
+        wait_subscribers=args.wait_for_subscribers,
         progress=not args.no_progress)
     result = play_bag(args.file, options)
     total = sum(result.published.values())

@@ -1,0 +1,193 @@
+"""`idiotypic launch --record` on a Maze World lockstep run: nothing lost, report = summary,
+replay into fresh antigen/arbiter nodes reproduces the recorded selections.
+
+One recorded run (100 simulated s, as fast as lockstep goes) is shared by the module's tests.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+from conftest import DomainLease, _start_slot
+
+from idiotypic_robot.bag.reader import BagReader
+from idiotypic_robot.cli.main import main
+from idiotypic_robot.paths import config_path, world_path
+
+BIN = Path(sys.executable).parent
+TIMEOUT_S = 100.0  # simulated seconds of the recorded run
+SENSORS = ["/clock", "/scan", *(f"/sonar/rear_{i}" for i in range(8)), "/blobs", "/odom",
+           "/stall"]
+PUBLISHED_LOG = "published per topic:"
+
+
+@dataclass
+class Recorded:
+    bag: Path
+    summary: dict[str, Any]
+    published: dict[str, int]  # the sim's own count of what it sent, per topic
+    stderr: str
+
+
+def launch_args(bag: Path | None = None) -> list[str]:
+    args = ["launch", "--world", str(world_path("maze.yaml")), "--system", "S3",
+            "--paratope", str(config_path("paratope", "P1.csv")), "--seed", "1", "--lockstep",
+            "--real-time-factor", "0", "--timeout", str(TIMEOUT_S), "--json"]
+    return args + (["--record", str(bag)] if bag is not None else [])
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
+    lease = DomainLease(_start_slot())
+    try:
+        env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), PYTHONUNBUFFERED="1")
+        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
+        bag = tmp_path_factory.mktemp("record") / "run.mcap"
+        proc = subprocess.run([str(BIN / "idiotypic"), *launch_args(bag)], env=env,
+                              capture_output=True, text=True, timeout=180)
+    finally:
+        lease.close()
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    line = next(x for x in proc.stderr.splitlines() if PUBLISHED_LOG in x)
+    published = json.loads(line.split(PUBLISHED_LOG, 1)[1])
+    return Recorded(bag, json.loads(proc.stdout.strip().splitlines()[-1]), published,
+                    proc.stderr)
+
+
+def test_every_published_message_is_in_the_bag(recorded: Recorded) -> None:
+    with BagReader(recorded.bag) as reader:
+        info = reader.info()
+        states = [(m.period, m.phase) for _raw, m in reader.decoded(["/arbiter/state"])]
+    counts = {t: i.count for t, i in info.topics.items()}
+    assert info.recovery.complete
+    # The sim's own count of what it sent (source), per topic, equals what the bag holds.
+    assert set(recorded.published) >= {*SENSORS, "/run/status", "/world"}
+    for topic, sent in recorded.published.items():
+        assert counts.get(topic) == sent, (topic, counts.get(topic), sent)
+    ticks = round(TIMEOUT_S * 10)
+    assert recorded.published["/scan"] == ticks and recorded.published["/odom"] == ticks + 1
+    # The arbiter's states: in lockstep the sim waited for one per arbitration and learning
+    # point, so each (period, phase) is there exactly once.
+    periods = recorded.summary["periods"]
+    assert Counter(states) == Counter([(p, ph) for p in range(periods) for ph in (0, 1)])
+    assert counts["/antigens"] == ticks  # one per complete tick of sensors
+    assert counts["/tf"] == counts["/odom"] and counts["/tf_static"] == 1
+
+
+def test_bag_report_equals_the_launch_summary(recorded: Recorded, tmp_path: Path) -> None:
+    out = tmp_path / "report"
+    assert main(["bag", "report", str(recorded.bag), "--out", str(out)]) == 0
+    report = json.loads((out / "summary.json").read_text())
+    live = recorded.summary
+    assert live["t"] == TIMEOUT_S and live["periods"] == round(TIMEOUT_S)
+    for key in ("selections", "t", "stalls", "score", "rates", "long_stall_sequences",
+                "long_stall_summary", "stall_selections", "finished", "world", "seed",
+                "system", "final_paratope", "final_concentrations", "doorways_passed"):
+        assert report[key] == live[key], key
+    assert len(report["trajectory"]) == len(live["trajectory"])
+    for a, b in zip(report["trajectory"], live["trajectory"], strict=True):
+        assert a[0] == b[0] and a[4] == b[4]
+        assert a[1:4] == pytest.approx(b[1:4], abs=2e-4)  # yaw via the quaternion
+    for name in ("trajectory.png", "timeline.png", "concentrations.png"):
+        assert (out / name).read_bytes().startswith(b"\x89PNG")
+
+
+def test_bag_info_of_the_recording(recorded: Recorded, capsys: pytest.CaptureFixture[str]
+                                   ) -> None:
+    assert main(["bag", "info", str(recorded.bag)]) == 0
+    text = capsys.readouterr().out
+    assert "Profile:           ros2" in text
+    assert "Topic: /scan" in text and f"Count: {round(TIMEOUT_S * 10)} " in text
+
+
+def _state_key(m: Any) -> tuple[Any, ...]:
+    reward = None if math.isnan(m.reward) else round(float(m.reward), 9)
+    return (int(m.period), int(m.phase), int(m.dominant), int(m.stage1_winner),
+            int(m.winner), reward)
+
+
+def test_replay_into_fresh_nodes_reproduces_the_selections(
+    recorded: Recorded, ros_env: dict[str, str]
+) -> None:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from idiotypic_interfaces.msg import ArbiterState
+
+    with BagReader(recorded.bag) as reader:
+        expected = [_state_key(m) for _r, m in reader.decoded(["/arbiter/state"])]
+    paratope = config_path("paratope", "P1.csv")
+    nodes = [
+        subprocess.Popen([str(BIN / "antigen_node"), "--ros-args", "-p", "use_sim_time:=true"],
+                         env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE),
+        subprocess.Popen([str(BIN / "arbiter_node"), "--ros-args", "-p", "use_sim_time:=true",
+                          "-p", f"paratope_file:={paratope}", "-p", "system:=S3"],
+                         env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE),
+    ]
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("replay_check", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    got: list[tuple[Any, ...]] = []
+    deep = QoSProfile(depth=10_000, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST)
+    sub = node.create_subscription(ArbiterState, "/arbiter/state",
+                                   lambda m: got.append(_state_key(m)), deep)
+    try:
+        deadline = time.monotonic() + 30
+        while not (sub.get_publisher_count() > 0 and node.count_subscribers("/scan") > 0
+                   and node.count_subscribers("/stall") > 0):
+            assert time.monotonic() < deadline, "fresh antigen/arbiter nodes did not appear"
+            assert all(p.poll() is None for p in nodes), "a fresh node exited"
+            executor.spin_once(timeout_sec=0.05)
+        play = subprocess.Popen(
+            [str(BIN / "idiotypic"), "bag", "play", str(recorded.bag), "--rate", "10",
+             "--wait-for-subscribers", "20", "--delay", "1.0",
+             "--no-progress", "--topics", *SENSORS],
+            env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 60
+        while play.poll() is None or (len(got) < len(expected)
+                                      and time.monotonic() < deadline - 50):
+            assert time.monotonic() < deadline, "bag play did not end"
+            executor.spin_once(timeout_sec=0.05)
+        end = time.monotonic() + 2.0
+        while len(got) < len(expected) and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert play.returncode == 0, play.stderr.read() if play.stderr else ""
+    finally:
+        for p in nodes:
+            p.terminate()
+        for p in nodes:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert len(expected) == 2 * round(TIMEOUT_S)
+    assert got == expected
+
+
+def test_unwritable_record_path_fails_before_any_node_starts(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    not_a_folder = tmp_path / "file"
+    not_a_folder.write_text("x")
+    started = time.monotonic()
+    code = main(launch_args(not_a_folder / "run.mcap"))
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "bag output" in err[0], err
+    assert time.monotonic() - started < 5.0  # refused before any node was started
