@@ -1,0 +1,74 @@
+"""`idiotypic demo` (what `make demo` runs): the project in three steps.
+
+1. the explain table of SPEC's worked example (paratope example.csv, antigens 1, 3, 5, S2);
+2. a Maze World S3 run through the ROS 2 node graph in lockstep, as fast as it goes, recorded
+   to bags/demo-<time>.mcap, with its summary as `idiotypic run` prints it;
+3. `idiotypic bag info` of the recording.
+
+Each step is the ordinary sub-command, so the demo shows exactly what a user would type.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import sys
+from datetime import datetime
+from pathlib import Path
+
+DISCOVERY_ENV = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "demo", help="worked example, a recorded Maze World S3 graph run, and its bag info",
+        description="Explain table of the SPEC worked example, then a full Maze World S3 run "
+        "through the node graph (lockstep) recorded to bags/demo-<time>.mcap, its summary and "
+        "the bag's info.")
+    parser.add_argument("--timeout", type=float, metavar="S",
+                        help="simulated seconds of the run (default: the full run, 1200)")
+    parser.add_argument("--seed", type=int, default=1, help="simulator noise seed (default 1)")
+    parser.add_argument("--no-record", action="store_true", help="do not record a bag")
+    parser.add_argument("--bags", default="bags", metavar="DIR",
+                        help="folder for the recording (default bags/)")
+    parser.set_defaults(func=demo)
+
+
+def _step(title: str, argv: list[str]) -> int:
+    from idiotypic_robot.cli.main import main
+
+    print(f"\n== {title}\n$ idiotypic {shlex.join(argv)}", flush=True)
+    code = main(argv)
+    sys.stdout.flush()
+    return code
+
+
+def demo(args: argparse.Namespace) -> int:
+    from idiotypic_robot.errors import InputError
+    from idiotypic_robot.paths import config_path, world_path
+
+    if not os.environ.get(DISCOVERY_ENV):
+        os.environ[DISCOVERY_ENV] = "LOCALHOST"
+    if args.timeout is not None and not args.timeout > 0:
+        raise InputError(f"--timeout: {args.timeout} must be > 0 simulated seconds")
+
+    code = _step("SPEC worked example: how the network picks an antibody", [
+        "explain", "--paratope", str(config_path("paratope", "example.csv")),
+        "--antigens", "1,3,5", "--system", "S2"])
+    if code:
+        return code
+
+    run = ["launch", "--world", str(world_path("maze.yaml")), "--system", "S3",
+           "--paratope", str(config_path("paratope", "P1.csv")), "--seed", str(args.seed),
+           "--lockstep", "--real-time-factor", "0"]
+    if args.timeout is not None:
+        run += ["--timeout", repr(float(args.timeout))]
+    bag: Path | None = None
+    if not args.no_record:
+        bag = Path(args.bags) / f"demo-{datetime.now():%Y%m%d-%H%M%S}.mcap"
+        run += ["--record", str(bag)]
+    code = _step("Maze World, system S3, through the node graph (lockstep)", run)
+    if code or bag is None:
+        return code
+    return _step("The recording", ["bag", "info", str(bag)])
