@@ -8,6 +8,10 @@
    (BENCH_BAG_RATES, default 1000,2000,3000 msg/s); counts published vs in the bag.
 3. Play timing: a 100 Hz, 20 s bag replayed at --rate 10 in-process; lateness of each
    message against its schedule (median, 99th percentile, max).
+4. The graph: the fastest lockstep Maze World S3 run (`idiotypic launch --lockstep
+   --real-time-factor 0 --record`, BENCH_BAG_GRAPH_TIMEOUT simulated s, default the full
+   1200); messages per wall second recorded (from the recorder's "ready" to the sim's end of
+   run log line) and, per topic, the sim's own published count against the bag's.
 """
 
 from __future__ import annotations
@@ -116,6 +120,42 @@ def play_timing(folder: Path, rate: float = 10.0) -> list[float]:
         rclpy.try_shutdown(context=context)
 
 
+def _log_wall(line: str) -> float:
+    """Wall time of a ROS log line `[node] [INFO] [1700000000.123] [node]: ...`."""
+    return float(line.split("] [", 2)[1].split("]", 1)[0])
+
+
+def record_graph_run(folder: Path, timeout: float) -> str:
+    import json
+
+    from idiotypic_robot.bag.reader import BagReader
+    from idiotypic_robot.paths import config_path, world_path
+
+    bag = folder / "graph.mcap"
+    argv = [str(BIN / "idiotypic"), "launch", "--world", str(world_path("maze.yaml")),
+            "--system", "S3", "--paratope", str(config_path("paratope", "P1.csv")), "--seed",
+            "1", "--lockstep", "--real-time-factor", "0", "--timeout", str(timeout), "--json",
+            "--record", str(bag)]
+    proc = subprocess.run(argv, env=_env(), capture_output=True, text=True, timeout=1800)
+    if proc.returncode != 0:
+        return f"graph run with --record failed ({proc.returncode}): {proc.stderr[-500:]}"
+    lines = proc.stderr.splitlines()
+    ready = next(_log_wall(x) for x in lines if "[recorder_node]" in x and "ready:" in x)
+    end_line = next(x for x in lines if "[sim_node]" in x and "published per topic:" in x)
+    published = json.loads(end_line.split("published per topic:", 1)[1])
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    with BagReader(bag) as reader:
+        info = reader.info()
+    lost = {t: n - info.topics[t].count if t in info.topics else n
+            for t, n in published.items()}
+    wall = _log_wall(end_line) - ready
+    return (f"graph run, lockstep, real-time factor 0, --record, {summary['t']:.0f} simulated s "
+            f"in {wall:.1f} wall s ({summary['t'] / wall:.1f}x): {info.message_count} messages "
+            f"recorded, {info.message_count / wall:.0f} msg/s; sim published "
+            f"{sum(published.values())} on its {len(published)} topics, lost "
+            f"{sum(lost.values())}{'' if not any(lost.values()) else f' {lost}'}")
+
+
 def _pct(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
@@ -136,6 +176,8 @@ def main() -> None:
             _hz, got = record(n, keep_all=False, rate=rate, folder=folder)
             print(f"record, KEEP_LAST 10 publisher at {rate:.0f} msg/s for 4 s: {got}/{n} in "
                   f"the bag ({'no loss' if got == n else f'{n - got} lost'})", flush=True)
+        graph_timeout = float(os.environ.get("BENCH_BAG_GRAPH_TIMEOUT", "1200"))
+        print(record_graph_run(folder, graph_timeout), flush=True)
         late = [x * 1e3 for x in play_timing(folder)]
         print(f"play --rate 10, {len(late)} messages: lateness median {statistics.median(late):.3f}"
               f" ms, p99 {_pct(late, 0.99):.3f} ms, max {max(late):.3f} ms "
