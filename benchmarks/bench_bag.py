@@ -122,7 +122,7 @@ def play_timing(folder: Path, rate: float = 10.0) -> list[float]:
 
 def _log_wall(line: str) -> float:
     """Wall time of a ROS log line `[node] [INFO] [1700000000.123] [node]: ...`."""
-    return float(line.split("] [", 2)[1].split("]", 1)[0])
+    return float(line.split("] [", 2)[2].split("]", 1)[0])
 
 
 def record_graph_run(folder: Path, timeout: float) -> str:
