@@ -56,8 +56,9 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
     try:
         want = set(TOPICS)
         have = lambda: {n for n, _ in node.get_topic_names_and_types()}  # noqa: E731
-        assert _spin_until(ex, lambda: want <= have() and len(clocks) > 20, 60), (
-            sorted(want - have()))
+        published = lambda: all(node.count_publishers(t) for t in want)  # noqa: E731
+        assert _spin_until(ex, lambda: want <= have() and published() and len(clocks) > 20,
+                           60), sorted(want - have())
         types = dict(node.get_topic_names_and_types())
         for name, spec in TOPICS.items():
             assert types[name] == [spec.type_name], name

@@ -331,6 +331,9 @@ def cmd_hz(args: argparse.Namespace) -> int:
     return 0
 
 
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports before the node's name is discovered
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     from idiotypic_robot.nodes.introspection import format_endpoint, topic_types
 
@@ -338,8 +341,13 @@ def cmd_info(args: argparse.Namespace) -> int:
     with _graph_node() as node:
         _discover(node, args.spin_time,
                   lambda: bool(topic_types(node.get_topic_names_and_types(), topic)))
-        # Discovery of the endpoints trails the topic name a little: settle briefly.
+        # Discovery of the endpoints trails the topic name a little: settle briefly, then
+        # wait (within --spin-time) until every endpoint's node is known by name.
         _spin_for(node, min(0.3, args.spin_time))
+        _discover(node, args.spin_time, lambda: not any(
+            info.node_name == UNKNOWN_NODE
+            for info in (*node.get_publishers_info_by_topic(topic),
+                         *node.get_subscriptions_info_by_topic(topic))))
         types = topic_types(node.get_topic_names_and_types(), topic)
         if not types:
             raise InputError(f"topic {topic}: not in the graph (no publisher or subscriber)")
