@@ -28,7 +28,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "the bag's info.")
     parser.add_argument("--timeout", type=float, metavar="S",
                         help="simulated seconds of the run (default: the full run, 1200)")
-    parser.add_argument("--seed", type=int, default=1, help="simulator noise seed (default 1)")
+    parser.add_argument("--paratope", default="P4", metavar="NAME",
+                        help="starting paratope, config/paratope/NAME.csv (default P4)")
+    parser.add_argument("--seed", type=int, default=2, help="simulator noise seed (default 2)")
     parser.add_argument("--no-record", action="store_true", help="do not record a bag")
     parser.add_argument("--bags", default="bags", metavar="DIR",
                         help="folder for the recording (default bags/)")
@@ -60,7 +62,8 @@ def demo(args: argparse.Namespace) -> int:
         return code
 
     run = ["launch", "--world", str(world_path("maze.yaml")), "--system", "S3",
-           "--paratope", str(config_path("paratope", "P1.csv")), "--seed", str(args.seed),
+           "--paratope", str(config_path("paratope", f"{args.paratope}.csv")),
+           "--seed", str(args.seed),
            "--lockstep", "--real-time-factor", "0"]
     if args.timeout is not None:
         run += ["--timeout", repr(float(args.timeout))]
