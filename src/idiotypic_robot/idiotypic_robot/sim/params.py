@@ -50,6 +50,8 @@ class SimParams:
     sonar_cone_deg: float = 20.0
     sonar_rays: int = 3
     sonar_noise_std: float = 0.0
+    stop_linear_decel: float = 10.0
+    stop_angular_decel: float = 30.0
     motion_noise_std: float = 0.05
     turn_noise_std: float = 0.05
     camera_fov_deg: float = 60.0
@@ -122,7 +124,8 @@ class SimParams:
         return params
 
     def _check(self, where: str) -> None:
-        positive = ("control_dt", "substeps", "robot_length", "robot_width", "robot_mass",
+        positive = ("control_dt", "stop_linear_decel", "stop_angular_decel", "substeps",
+                    "robot_length", "robot_width", "robot_mass",
                     "max_linear_speed", "max_angular_speed", "max_linear_accel",
                     "max_angular_accel", "laser_beams", "laser_fov_deg", "laser_range_max",
                     "sonar_range_max", "sonar_rays", "camera_fov_deg", "camera_width",

@@ -162,7 +162,10 @@ class Simulator:
         v = min(max(float(v), -p.max_linear_speed), p.max_linear_speed)
         w = min(max(float(w), -p.max_angular_speed), p.max_angular_speed)
         dt = p.substep_dt
-        dv, dw = p.max_linear_accel * dt, p.max_angular_accel * dt
+        if v == 0.0 and w == 0.0:  # a commanded stop brakes at the stop deceleration
+            dv, dw = p.stop_linear_decel * dt, p.stop_angular_decel * dt
+        else:
+            dv, dw = p.max_linear_accel * dt, p.max_angular_accel * dt
         body, drive, space = self._body, self._drive, self._space
         exp_lin = exp_rot = 0.0
         self._touching = False
