@@ -149,7 +149,7 @@ def test_killing_a_node_stops_the_robot_within_half_a_second(
         after = [o for o in odom if o[0] >= killed_at]
         stopped = next(t for t, v, w in after if abs(v) < 1e-3 and abs(w) < 1e-3)
         # The watchdog zeroes the command (0.2 s) and a commanded stop brakes at the
-        # stop deceleration (sim.yaml: 10 m/s^2): at rest within 0.5 simulated s.
+        # stop deceleration (sim.yaml: 20 m/s^2): at rest within 0.5 simulated s.
         assert stopped - killed_at <= 0.5 + 1e-6, (
             f"stopped {stopped - killed_at:.2f} s after (v {v0:.2f}, w {w0:.2f})")
         print(f"{victim}: stopped {stopped - killed_at:.2f} s after the kill "

@@ -188,5 +188,5 @@ def test_a_commanded_stop_brakes_at_the_stop_deceleration():
     sim = sim_at(2.0, 2.0, 0.0)
     drive(sim, 2.0, 0.0, 8)  # up to full speed
     assert sim.velocity[0] == pytest.approx(2.0, rel=1e-3)
-    drive(sim, 0.0, 0.0, 2)  # 0.2 s at 10 m/s^2
+    drive(sim, 0.0, 0.0, 1)  # one 0.1 s tick at 20 m/s^2
     assert sim.velocity[0] == pytest.approx(0.0, abs=1e-6)

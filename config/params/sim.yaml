@@ -14,8 +14,8 @@ sim_node:
     max_linear_accel: 4.0      # m/s^2, wheel speed ramps towards the command at most this fast
     max_angular_accel: 8.0     # rad/s^2
     # A commanded stop (v = w = 0, e.g. the /cmd_vel watchdog) brakes harder, like the
-    # P3DX controller's stop deceleration: 2 m/s to rest in 0.2 s.
-    stop_linear_decel: 10.0    # m/s^2
+    # P3DX controller's stop deceleration: 2 m/s to rest within one 0.1 s tick.
+    stop_linear_decel: 20.0    # m/s^2
     stop_angular_decel: 30.0   # rad/s^2
     # Actuation noise, drawn once per tick from the run's seed: the commanded speed is scaled
     # by (1 + N(0, motion_noise_std)) and N(0, turn_noise_std) rad/s is added to the yaw rate.

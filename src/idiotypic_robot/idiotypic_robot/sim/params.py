@@ -50,7 +50,7 @@ class SimParams:
     sonar_cone_deg: float = 20.0
     sonar_rays: int = 3
     sonar_noise_std: float = 0.0
-    stop_linear_decel: float = 10.0
+    stop_linear_decel: float = 20.0
     stop_angular_decel: float = 30.0
     motion_noise_std: float = 0.05
     turn_noise_std: float = 0.05
