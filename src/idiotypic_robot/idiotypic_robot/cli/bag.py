@@ -7,10 +7,10 @@ killed is read transparently up to its last intact record (a warning says how mu
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from datetime import datetime
 
+from idiotypic_robot.cli.argtypes import non_negative_float, positive_float
 from idiotypic_robot.errors import InputError
 
 DEFAULT_CLOCK_HZ = 40.0  # rosbag2's default --clock frequency
@@ -33,18 +33,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("play", help="republish with the recorded QoS and timing")
     p.add_argument("file")
-    p.add_argument("--rate", "-r", type=_positive_float, default=1.0, help="speed factor")
+    p.add_argument("--rate", "-r", type=positive_float, default=1.0, help="speed factor")
     p.add_argument("--loop", "-l", action="store_true", help="start again at the end")
     p.add_argument("--topics", nargs="+", metavar="TOPIC", help="only these topics")
-    p.add_argument("--start-offset", type=_non_negative_float, default=0.0, metavar="S",
+    p.add_argument("--start-offset", type=non_negative_float, default=0.0, metavar="S",
                    help="skip the first S seconds of bag time")
-    p.add_argument("--clock", nargs="?", type=_positive_float, const=DEFAULT_CLOCK_HZ,
+    p.add_argument("--clock", nargs="?", type=positive_float, const=DEFAULT_CLOCK_HZ,
                    metavar="HZ", help=f"publish /clock from bag time (default {DEFAULT_CLOCK_HZ:g}"
                    " Hz when given without a value)")
     p.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="rename topics")
-    p.add_argument("--delay", type=_non_negative_float, default=0.5, metavar="S",
+    p.add_argument("--delay", type=non_negative_float, default=0.5, metavar="S",
                    help="wait S seconds after creating publishers (discovery)")
-    p.add_argument("--wait-for-subscribers", type=_non_negative_float, default=0.0,
+    p.add_argument("--wait-for-subscribers", type=non_negative_float, default=0.0,
                    metavar="S", help="first wait (up to S s) until every played topic has a "
                    "subscriber (replaying into nodes); then --delay")
     p.add_argument("--no-progress", action="store_true", help="no progress line")
@@ -54,26 +54,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("file")
     p.add_argument("--out", required=True, metavar="DIR", help="folder for the report files")
     p.set_defaults(func=cmd_report)
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return value
-
-
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
 
 
 def _time(ns: int) -> str:

@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
+from idiotypic_robot.cli.argtypes import positive_float, positive_int
 from idiotypic_robot.errors import InputError
 
 DEFAULT_SPIN_TIME = 2.0  # s, how long `list`/`info` wait for discovery at most (they stop early)
@@ -39,25 +40,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("topic")
     p.add_argument("type", nargs="?", help="pkg/msg/Type (default: the advertised type)")
     p.add_argument("--once", action="store_true", help="print one message and exit")
-    p.add_argument("--count", "-n", type=_positive_int, help="exit after N messages")
+    p.add_argument("--count", "-n", type=positive_int, help="exit after N messages")
     p.add_argument("--field", help="print only this field, e.g. header.stamp or blobs[0].area")
-    p.add_argument("--timeout", type=_positive_float,
+    p.add_argument("--timeout", type=positive_float,
                    help="exit with status 1 if no message arrives within S seconds")
     p.add_argument("--no-arr", action="store_true", help="print array sizes, not contents")
-    p.add_argument("--truncate-length", type=_positive_int,
+    p.add_argument("--truncate-length", type=positive_int,
                    help="shorten arrays and strings to N items/characters")
     p.add_argument("--use-sim-time", action="store_true", help="use /clock for the node")
     p.set_defaults(func=cmd_echo)
 
     p = sub.add_parser("hz", help="publishing rate (wall clock)")
     p.add_argument("topic")
-    p.add_argument("--window", "-w", type=_positive_int, default=10000,
+    p.add_argument("--window", "-w", type=positive_int, default=10000,
                    help="number of intervals the statistics use (default 10000)")
-    p.add_argument("--duration", type=_positive_float,
+    p.add_argument("--duration", type=positive_float,
                    help="stop after S seconds (default: until Ctrl-C)")
     p.add_argument("--use-sim-time", action="store_true",
                    help="measure in simulated time (/clock) instead of wall time")
-    p.add_argument("--timeout", type=_positive_float,
+    p.add_argument("--timeout", type=positive_float,
                    help="exit with status 1 if the topic has no publisher within S seconds")
     p.set_defaults(func=cmd_hz)
 
@@ -68,28 +69,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_info)
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
-    return value
-
-
 def _spin_time_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--spin-time", type=_positive_float, default=DEFAULT_SPIN_TIME,
+    p.add_argument("--spin-time", type=positive_float, default=DEFAULT_SPIN_TIME,
                    help=f"wait up to S seconds for discovery (default {DEFAULT_SPIN_TIME})")
 
 
