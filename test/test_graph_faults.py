@@ -11,38 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
+from graph_helpers import PARATOPE, ROOT, close, ros_node, spin_until
 
 from idiotypic_robot.cli.launch import ProcessGroup, ProcessSpec, node_command
-
-ROOT = Path(__file__).resolve().parents[1]
-PARATOPE = str(ROOT / "config" / "paratope" / "P1.csv")
-
-
-def _ros_node(name: str):
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, args=[])
-    node = rclpy.create_node(name, context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    return ctx, node, ex
-
-
-def _close(ctx, node, ex) -> None:
-    ex.shutdown()
-    node.destroy_node()
-    ctx.try_shutdown()
-
-
-def _spin_until(ex, cond, timeout: float) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        ex.spin_once(timeout_sec=0.02)
-    return cond()
 
 
 def test_nan_and_inf_readings_do_not_crash_antigen_node(ros_env: dict[str, str]) -> None:
@@ -55,16 +26,16 @@ def test_nan_and_inf_readings_do_not_crash_antigen_node(ros_env: dict[str, str])
 
     proc = subprocess.Popen(node_command("antigen_node"), env=ros_env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    ctx, node, ex = _ros_node("fake_sim")
+    ctx, node, ex = ros_node("fake_sim")
     try:
         pubs = {t: node.create_publisher(m, t, qos_for(t)) for t, m in [
             ("/scan", LaserScan), *((f"/sonar/rear_{i}", Range) for i in range(8)),
             ("/blobs", BlobArray), ("/odom", Odometry), ("/stall", Bool)]}
         got: list = []
         node.create_subscription(Antigens, "/antigens", got.append, 10)
-        assert _spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()),
+        assert spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()),
                            30), "antigen_node did not subscribe"
-        assert _spin_until(ex, lambda: node.count_publishers("/antigens") > 0, 10)
+        assert spin_until(ex, lambda: node.count_publishers("/antigens") > 0, 10)
         specials = [math.nan, math.inf, -math.inf, 0.0]
         for k in range(4):
             sec, nsec = 1 + k // 10, (k % 10) * 100_000_000
@@ -88,7 +59,7 @@ def test_nan_and_inf_readings_do_not_crash_antigen_node(ros_env: dict[str, str])
             odom.pose.pose.orientation.w = 1.0
             pubs["/odom"].publish(odom)
             pubs["/stall"].publish(Bool(data=False))
-        assert _spin_until(ex, lambda: len(got) == 4, 20), f"got {len(got)} /antigens"
+        assert spin_until(ex, lambda: len(got) == 4, 20), f"got {len(got)} /antigens"
         assert [m.period for m in got] == [0, 0, 0, 0]
         assert [m.phase for m in got] == [0, 2, 2, 2]  # tick 0 arbitrates
         for m in got:
@@ -98,7 +69,7 @@ def test_nan_and_inf_readings_do_not_crash_antigen_node(ros_env: dict[str, str])
         assert got[3].min_range == 8.0 and got[3].average == 8.0  # all NaN = maximum range
         assert proc.poll() is None, "antigen_node died"
     finally:
-        _close(ctx, node, ex)
+        close(ctx, node, ex)
         proc.send_signal(signal.SIGINT)
         try:
             _, err = proc.communicate(timeout=10)
@@ -131,7 +102,7 @@ def test_killing_a_node_stops_the_robot_within_half_a_second(
     noise_off = ["-p", "motion_noise_std:=0.0", "-p", "turn_noise_std:=0.0"]
     group = ProcessGroup(_graph(noise_off), env=ros_env, stdout=devnull, stderr=devnull)
     group.start()
-    ctx, node, ex = _ros_node("watch")
+    ctx, node, ex = ros_node("watch")
     odom: list[tuple[float, float, float]] = []
 
     def on_odom(m: Odometry) -> None:
@@ -141,10 +112,10 @@ def test_killing_a_node_stops_the_robot_within_half_a_second(
     node.create_subscription(Odometry, "/odom", on_odom, 1000)
     try:
         moving = lambda: len(odom) > 20 and any(abs(v) > 0.05 for _, v, _ in odom[-3:])  # noqa: E731
-        assert _spin_until(ex, moving, 60), "the robot never moved"
+        assert spin_until(ex, moving, 60), "the robot never moved"
         group.procs[victim].send_signal(signal.SIGKILL)
         killed_at, v0, w0 = odom[-1]  # the state the robot had reached when the node died
-        assert _spin_until(ex, lambda: odom[-1][0] > killed_at + 1.5, 20)
+        assert spin_until(ex, lambda: odom[-1][0] > killed_at + 1.5, 20)
         assert group.procs["sim_node"].poll() is None
         after = [o for o in odom if o[0] >= killed_at]
         stopped = next(t for t, v, w in after if abs(v) < 1e-3 and abs(w) < 1e-3)
@@ -156,7 +127,7 @@ def test_killing_a_node_stops_the_robot_within_half_a_second(
               f"(v {v0:.2f}, w {w0:.2f})")
         assert all(abs(v) < 1e-3 for t, v, _ in after if t >= stopped)
     finally:
-        _close(ctx, node, ex)
+        close(ctx, node, ex)
         group.stop()
         devnull.close()
 

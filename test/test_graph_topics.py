@@ -5,33 +5,11 @@ from __future__ import annotations
 
 import math
 import os
-import time
-from pathlib import Path
+
+from graph_helpers import PARATOPE, ROOT, ros_node, spin_until
 
 from idiotypic_robot.cli.launch import ProcessGroup, ProcessSpec, node_command
 from idiotypic_robot.nodes.common import TOPICS
-
-ROOT = Path(__file__).resolve().parents[1]
-PARATOPE = str(ROOT / "config" / "paratope" / "P1.csv")
-
-
-def _node(name: str):
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, args=[])
-    node = rclpy.create_node(name, context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    return ctx, node, ex
-
-
-def _spin_until(ex, cond, timeout: float) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end and not cond():
-        ex.spin_once(timeout_sec=0.02)
-    return cond()
 
 
 def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
@@ -49,7 +27,7 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
     devnull = open(os.devnull, "w")  # noqa: SIM115
     group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
     group.start()
-    ctx, node, ex = _node("inspect")
+    ctx, node, ex = ros_node("inspect")
     clocks: list[int] = []
     node.create_subscription(Clock, "/clock", lambda m: clocks.append(
         m.clock.sec * 10**9 + m.clock.nanosec), 1000)
@@ -57,7 +35,7 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
         want = set(TOPICS)
         have = lambda: {n for n, _ in node.get_topic_names_and_types()}  # noqa: E731
         published = lambda: all(node.count_publishers(t) for t in want)  # noqa: E731
-        assert _spin_until(ex, lambda: want <= have() and published() and len(clocks) > 20,
+        assert spin_until(ex, lambda: want <= have() and published() and len(clocks) > 20,
                            60), sorted(want - have())
         types = dict(node.get_topic_names_and_types())
         for name, spec in TOPICS.items():
@@ -90,7 +68,7 @@ def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
     devnull = open(os.devnull, "w")  # noqa: SIM115
     group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
     group.start()
-    ctx, node, ex = _node("fake_graph")
+    ctx, node, ex = ros_node("fake_graph")
     cmds: list[Twist] = []
     node.create_subscription(Twist, "/cmd_vel", cmds.append, 100)
     clock = node.create_publisher(Clock, "/clock", 10)
@@ -102,7 +80,7 @@ def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
         clock.publish(msg)
 
     try:
-        assert _spin_until(ex, lambda: antigens.get_subscription_count() > 0
+        assert spin_until(ex, lambda: antigens.get_subscription_count() > 0
                            and clock.get_subscription_count() > 0, 30)
         set_clock(10.0)
         ex.spin_once(timeout_sec=0.2)
@@ -112,15 +90,15 @@ def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
         msg.presenting = [False, False, False, True, False, False, False, False]
         msg.header.stamp.sec = 10
         antigens.publish(msg)
-        assert _spin_until(ex, lambda: len(cmds) >= 1, 10)
+        assert spin_until(ex, lambda: len(cmds) >= 1, 10)
         assert math.hypot(cmds[0].linear.x, cmds[0].angular.z) > 0  # antibody acting
         for t in (10.5, 11.0, 11.5, 11.9):  # < 2 periods of sim time: no stop
             set_clock(t)
-            _spin_until(ex, lambda: False, 0.3)
+            spin_until(ex, lambda: False, 0.3)
         assert len(cmds) == 1, "stopped on wall time"
         for t in (12.5, 13.0):
             set_clock(t)
-            _spin_until(ex, lambda: False, 0.3)
+            spin_until(ex, lambda: False, 0.3)
         assert len(cmds) >= 2 and cmds[-1].linear.x == 0.0 and cmds[-1].angular.z == 0.0
     finally:
         ex.shutdown()
