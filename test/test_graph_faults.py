@@ -98,9 +98,8 @@ def test_killing_a_node_stops_the_robot_within_half_a_second(
     from nav_msgs.msg import Odometry
 
     devnull = open(os.devnull, "w")  # noqa: SIM115
-    # Actuation noise off: it would add yaw-rate jitter to a zero command (see README).
-    noise_off = ["-p", "motion_noise_std:=0.0", "-p", "turn_noise_std:=0.0"]
-    group = ProcessGroup(_graph(noise_off), env=ros_env, stdout=devnull, stderr=devnull)
+    # (actuation noise stays on: a zero command gets none, so the robot does come to rest)
+    group = ProcessGroup(_graph([]), env=ros_env, stdout=devnull, stderr=devnull)
     group.start()
     ctx, node, ex = ros_node("watch")
     odom: list[tuple[float, float, float]] = []
@@ -119,7 +118,7 @@ def test_killing_a_node_stops_the_robot_within_half_a_second(
         assert group.procs["sim_node"].poll() is None
         after = [o for o in odom if o[0] >= killed_at]
         stopped = next(t for t, v, w in after if abs(v) < 1e-3 and abs(w) < 1e-3)
-        # The watchdog zeroes the command (0.2 s) and a commanded stop brakes at the
+        # The watchdog zeroes the command (0.15 s) and a commanded stop brakes at the
         # stop deceleration (sim.yaml: 20 m/s^2): at rest within 0.5 simulated s.
         assert stopped - killed_at <= 0.5 + 1e-6, (
             f"stopped {stopped - killed_at:.2f} s after (v {v0:.2f}, w {w0:.2f})")

@@ -11,7 +11,7 @@ sim_node:
     seed: 0                    # simulator noise seed
     lockstep: false            # wait for the arbiter at every arbitration and learning point
     real_time_factor: 1.0      # 1.0 = real time, 2.0 = twice as fast, 0 = as fast as possible
-    cmd_timeout: 0.2           # simulated s: a /cmd_vel older than this is replaced by zero
+    cmd_timeout: 0.15          # simulated s: a /cmd_vel older than this is replaced by zero (1.5 ticks)
     sync_timeout: 10.0         # wall s to wait for the arbiter in lockstep before going on
     start_timeout: 30.0        # wall s to wait for the graph's subscribers before tick 0
     start_subscribers: ""      # also wait for TOPIC:N subscribers before tick 0 (comma-separated)

@@ -50,7 +50,7 @@ def own_specs() -> list[ParamSpec]:
                   "wait for /arbiter/state at every arbitration and learning point"),
         ParamSpec("real_time_factor", "double", 1.0,
                   "simulated s per wall s; 0 = as fast as possible", range=(0.0, 1e6)),
-        ParamSpec("cmd_timeout", "double", 0.2,
+        ParamSpec("cmd_timeout", "double", 0.15,
                   "simulated s after which a /cmd_vel is stale and replaced by zero",
                   range=(0.0, 1e6)),
         ParamSpec("sync_timeout", "double", 10.0,
