@@ -15,10 +15,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-m", "idiotypic_robot.cli.main"]
-# A full Maze World run bounded at 200 simulated s (a run that finishes earlier ends there).
-ARGS = ["--world", str(ROOT / "worlds" / "maze.yaml"), "--paratope",
-        str(ROOT / "config" / "paratope" / "P1.csv"), "--seed", "3", "--timeout", "200",
-        "--json"]
+# A full Maze World run, start to finish (S3 on P2, seed 10 finishes in about two simulated
+# minutes with the committed calibration; the test checks that it does finish).
+ARGS = ["--world", str(ROOT / "worlds" / "maze.yaml"), "--system", "S3", "--paratope",
+        str(ROOT / "config" / "paratope" / "P2.csv"), "--seed", "10", "--json"]
 
 
 def _json(cmd: list[str], env: dict[str, str], timeout: float) -> dict:
@@ -32,6 +32,7 @@ def _json(cmd: list[str], env: dict[str, str], timeout: float) -> dict:
 @pytest.mark.timeout(180)
 def test_lockstep_graph_equals_headless(ros_env: dict[str, str], tmp_path: Path) -> None:
     headless = _json([*CLI, "run", *ARGS], ros_env, 60)
+    assert headless["finished"], "pick a run that reaches the goal: this test is about whole runs"
     saved = tmp_path / "final.csv"
     graph = _json([*CLI, "launch", *ARGS, "--lockstep", "--real-time-factor", "0",
                    "--save-paratope", str(saved)], ros_env, 150)
