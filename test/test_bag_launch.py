@@ -1,7 +1,8 @@
 """`idiotypic launch --record` on a Maze World lockstep run: nothing lost, report = summary,
 replay into fresh antigen/arbiter nodes reproduces the recorded selections.
 
-One recorded run (100 simulated s, as fast as lockstep goes) is shared by the module's tests.
+One recorded whole run (S3 on P2, seed 10: start to goal in about two simulated minutes, as
+fast as lockstep goes) is shared by the module's tests.
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ from idiotypic_robot.cli.main import main
 from idiotypic_robot.paths import config_path, world_path
 
 BIN = Path(sys.executable).parent
-TIMEOUT_S = 100.0  # simulated seconds of the recorded run
+PARATOPE = config_path("paratope", "P2.csv")  # the recorded run's starting paratope
+SEED = 10
+TIMEOUT_S = 300.0  # simulated seconds at most: the recorded run is expected to finish before
 SENSORS = ["/clock", "/scan", *(f"/sonar/rear_{i}" for i in range(8)), "/blobs", "/odom",
            "/stall"]
 PUBLISHED_LOG = "published per topic:"
@@ -41,9 +44,19 @@ class Recorded:
 
 def launch_args(bag: Path | None = None) -> list[str]:
     args = ["launch", "--world", str(world_path("maze.yaml")), "--system", "S3",
-            "--paratope", str(config_path("paratope", "P1.csv")), "--seed", "1", "--lockstep",
+            "--paratope", str(PARATOPE), "--seed", str(SEED), "--lockstep",
             "--real-time-factor", "0", "--timeout", str(TIMEOUT_S), "--json"]
     return args + (["--record", str(bag)] if bag is not None else [])
+
+
+def tick_count(summary: dict[str, Any]) -> int:
+    """Control ticks the sim published (0 .. t*10-1; the run ended at simulated time t)."""
+    return round(summary["t"] * 10)
+
+
+def expected_states(ticks: int) -> list[tuple[int, int]]:
+    """(period, phase) of every arbitration (tick % 10 == 0) and learning (== 5) point."""
+    return [(k // 10, 0 if k % 10 == 0 else 1) for k in range(ticks) if k % 10 in (0, 5)]
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +72,7 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> Recorded:
     finally:
         lease.close()
     assert proc.returncode == 0, proc.stderr[-3000:]
+    assert '"finished":true' in proc.stdout, "the recorded run should be a whole run, to the goal"
     line = next(x for x in proc.stderr.splitlines() if PUBLISHED_LOG in x)
     published = json.loads(line.split(PUBLISHED_LOG, 1)[1])
     return Recorded(bag, json.loads(proc.stdout.strip().splitlines()[-1]), published,
@@ -75,12 +89,12 @@ def test_every_published_message_is_in_the_bag(recorded: Recorded) -> None:
     assert set(recorded.published) >= {*SENSORS, "/run/status", "/world"}
     for topic, sent in recorded.published.items():
         assert counts.get(topic) == sent, (topic, counts.get(topic), sent)
-    ticks = round(TIMEOUT_S * 10)
+    ticks = tick_count(recorded.summary)
     assert recorded.published["/scan"] == ticks and recorded.published["/odom"] == ticks + 1
     # The arbiter's states: in lockstep the sim waited for one per arbitration and learning
     # point, so each (period, phase) is there exactly once.
-    periods = recorded.summary["periods"]
-    assert Counter(states) == Counter([(p, ph) for p in range(periods) for ph in (0, 1)])
+    assert Counter(states) == Counter(expected_states(ticks))
+    assert recorded.summary["periods"] == len({p for p, _ in expected_states(ticks)})
     assert counts["/antigens"] == ticks  # one per complete tick of sensors
     assert counts["/tf"] == counts["/odom"] and counts["/tf_static"] == 1
 
@@ -90,7 +104,7 @@ def test_bag_report_equals_the_launch_summary(recorded: Recorded, tmp_path: Path
     assert main(["bag", "report", str(recorded.bag), "--out", str(out)]) == 0
     report = json.loads((out / "summary.json").read_text())
     live = recorded.summary
-    assert live["t"] == TIMEOUT_S and live["periods"] == round(TIMEOUT_S)
+    assert live["finished"] and live["t"] < TIMEOUT_S
     for key in ("selections", "t", "stalls", "score", "rates", "long_stall_sequences",
                 "long_stall_summary", "stall_selections", "finished", "world", "seed",
                 "system", "final_paratope", "final_concentrations", "doorways_passed"):
@@ -108,7 +122,7 @@ def test_bag_info_of_the_recording(recorded: Recorded, capsys: pytest.CaptureFix
     assert main(["bag", "info", str(recorded.bag)]) == 0
     text = capsys.readouterr().out
     assert "Profile:           ros2" in text
-    assert "Topic: /scan" in text and f"Count: {round(TIMEOUT_S * 10)} " in text
+    assert "Topic: /scan" in text and f"Count: {tick_count(recorded.summary)} " in text
 
 
 def _state_key(m: Any) -> tuple[Any, ...]:
@@ -128,7 +142,7 @@ def test_replay_into_fresh_nodes_reproduces_the_selections(
 
     with BagReader(recorded.bag) as reader:
         expected = [_state_key(m) for _r, m in reader.decoded(["/arbiter/state"])]
-    paratope = config_path("paratope", "P1.csv")
+    paratope = PARATOPE
     nodes = [
         subprocess.Popen([str(BIN / "antigen_node"), "--ros-args", "-p", "use_sim_time:=true"],
                          env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE),
@@ -177,7 +191,7 @@ def test_replay_into_fresh_nodes_reproduces_the_selections(
                 p.kill()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-    assert len(expected) == 2 * round(TIMEOUT_S)
+    assert len(expected) == len(expected_states(tick_count(recorded.summary)))
     assert got == expected
 
 
