@@ -12,7 +12,8 @@ from idiotypic_robot.core.sensing import Blob, SensorFrame, SensorSummary
 from idiotypic_robot.core.tables import read_antibodies
 
 TABLE = read_antibodies()
-THRESHOLDS = Thresholds(object_distance=0.7, average_threshold=2.0, rear_distance=0.3)
+THRESHOLDS = Thresholds(object_distance=0.7, average_threshold=2.0, rear_distance=0.3,
+                        marker_min_area=1)
 CLASSIFIER = Classifier(THRESHOLDS)
 
 
@@ -126,7 +127,7 @@ def test_track_marker_turns_toward_blob():
     assert command(15, summary(), TABLE)[1] == 0.0
 
 
-PARAMS = RewardParams()
+PARAMS = RewardParams.from_yaml()
 AB = TABLE.antibodies
 
 
@@ -157,7 +158,8 @@ def test_tracking_rule():
     seen = score(7, AB[15], summary(marker=cyan(40)), summary(marker=cyan(40, 150)), PARAMS)
     still = score(7, AB[15], summary(marker=cyan(40)), summary(marker=cyan(40)), PARAMS)
     off = score(7, AB[15], summary(marker=cyan(40)), summary(marker=cyan(75, 150)), PARAMS)
-    assert seen - still == pytest.approx(PARAMS.straight_reward)  # heading for it: it grows
+    # heading for it (centred, growing) earns straight_reward; in sight otherwise costs off_course
+    assert seen - still == pytest.approx(PARAMS.straight_reward + PARAMS.off_course_penalty)
     assert off == pytest.approx(still)
     lost = score(7, AB[15], summary(marker=cyan(40, 400)), summary(), PARAMS)
     slow = score(3, AB[8], summary(), summary(), PARAMS)
@@ -184,6 +186,18 @@ def test_thresholds_file_errors(tmp_path):
     bad.write_text("antigen_node:\n  ros__parameters:\n    object_distance: near\n")
     with pytest.raises(InputError, match="object_distance"):
         Thresholds.from_yaml(bad)
+    bad.write_text("antigen_node:\n  ros__parameters:\n    object_distance: 1.0\n")
+    with pytest.raises(InputError, match="missing parameter 'average_threshold'"):
+        Thresholds.from_yaml(bad)
+
+
+def test_reward_file_must_give_every_scale(tmp_path):
+    from idiotypic_robot.errors import InputError
+
+    bad = tmp_path / "l.yaml"
+    bad.write_text("arbiter_node:\n  ros__parameters:\n    obstacle_gain: 0.5\n")
+    with pytest.raises(InputError, match="missing reward parameter 'centre_fraction'"):
+        RewardParams.from_yaml(bad)
 
 
 def test_collision_penalty_when_left_stalled():

@@ -19,12 +19,12 @@ MARKER_COLOR = 0x00FFFF  # cyan door markers
 
 @dataclass(frozen=True, slots=True)
 class Thresholds:
-    """antigen_node parameters (config/params/antigens.yaml)."""
+    """antigen_node parameters; their values live only in config/params/antigens.yaml."""
 
-    object_distance: float = 0.7
-    average_threshold: float = 2.0
-    rear_distance: float = 0.3
-    marker_min_area: int = 1
+    object_distance: float
+    average_threshold: float
+    rear_distance: float
+    marker_min_area: int
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None, **overrides: float) -> "Thresholds":
@@ -37,6 +37,9 @@ class Thresholds:
         for key, value in values.items():
             if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
                 raise InputError(f"{path}: antigen_node.{key}: {value!r} must be a number >= 0")
+        missing = sorted(set(cls.__slots__) - set(values))
+        if missing:
+            raise InputError(f"{path}: antigen_node: missing parameter '{missing[0]}'")
         return cls(**values)
 
 

@@ -26,28 +26,28 @@ TRAPPED_ANTIGENS = (STALLED, BLOCKED_BEHIND)
 
 @dataclass(frozen=True, slots=True)
 class RewardParams:
-    """Scales of every scoring term (config/params/learning.yaml)."""
+    """Scales of every scoring term; their values live only in config/params/learning.yaml."""
 
-    obstacle_gain: float = 0.5
-    sector_change_divisor: float = 4.0
-    reverse_penalty: float = 0.05
-    enclosed_gain: float = 0.2
-    global_gain: float = 0.05
-    move_gain: float = 0.5
-    move_threshold: float = 0.02
-    no_move_penalty: float = 0.1
-    fast_speed: float = 0.5
-    fast_reward: float = 0.05
-    slow_penalty: float = 0.02
-    in_sight_reward: float = 0.05
-    straight_reward: float = 0.05
-    centre_fraction: float = 0.2
-    lost_penalty: float = 0.1
-    close_area: float = 150.0
-    negative_speed_factor: float = 0.5
-    negative_speed_penalty: float = 0.05
-    collision_penalty: float = 0.1
-    off_course_penalty: float = 0.0
+    obstacle_gain: float
+    sector_change_divisor: float
+    reverse_penalty: float
+    enclosed_gain: float
+    global_gain: float
+    move_gain: float
+    move_threshold: float
+    no_move_penalty: float
+    fast_speed: float
+    fast_reward: float
+    slow_penalty: float
+    in_sight_reward: float
+    straight_reward: float
+    centre_fraction: float
+    lost_penalty: float
+    close_area: float
+    negative_speed_factor: float
+    negative_speed_penalty: float
+    collision_penalty: float
+    off_course_penalty: float
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> "RewardParams":
@@ -61,7 +61,10 @@ class RewardParams:
             if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
                 raise InputError(f"{path}: arbiter_node.{key}: {value!r} must be a number >= 0")
             chosen[key] = float(value)
-        if chosen.get("sector_change_divisor", 1.0) == 0:
+        missing = sorted(known - set(chosen))
+        if missing:
+            raise InputError(f"{path}: arbiter_node: missing reward parameter '{missing[0]}'")
+        if chosen["sector_change_divisor"] == 0:
             raise InputError(f"{path}: arbiter_node.sector_change_divisor must be > 0")
         return cls(**chosen)
 

@@ -25,9 +25,7 @@ from idiotypic_robot.nodes.common import (
     ParamSpec,
     qos_for,
     run_node,
-    with_defaults_from,
 )
-from idiotypic_robot.paths import config_path
 
 NODE = "antigen_node"
 N_SONAR = 8
@@ -35,21 +33,22 @@ SUB_DEPTH = 100  # generous reader queues: a burst of ticks is never dropped on 
 
 
 def threshold_specs() -> list[ParamSpec]:
-    specs = [
-        ParamSpec("object_distance", "double", 0.7,
+    """Table I thresholds; defaults are config/params/antigens.yaml (checked complete)."""
+    t = Thresholds.from_yaml()
+    return [
+        ParamSpec("object_distance", "double", t.object_distance,
                   "m, a laser minimum below this presents an obstacle antigen (0-2)",
                   range=(0.0, 100.0)),
-        ParamSpec("average_threshold", "double", 2.0,
+        ParamSpec("average_threshold", "double", t.average_threshold,
                   "m, mean laser reading at or above: open space (3), else enclosed (4)",
                   range=(0.0, 100.0)),
-        ParamSpec("rear_distance", "double", 0.3,
+        ParamSpec("rear_distance", "double", t.rear_distance,
                   "m, mean rear sonar reading below this presents 'blocked behind' (6)",
                   range=(0.0, 100.0)),
-        ParamSpec("marker_min_area", "int", 1,
+        ParamSpec("marker_min_area", "int", t.marker_min_area,
                   "px, smallest marker blob that presents 'door marker seen' (7)",
                   range=(0, 1_000_000)),
     ]
-    return with_defaults_from(specs, config_path("params", "antigens.yaml"), NODE)
 
 
 def own_specs() -> list[ParamSpec]:

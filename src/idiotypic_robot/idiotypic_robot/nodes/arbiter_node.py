@@ -11,6 +11,7 @@ node clock (sim time with use_sim_time) stops the robot when /antigens goes quie
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from dataclasses import fields
@@ -26,7 +27,6 @@ from idiotypic_robot.core.tables import (
     read_antibodies,
     read_idiotope,
     read_paratope,
-    ros_params,
     write_matrix,
 )
 from idiotypic_robot.errors import InputError
@@ -60,10 +60,10 @@ def network_specs() -> list[ParamSpec]:
 
 def reward_specs() -> list[ParamSpec]:
     """One double per RewardParams field, defaults from config/params/learning.yaml."""
-    values = ros_params(config_path("params", "learning.yaml"), NODE)
+    values = dataclasses.asdict(RewardParams.from_yaml())  # checked: every field is there
     specs = []
     for f in fields(RewardParams):
-        default = float(values.get(f.name, f.default))
+        default = float(values[f.name])
         low = 1e-9 if f.name == "sector_change_divisor" else 0.0
         specs.append(ParamSpec(f.name, "double", default,
                                "reward scale (config/params/learning.yaml)", range=(low, 1e9)))
