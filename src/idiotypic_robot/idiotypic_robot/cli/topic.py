@@ -175,6 +175,15 @@ def _wait_for_type(node: Any, topic: str, timeout: float | None) -> str | None:
     return None
 
 
+def _published_type(node: Any, topic: str, timeout: float | None, command: str) -> str | None:
+    """The topic's type once a publisher appears, or None after saying there was none."""
+    type_name = _wait_for_type(node, topic, timeout)
+    if type_name is None:
+        print(f"idiotypic topic {command}: no publisher on {topic} within {timeout} s",
+              file=sys.stderr)
+    return type_name
+
+
 def _subscription_qos(node: Any, topic: str) -> Any:
     from idiotypic_robot.nodes.introspection import adapt_qos
 
@@ -197,10 +206,8 @@ def cmd_echo(args: argparse.Namespace) -> int:
             _discover(node, DEFAULT_SPIN_TIME,
                       lambda: bool(node.get_publishers_info_by_topic(topic)))
         else:
-            type_name = _wait_for_type(node, topic, args.timeout)
+            type_name = _published_type(node, topic, args.timeout, "echo")
             if type_name is None:
-                print(f"idiotypic topic echo: no publisher on {topic} within {args.timeout} s",
-                      file=sys.stderr)
                 return 1
             msg_type = resolve_message_type(type_name)
         qos = _subscription_qos(node, topic)
@@ -277,10 +284,8 @@ def cmd_hz(args: argparse.Namespace) -> int:
     with _graph_node(args.use_sim_time) as node:
         from idiotypic_robot.nodes.introspection import resolve_message_type
 
-        type_name = _wait_for_type(node, topic, args.timeout)
+        type_name = _published_type(node, topic, args.timeout, "hz")
         if type_name is None:
-            print(f"idiotypic topic hz: no publisher on {topic} within {args.timeout} s",
-                  file=sys.stderr)
             return 1
         msg_type = resolve_message_type(type_name)
         stats = RateStats(args.window)

@@ -188,20 +188,32 @@ def _number(value: Any, path: Path, where: str) -> float:
     return float(value)
 
 
-def read_antigens(path: str | Path | None = None) -> tuple[Antigen, ...]:
-    path = Path(path) if path is not None else config_path("antigens.yaml")
-    data = read_yaml(path)
-    items = data.get("antigens") if isinstance(data, Mapping) else None
-    if not isinstance(items, list) or len(items) != N_ANTIGENS:
-        raise InputError(f"{path}: 'antigens' must list {N_ANTIGENS} antigens")
-    antigens = []
+def _indexed_items(
+    data: Mapping, key: str, count: int, path: Path
+) -> list[tuple[int, Mapping, str]]:
+    """The `count` mappings listed under `key`, each with `id` equal to its position."""
+    items = data.get(key)
+    if not isinstance(items, list) or len(items) != count:
+        raise InputError(f"{path}: '{key}' must list {count} {key}")
+    out = []
     for index, item in enumerate(items):
-        where = f"antigens[{index}]"
+        where = f"{key}[{index}]"
         if not isinstance(item, Mapping):
             raise InputError(f"{path}: {where} must be a mapping")
         ident = _require(item, "id", path, where)
         if ident != index:
             raise InputError(f"{path}: {where}.id is {ident!r}, expected {index}")
+        out.append((index, item, where))
+    return out
+
+
+def read_antigens(path: str | Path | None = None) -> tuple[Antigen, ...]:
+    path = Path(path) if path is not None else config_path("antigens.yaml")
+    data = read_yaml(path)
+    if not isinstance(data, Mapping):
+        raise InputError(f"{path}: expected a mapping")
+    antigens = []
+    for index, item, where in _indexed_items(data, "antigens", N_ANTIGENS, path):
         priority = _require(item, "priority", path, where)
         if not isinstance(priority, int) or isinstance(priority, bool) or priority < 1:
             raise InputError(f"{path}: {where}.priority: {priority!r} is not a positive integer")
@@ -217,17 +229,8 @@ def read_antibodies(path: str | Path | None = None) -> AntibodyTable:
     data = read_yaml(path)
     if not isinstance(data, Mapping):
         raise InputError(f"{path}: expected a mapping")
-    items = data.get("antibodies")
-    if not isinstance(items, list) or len(items) != N_ANTIBODIES:
-        raise InputError(f"{path}: 'antibodies' must list {N_ANTIBODIES} antibodies")
     antibodies = []
-    for index, item in enumerate(items):
-        where = f"antibodies[{index}]"
-        if not isinstance(item, Mapping):
-            raise InputError(f"{path}: {where} must be a mapping")
-        ident = _require(item, "id", path, where)
-        if ident != index:
-            raise InputError(f"{path}: {where}.id is {ident!r}, expected {index}")
+    for index, item, where in _indexed_items(data, "antibodies", N_ANTIBODIES, path):
         kind = _require(item, "type", path, where)
         if kind not in ANTIBODY_TYPES:
             raise InputError(f"{path}: {where}.type: unknown type {kind!r}")
