@@ -32,7 +32,7 @@ from idiotypic_robot.paths import config_path, world_path
 from idiotypic_robot.sim import SimParams
 
 SIM_S = float(os.environ.get("BENCH_GRAPH_SIM_S", "300"))
-TARGET_RTF = 80.0  # issue 10, with sensor_rate decision
+TARGET_RTF = {"decision": 80.0}  # issue 10: the bar is for the opt-in reduced sensor mode
 TARGET_LATENCY_MS = 5.0
 READY_TOPIC = "/bench/ready"
 READY_SETTLE_S = 0.5
@@ -155,8 +155,12 @@ def main() -> dict[str, float]:
         print(f"lockstep Maze World, sensor_rate {mode}: {r['sim_s']:.0f} simulated s "
               f"({r['ticks']} ticks, {r['scans']} /scan, {r['answers']} /cmd_vel) in "
               f"{r['wall_s']:.2f} wall s")
-        ok_rtf = "ok" if r["rtf"] >= TARGET_RTF else "MISSED"
-        print(f"  real-time factor: {r['rtf']:.1f}x (target >= {TARGET_RTF:.0f}x: {ok_rtf})")
+        target = TARGET_RTF.get(mode)
+        if target is None:
+            verdict = "no target in this mode"
+        else:
+            verdict = f"target >= {target:.0f}x: {'ok' if r['rtf'] >= target else 'MISSED'}"
+        print(f"  real-time factor: {r['rtf']:.1f}x ({verdict})")
         ok_lat = "ok" if r["latency_median_ms"] <= TARGET_LATENCY_MS else "MISSED"
         print(f"  /scan -> /cmd_vel latency: median {r['latency_median_ms']:.2f} ms, "
               f"p90 {r['latency_p90_ms']:.2f} ms (target median <= {TARGET_LATENCY_MS:.0f} ms: "
