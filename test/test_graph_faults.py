@@ -11,55 +11,23 @@ import time
 from pathlib import Path
 
 import pytest
-from graph_helpers import PARATOPE, ROOT, close, ros_node, spin_until
+from graph_helpers import PARATOPE, ROOT, FakeSim, close, ros_node, spin_until
 
 from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, node_command
 
 
 def test_nan_and_inf_readings_do_not_crash_antigen_node(ros_env: dict[str, str]) -> None:
-    from nav_msgs.msg import Odometry
-    from sensor_msgs.msg import LaserScan, Range
-    from std_msgs.msg import Bool
-
-    from idiotypic_interfaces.msg import Antigens, BlobArray
-    from idiotypic_robot.nodes.common import qos_for
-
-    proc = subprocess.Popen(node_command("antigen_node"), env=ros_env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    ctx, node, ex = ros_node("fake_sim")
-    try:
-        pubs = {t: node.create_publisher(m, t, qos_for(t)) for t, m in [
-            ("/scan", LaserScan), *((f"/sonar/rear_{i}", Range) for i in range(8)),
-            ("/blobs", BlobArray), ("/odom", Odometry), ("/stall", Bool)]}
-        got: list = []
-        node.create_subscription(Antigens, "/antigens", got.append, 10)
-        assert spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()),
-                           30), "antigen_node did not subscribe"
-        assert spin_until(ex, lambda: node.count_publishers("/antigens") > 0, 10)
-        specials = [math.nan, math.inf, -math.inf, 0.0]
+    specials = [math.nan, math.inf, -math.inf, 0.0]
+    with FakeSim(ros_env) as sim:
         for k in range(4):
-            sec, nsec = 1 + k // 10, (k % 10) * 100_000_000
-            scan = LaserScan(range_min=0.0, range_max=8.0, angle_min=-math.pi / 2,
-                             angle_max=math.pi / 2, angle_increment=math.pi / 360)
-            scan.header.stamp.sec, scan.header.stamp.nanosec = sec, nsec
-            scan.ranges = [specials[(i + k) % 4] if i % 7 == 0 else 3.0 for i in range(361)]
+            ranges = [specials[(i + k) % 4] if i % 7 == 0 else 3.0 for i in range(361)]
             if k == 3:
-                scan.ranges = [math.nan] * 361  # nothing valid at all
-            pubs["/scan"].publish(scan)
-            for i in range(8):
-                r = Range(max_range=5.0, range=specials[(i + k) % 4])
-                r.header.stamp = scan.header.stamp
-                pubs[f"/sonar/rear_{i}"].publish(r)
-            blobs = BlobArray(image_width=80, image_height=60)
-            blobs.header.stamp = scan.header.stamp
-            pubs["/blobs"].publish(blobs)
-            odom = Odometry()
-            odom.header.stamp = scan.header.stamp
-            odom.pose.pose.position.x = math.nan if k == 2 else 1.0
-            odom.pose.pose.orientation.w = 1.0
-            pubs["/odom"].publish(odom)
-            pubs["/stall"].publish(Bool(data=False))
-        assert spin_until(ex, lambda: len(got) == 4, 20), f"got {len(got)} /antigens"
+                ranges = [math.nan] * 361  # nothing valid at all
+            sim.publish_tick(1 + k // 10, (k % 10) * 100_000_000, ranges,
+                             [specials[(i + k) % 4] for i in range(8)],
+                             odom_x=math.nan if k == 2 else 1.0)
+        got = sim.got
+        assert spin_until(sim.ex, lambda: len(got) == 4, 20), f"got {len(got)} /antigens"
         assert [m.period for m in got] == [0, 0, 0, 0]
         assert [m.phase for m in got] == [0, 2, 2, 2]  # tick 0 arbitrates
         for m in got:
@@ -67,16 +35,8 @@ def test_nan_and_inf_readings_do_not_crash_antigen_node(ros_env: dict[str, str])
             assert math.isfinite(m.rear_mean)
             assert m.presenting[3] != m.presenting[4]  # open space xor enclosed
         assert got[3].min_range == 8.0 and got[3].average == 8.0  # all NaN = maximum range
-        assert proc.poll() is None, "antigen_node died"
-    finally:
-        close(ctx, node, ex)
-        proc.send_signal(signal.SIGINT)
-        try:
-            _, err = proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            _, err = proc.communicate()
-    assert "Traceback" not in err, err
+        assert sim.proc.poll() is None, "antigen_node died"
+    assert "Traceback" not in sim.stderr, sim.stderr
 
 
 def _graph(extra_sim: list[str]) -> list[ProcessSpec]:

@@ -2,15 +2,11 @@
 
 from __future__ import annotations
 
-import math
-import signal
 import subprocess
 import sys
 
 import pytest
-from graph_helpers import close, ros_node, spin_until
-
-from idiotypic_robot.cli.supervisor import node_command
+from graph_helpers import FakeSim, spin_until
 
 CASES = [
     ("sim_node", ["-p", "real_time_factor:=-1.0"], "real_time_factor"),
@@ -56,51 +52,8 @@ def test_launch_bad_input_exits_2(ros_env: dict[str, str]) -> None:
 def test_rear_sonars_parameter_selects_the_blocked_behind_mean(ros_env: dict[str, str]) -> None:
     """antigen_node's rear_sonars (a ROS int[] over the antigens.yaml default) is the one the
     'blocked behind' mean is taken over."""
-    from nav_msgs.msg import Odometry
-    from sensor_msgs.msg import LaserScan, Range
-    from std_msgs.msg import Bool
-
-    from idiotypic_interfaces.msg import Antigens, BlobArray
-    from idiotypic_robot.nodes.common import qos_for
-
-    proc = subprocess.Popen(node_command("antigen_node", ros_args=["-p", "rear_sonars:=[3, 4]"]),
-                            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    ctx, node, ex = ros_node("fake_sim")
-    try:
-        pubs = {t: node.create_publisher(m, t, qos_for(t)) for t, m in [
-            ("/scan", LaserScan), *((f"/sonar/rear_{i}", Range) for i in range(8)),
-            ("/blobs", BlobArray), ("/odom", Odometry), ("/stall", Bool)]}
-        got: list = []
-        node.create_subscription(Antigens, "/antigens", got.append, 10)
-        assert spin_until(ex, lambda: all(p.get_subscription_count() for p in pubs.values()),
-                          30), "antigen_node did not subscribe"
-        assert spin_until(ex, lambda: node.count_publishers("/antigens") > 0, 10)
-        scan = LaserScan(range_min=0.0, range_max=8.0, angle_min=-math.pi / 2,
-                         angle_max=math.pi / 2, angle_increment=math.pi / 360,
-                         ranges=[3.0] * 361)
-        scan.header.stamp.sec = 1
-        pubs["/scan"].publish(scan)
-        for i in range(8):
-            r = Range(max_range=5.0, range=0.1 if i in (3, 4) else 4.0)
-            r.header.stamp = scan.header.stamp
-            pubs[f"/sonar/rear_{i}"].publish(r)
-        blobs = BlobArray(image_width=80, image_height=60)
-        blobs.header.stamp = scan.header.stamp
-        pubs["/blobs"].publish(blobs)
-        odom = Odometry()
-        odom.header.stamp = scan.header.stamp
-        odom.pose.pose.orientation.w = 1.0
-        pubs["/odom"].publish(odom)
-        pubs["/stall"].publish(Bool(data=False))
-        assert spin_until(ex, lambda: len(got) == 1, 20), "no /antigens"
-        assert got[0].rear_mean == pytest.approx(0.1, abs=1e-6)  # sonars 3 and 4 only
-        assert got[0].presenting[6] and got[0].dominant == 6
-    finally:
-        close(ctx, node, ex)
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.communicate(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.communicate()
+    with FakeSim(ros_env, ["-p", "rear_sonars:=[3, 4]"]) as sim:
+        sim.publish_tick(1, 0, [3.0] * 361, [0.1 if i in (3, 4) else 4.0 for i in range(8)])
+        assert spin_until(sim.ex, lambda: len(sim.got) == 1, 20), "no /antigens"
+        assert sim.got[0].rear_mean == pytest.approx(0.1, abs=1e-6)  # sonars 3 and 4 only
+        assert sim.got[0].presenting[6] and sim.got[0].dominant == 6
