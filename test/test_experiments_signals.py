@@ -1,4 +1,5 @@
-"""`idiotypic experiment` stopped by SIGTERM, SIGINT or its own death leaves no worker behind."""
+"""`idiotypic experiment` and `idiotypic calibrate` stopped by SIGTERM, SIGINT or their own
+death leave no worker behind."""
 
 from __future__ import annotations
 
@@ -54,13 +55,23 @@ def _protocol(tmp: Path) -> Path:
     return path
 
 
+def _command(tmp: Path, command: str) -> list[str]:
+    """A long job of `command` on a pool of two workers."""
+    out = str(tmp / "results")
+    if command == "experiment":
+        return [*CLI, "experiment", str(_protocol(tmp)), "--out", out, "--workers", "2",
+                "--no-progress"]
+    # the paper's calibration file: 20 S1 runs of up to 1200 s per trial
+    return [*CLI, "calibrate", "paper-s1", "--out", out, "--trials", "1", "--workers", "2",
+            "--no-progress"]
+
+
 @pytest.mark.timeout(240)
+@pytest.mark.parametrize("command", ["experiment", "calibrate"])
 @pytest.mark.parametrize("how", ["SIGTERM", "SIGINT", "SIGKILL"])
-def test_no_worker_is_left_behind(tmp_path: Path, how: str) -> None:
-    out = tmp_path / "results"
+def test_no_worker_is_left_behind(tmp_path: Path, how: str, command: str) -> None:
     everything: set[int] = set()
-    proc = subprocess.Popen([*CLI, "experiment", str(_protocol(tmp_path)), "--out", str(out),
-                             "--workers", "2", "--no-progress"], stdout=subprocess.DEVNULL,
+    proc = subprocess.Popen(_command(tmp_path, command), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
