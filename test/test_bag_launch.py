@@ -194,29 +194,31 @@ def test_replay_into_fresh_nodes_reproduces_the_selections(
         play = subprocess.Popen(
             [str(BIN / "idiotypic"), "bag", "play", str(recorded.bag), "--rate", "10",
              "--wait-for-subscribers", "20", "--delay", "1.0",
-             "--no-progress", "--topics", *SENSORS],
+             "--no-progress", "--pace", "/arbiter/state", "--topics", *SENSORS],
             env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 60
-        while play.poll() is None or (len(got) < len(expected)
-                                      and time.monotonic() < deadline - 50):
+        deadline = time.monotonic() + 180  # paced: as long as the nodes take (38 s idle)
+        while play.poll() is None:
             assert time.monotonic() < deadline, "bag play did not end"
             executor.spin_once(timeout_sec=0.05)
         end = time.monotonic() + 2.0
         while len(got) < len(expected) and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
-        assert play.returncode == 0, play.stderr.read() if play.stderr else ""
+        play_err = play.stderr.read() if play.stderr else ""
+        assert play.returncode == 0, play_err
     finally:
         for p in nodes:
             p.terminate()
+        errors = []
         for p in nodes:
             try:
-                p.wait(timeout=10)
+                errors.append(p.communicate(timeout=10)[1].decode(errors="replace"))
             except subprocess.TimeoutExpired:
                 p.kill()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     assert len(expected) == len(expected_states(tick_count(recorded.summary)))
-    assert got == expected
+    assert "pacing stopped" not in play_err, play_err
+    assert got == expected, "\n".join([play_err, *errors])
 
 
 def test_unwritable_record_path_fails_before_any_node_starts(

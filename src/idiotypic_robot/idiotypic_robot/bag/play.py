@@ -4,7 +4,10 @@ Timing: message i is due at wall time start + (t_i - t_first - offset) / rate, p
 spent paused. The loop sleeps until ~1.5 ms before the deadline and busy-waits the rest, so
 each message leaves within a fraction of a millisecond of its schedule on an idle machine.
 `--clock HZ` publishes /clock with the bag time at HZ (wall) for nodes with use_sim_time; the
-bag's own /clock is then not replayed, so the two cannot disagree.
+bag's own /clock is then not replayed, so the two cannot disagree. `--pace TOPIC` holds each
+message until the live graph has answered on TOPIC as often as it had when the message was
+recorded (bag.pacing): a replay into slow nodes then loses nothing; time spent waiting shifts
+the schedule as a pause does.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.bag import qos as qosmod
+from idiotypic_robot.bag.pacing import Pacer, reorder
 from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.bag.reader_types import RawMessage
 from idiotypic_robot.errors import InputError
@@ -40,6 +44,9 @@ class PlayOptions:
     linger: float = 0.5  # s to keep publishers alive at the end (reliable delivery)
     progress: bool = True
     interactive: bool | None = None  # space toggles pause; None = when stdin is a terminal
+    pace: str | None = None  # topic the live graph answers on (bag.pacing); None = clock only
+    pace_timeout: float = 10.0  # s to wait for one answer before giving up pacing (warning)
+    pace_window: float = 2.0  # s of receive time within which messages are re-sorted
 
 
 @dataclass
@@ -117,18 +124,31 @@ class Player:
             if topic not in known:
                 raise InputError(f"--topics {topic}: not in bag {self.path} "
                                  f"(has {', '.join(sorted(known))})")
+        if options.pace is not None:
+            if options.pace not in known:
+                raise InputError(f"--pace {options.pace}: not in bag {self.path} "
+                                 f"(has {', '.join(sorted(known))})")
+            if options.pace in (options.topics or []):
+                raise InputError(f"--pace {options.pace}: also in --topics; pace on what the "
+                                 "live nodes answer, not on what this replay publishes")
+            if not options.pace_timeout > 0:
+                raise InputError(f"--pace-timeout {options.pace_timeout}: must be > 0")
         self.result = PlayResult()
         self.publishers: dict[str, Any] = {}
         self._clock_pub: Any = None
         self._make_publishers()
+        self._pacer: Pacer | None = None
+        self._answers = 0
+        if options.pace is not None:
+            self._start_pacing(options.pace)
 
     def _make_publishers(self) -> None:
         from idiotypic_robot.bag.msgdefs import resolve_message_type
 
         wanted = set(self.options.topics) if self.options.topics else None
         for topic, info in self.info.topics.items():
-            if wanted is not None and topic not in wanted:
-                continue
+            if (wanted is not None and topic not in wanted) or topic == self.options.pace:
+                continue  # the paced topic comes from the live nodes
             if self.options.clock_hz is not None and topic == "/clock":
                 self.result.skipped_topics[topic] = "replaced by --clock"
                 continue
@@ -150,10 +170,50 @@ class Player:
         for topic, why in self.result.skipped_topics.items():
             print(f"idiotypic bag play: not playing {topic}: {why}", file=sys.stderr)
 
+    def _start_pacing(self, topic: str) -> None:
+        from rclpy.executors import SingleThreadedExecutor
+
+        from idiotypic_robot.bag.msgdefs import resolve_message_type
+
+        start = self.info.start_ns + int(self.options.start_offset * 1e9)
+        with BagReader(self.path) as reader:
+            self._pacer = Pacer(reader.messages([topic], start_ns=start))
+        info = self.info.topics[topic]
+        profile = qosmod.request_for_offers(info.qos_profiles, len(self._pacer.times) or 1)
+
+        def answered(_data: bytes) -> None:
+            self._answers += 1
+
+        self.node.create_subscription(resolve_message_type(info.type_name), topic, answered,
+                                      qosmod.to_rclpy(profile), raw=True)
+        self._executor = SingleThreadedExecutor(context=self.node.context)
+        self._executor.add_node(self.node)
+
+    def _wait_for_answers(self, msg: RawMessage) -> float:
+        """Hold `msg` until the live graph has answered as often as before it was recorded;
+        returns the wall seconds waited (the schedule moves by them)."""
+        if self._pacer is None:
+            return 0.0
+        needed = self._pacer.needed(msg)
+        start = self.now()
+        deadline = start + self.options.pace_timeout
+        while self._answers < needed:
+            if self.now() > deadline:
+                print(f"idiotypic bag play: warning: {self.options.pace} answered "
+                      f"{self._answers} times, {needed} recorded before this message; no answer "
+                      f"for {self.options.pace_timeout:g} s, pacing stopped", file=sys.stderr)
+                self._pacer = None
+                break
+            self._executor.spin_once(timeout_sec=0.01)
+        return self.now() - start
+
     def _messages(self) -> Iterator[RawMessage]:
         start = self.info.start_ns + int(self.options.start_offset * 1e9)
         with BagReader(self.path) as reader:
-            yield from reader.messages(list(self.publishers), start_ns=start)
+            messages = reader.messages(list(self.publishers), start_ns=start)
+            if self._pacer is not None:
+                messages = reorder(messages, int(self.options.pace_window * 1e9))
+            yield from messages
 
     def _publish_clock(self, bag_ns: int) -> None:
         from rosgraph_msgs.msg import Clock
@@ -249,6 +309,10 @@ class Player:
                 sleep_for = wake - wall - SPIN_MARGIN
                 if sleep_for > 0:
                     time.sleep(min(sleep_for, 0.05 if keys.enabled else sleep_for))
+            waited = self._wait_for_answers(msg)
+            t0 += waited
+            next_clock += waited
+            due += waited
             self.publishers[msg.topic].publish(msg.data)
             self.result.lateness.append(self.now() - due)
             self.result.published[msg.topic] += 1

@@ -35,6 +35,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("-f", "--force", action="store_true", help="overwrite the output")
     p.set_defaults(func=cmd_recover)
 
+    from idiotypic_robot.bag.play import PlayOptions
+
     p = sub.add_parser("play", help="republish with the recorded QoS and timing")
     p.add_argument("file")
     p.add_argument("--rate", "-r", type=positive_float, default=1.0, help="speed factor")
@@ -51,6 +53,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--wait-for-subscribers", type=non_negative_float, default=0.0,
                    metavar="S", help="first wait (up to S s) until every played topic has a "
                    "subscriber (replaying into nodes); then --delay")
+    p.add_argument("--pace", metavar="TOPIC", help="hold each message until the live nodes "
+                   "have answered on TOPIC (e.g. /arbiter/state) as often as when it was "
+                   "recorded: a replay into slow nodes loses nothing")
+    p.add_argument("--pace-timeout", type=positive_float, default=PlayOptions.pace_timeout,
+                   metavar="S", help="give up pacing after S s without an answer (default "
+                   f"{PlayOptions.pace_timeout:g})")
     p.add_argument("--no-progress", action="store_true", help="no progress line")
     from idiotypic_robot.cli import foxglove_options
 
@@ -169,8 +177,8 @@ def cmd_play(args: argparse.Namespace) -> int:
     options = PlayOptions(
         rate=args.rate, loop=args.loop, topics=args.topics, start_offset=args.start_offset,
         clock_hz=args.clock, remap=parse_remaps(args.remap), delay=args.delay,
-        wait_subscribers=args.wait_for_subscribers,
-        progress=not args.no_progress)
+        wait_subscribers=args.wait_for_subscribers, pace=args.pace,
+        pace_timeout=args.pace_timeout, progress=not args.no_progress)
     result = play_bag(args.file, options)
     total = sum(result.published.values())
     if result.lateness:
