@@ -14,6 +14,7 @@ COMMAND_MODULES = (
     "paratope",  # idiotypic paratope generate
     "run",  # idiotypic run
     "render",  # idiotypic render
+    "world",  # idiotypic world generate
     "launch",  # idiotypic launch
     "topic",  # idiotypic topic list|echo|hz|info
     "bag",  # idiotypic bag info|play|report|recover
