@@ -54,6 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) -> int:
     """Run the protocol; `runner` (a module-level function) replaces run_headless (tests inject
     it)."""
+    from idiotypic_robot.experiments import generated_worlds
     from idiotypic_robot.experiments.executor import (
         DEFAULT_RUNNER,
         Stopped,
@@ -69,6 +70,7 @@ def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) 
     settings = load_settings()
     protocol = load_protocol(args.protocol, settings)
     check_inputs(protocol)
+    protocol, worlds = generated_worlds.materialise(protocol, args.out)
     meta = {
         "protocol": protocol.name,
         "protocol_hash": protocol.hash,
@@ -80,7 +82,14 @@ def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) 
         "run_ids": [r.run_id for r in protocol.runs],
         "keep_trajectories": bool(args.keep_trajectories),
     }
+    if worlds:
+        meta["generated_worlds"] = generated_worlds.meta_entries(worlds)
     store = ResultsStore(args.out, meta, resume=args.resume)
+    try:
+        generated_worlds.write_worlds(args.out, worlds)
+    except InputError:
+        store.close()
+        raise
     previous = stop_on(signal.SIGTERM)  # SIGTERM stops the pool as Ctrl-C does
     try:
         outcome = run_protocol(

@@ -8,6 +8,7 @@ The schema is documented in config/experiments/README.md.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import math
 from dataclasses import asdict, dataclass, field
@@ -16,13 +17,14 @@ from typing import Any
 
 from idiotypic_robot.core.files import limits
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.experiments import generated_worlds
 from idiotypic_robot.headless.metrics import ScoreParams
 from idiotypic_robot.params import table
 from idiotypic_robot.params.files import read_yaml
 from idiotypic_robot.params.spec import ParameterError, check_value
 from idiotypic_robot.paths import config_path, world_path
 
-REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak")
+REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak", "generalisation")
 TOP_KEYS = {"name", "description", "phi", "defaults", "groups", "report"}
 RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "timeout", "mirror"}
 GROUP_KEYS = RUN_KEYS | {"id", "label"}
@@ -60,11 +62,15 @@ class RunSpec:
     # config files replaced for this run (path under config/ -> YAML document): a calibration
     # trial's parameters. Left out of to_dict when None, so protocol hashes stay as they were.
     config_files: dict[str, Any] | None = None
+    # a generated world (experiments/generated_worlds.py): its generator options and, once
+    # materialised, its file's sha256. Left out of to_dict when None, as config_files.
+    world_generator: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
-        if out["config_files"] is None:
-            del out["config_files"]
+        for key in ("config_files", "world_generator"):
+            if out[key] is None:
+                del out[key]
         return out
 
 
@@ -266,7 +272,13 @@ def _expand_group(
         if key not in g:
             raise InputError(f"{where}: missing key {key!r}")
     system = _param(where, "system", g["system"])
-    world = _name(where, "world", g["world"])
+    if isinstance(g["world"], dict):  # {generate: {...}}: one world per world seed
+        worlds = generated_worlds.expand(where, g["world"])
+        if g.get("mirror") is not None:
+            raise InputError(f"{where}: mirror {g['mirror']!r} with a generated world: a "
+                             "generated world has no mirror image (leave `mirror` out)")
+    else:
+        worlds = [(_name(where, "world", g["world"]), None)]
     paratopes = [_name(where, "paratopes", p) for p in _as_list(g["paratopes"])]
     seeds = _seeds(where, g["seeds"])
     # Defaults: the project's network.yaml, as for `idiotypic run`.
@@ -283,47 +295,31 @@ def _expand_group(
     if mirror is not None:
         mirror = _name(where, "mirror", mirror)
     label = str(g.get("label", gid))
-    count = len(k1s) * len(bs) * len(paratopes) * len(seeds) * (1 if mirror is None else 2)
+    count = (len(worlds) * len(k1s) * len(bs) * len(paratopes) * len(seeds)
+             * (1 if mirror is None else 2))
     if count > room:
         limit = limits()["protocol_runs"]
         before = f" (+ {limit - room} in the groups before it)" if room < limit else ""
         raise InputError(f"{where}: expands to {count} runs{before}, above the limit of {limit} "
                          "runs of a protocol (config/limits.yaml)")
     out: list[RunSpec] = []
-    for k1 in k1s:
-        for b in bs:
-            for paratope in paratopes:
-                for seed in seeds:
-                    base = RunSpec(
-                        run_id=_run_id(gid, world, paratope, seed, k1, b),
-                        protocol=protocol,
-                        group=gid,
-                        label=label,
-                        system=system,
-                        world=world,
-                        stage="first",
-                        paratope=paratope,
-                        seed=seed,
-                        weak=weak,
-                        k1=k1,
-                        b=b,
-                        k2=k2,
-                        timeout=timeout,
-                        phi=phi,
-                    )
-                    out.append(base)
-                    if mirror is not None:
-                        out.append(
-                            RunSpec(
-                                **{
-                                    **base.to_dict(),
-                                    "run_id": _run_id(gid, mirror, paratope, seed, k1, b),
-                                    "world": mirror,
-                                    "stage": "mirror",
-                                    "depends_on": base.run_id,
-                                }
-                            )
-                        )
+    for (world, generator), k1, b, paratope, seed in itertools.product(worlds, k1s, bs,
+                                                                      paratopes, seeds):
+        base = RunSpec(
+            run_id=_run_id(gid, world, paratope, seed, k1, b), protocol=protocol, group=gid,
+            label=label, system=system, world=world, stage="first", paratope=paratope,
+            seed=seed, weak=weak, k1=k1, b=b, k2=k2, timeout=timeout, phi=phi,
+            world_generator=generator,
+        )
+        out.append(base)
+        if mirror is not None:
+            out.append(RunSpec(**{
+                **base.to_dict(),
+                "run_id": _run_id(gid, mirror, paratope, seed, k1, b),
+                "world": mirror,
+                "stage": "mirror",
+                "depends_on": base.run_id,
+            }))
     return out
 
 
@@ -347,7 +343,7 @@ def resolve_paratope(name: str) -> Path:
 
 def check_inputs(protocol: Protocol) -> None:
     """Every world and paratope file the runs need exists (before starting an hour of runs)."""
-    for world in sorted({r.world for r in protocol.runs}):
+    for world in sorted({r.world for r in protocol.runs if r.world_generator is None}):
         if not resolve_world(world).is_file():
             raise InputError(f"{protocol.source}: world {world!r}: no file {resolve_world(world)}")
     for par in sorted({r.paratope for r in protocol.runs if r.stage == "first"}):
@@ -363,7 +359,8 @@ def runner_config(
     """The config dict of `run_headless` for one spec (Mirror runs get the Maze matrix)."""
     config: dict[str, Any] = {
         "keep_trajectory": keep_trajectory,
-        "world": str(resolve_world(spec.world)),
+        "world": str(generated_worlds.world_file(spec.world_generator) if spec.world_generator
+                     else resolve_world(spec.world)),
         "system": spec.system,
         "seed": spec.seed,
         "weak": spec.weak,

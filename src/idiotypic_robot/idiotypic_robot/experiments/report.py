@@ -14,12 +14,13 @@ from typing import Any
 from idiotypic_robot.core.files import output_dir
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.figures import ReportFigures, plot_good_bad
+from idiotypic_robot.experiments.report_generalisation import ReportGeneralisation
 from idiotypic_robot.experiments.report_runs import Pair, Run
 from idiotypic_robot.experiments.report_tables import ReportTables
 from idiotypic_robot.experiments.store import read_meta, read_records
 
 
-class Report(ReportTables, ReportFigures):
+class Report(ReportTables, ReportFigures, ReportGeneralisation):
     """One report over results dirs: loads the runs, selects them, runs the analyses, writes."""
 
     def __init__(self, folders: Sequence[Path], settings: dict[str, Any]) -> None:
@@ -47,6 +48,10 @@ class Report(ReportTables, ReportFigures):
 
     def protocols(self) -> list[str]:
         return [m["protocol"] for m in self.metas]
+
+    def protocols_reporting(self, item: str) -> set[str]:
+        """The protocols whose `report` list asks for analysis `item`."""
+        return {m["protocol"] for m in self.metas if item in m.get("report", ["summary"])}
 
     def analyses(self) -> list[str]:
         seen: list[str] = []
@@ -95,6 +100,8 @@ class Report(ReportTables, ReportFigures):
                 self.k1_sweep(out)
             elif item == "b-sweep":
                 self.b_sweep(out)
+            elif item == "generalisation":
+                self.generalisation()
         if self._fig7_groups and any(g for _, g in self._fig7_groups):
             plot_good_bad(out / "fig7_good_bad.png", self._fig7_groups, self.settings)
             self.figures.append("fig7_good_bad.png")

@@ -93,8 +93,11 @@ class ReportTables(ReportState):
         for proto in self.protocols():
             for stage in ("first", "mirror"):
                 for label, items in self.groups(self.select(protocol=proto, stage=stage)):
-                    world = items[0].spec["world"]
-                    rows.append((f"{proto}: {label} ({Path(world).stem})", items))
+                    where = Path(items[0].spec["world"]).stem
+                    if items[0].spec.get("world_generator"):
+                        seeds = {it.spec["world_generator"]["seed"] for it in items}
+                        where = f"{len(seeds)} generated worlds"
+                    rows.append((f"{proto}: {label} ({where})", items))
         self.metric_rows("summary", rows)
         unfinished = [r.run_id for r in self.runs if not r.result.get("finished", True)]
         self.data["unfinished"] = unfinished

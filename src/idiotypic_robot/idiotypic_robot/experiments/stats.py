@@ -68,3 +68,41 @@ def confidence_interval(values: Sequence[float | None], level: float = 0.95) -> 
 
 def percent(flags: Sequence[bool]) -> float | None:
     return 100.0 * sum(flags) / len(flags) if flags else None
+
+
+def paired_one_tailed(
+    a: Sequence[float | None],
+    b: Sequence[float | None],
+    alternative: str = "less",
+    levels: Sequence[float] = (0.95, 0.99),
+) -> dict[str, Any]:
+    """H1: a is below ("less") or above ("greater") b, pair by pair (a[i] with b[i]): the paired
+    t-test and, as the non-parametric check, the Wilcoxon signed-rank test (zero differences
+    dropped). `significant` / `significant_wilcoxon`: the highest level at which H0 is rejected.
+    A pair with a value missing is dropped."""
+    pairs = [(float(x), float(y)) for x, y in zip(a, b, strict=True)
+             if x is not None and y is not None and math.isfinite(float(x))
+             and math.isfinite(float(y))]
+    out: dict[str, Any] = {"n": len(pairs), "mean_diff": None, "t": None, "df": None, "p": None,
+                           "significant": None, "w": None, "p_wilcoxon": None,
+                           "significant_wilcoxon": None, "alternative": alternative}
+    if not pairs:
+        return out
+    xa, xb = np.asarray([p[0] for p in pairs]), np.asarray([p[1] for p in pairs])
+    diff = xa - xb
+    out["mean_diff"] = float(diff.mean())
+    if len(pairs) < 2 or np.std(diff) == 0:
+        return out  # t undefined: too few pairs or a constant difference
+
+    def level(p: float) -> float | None:
+        passed = [lvl for lvl in levels if p < 1.0 - lvl]
+        return max(passed) if passed else None
+
+    res = sps.ttest_rel(xa, xb, alternative=alternative)
+    out.update(t=float(res.statistic), df=float(res.df), p=float(res.pvalue))
+    out["significant"] = level(out["p"])
+    if np.any(diff != 0):
+        w = sps.wilcoxon(xa, xb, alternative=alternative)
+        out.update(w=float(w.statistic), p_wilcoxon=float(w.pvalue))
+        out["significant_wilcoxon"] = level(out["p_wilcoxon"])
+    return out
