@@ -36,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--resume --retry-failed); 2: bad input.",
     )
     p.add_argument("protocol", help="protocol name (main, k1-sweep, b-sweep, params, weak, "
-                   "smoke) or a path to a protocol YAML")
+                   "generalisation, smoke) or a path to a protocol YAML")
     p.add_argument("--out", required=True, type=Path, help="results dir, e.g. results/main")
     add_executor_options(p)
     p.add_argument("--resume", action="store_true",
