@@ -155,3 +155,28 @@ def test_bad_input_is_one_line_and_exit_2(args, message, tmp_path, capsys):
 def test_obstacles_that_cannot_fit_are_refused_naming_the_option():
     with pytest.raises(InputError, match=r"--obstacles 12-12: 12 obstacles find no place"):
         generate_world(_options(seed=1, rooms=2, size=5.0, obstacles=[12, 12]))
+
+
+def test_a_layout_the_proof_rejects_is_redrawn(tmp_path, monkeypatch):
+    """These options' first layout has no route through doorway 1: the generator redraws it
+    and writes the second, which the loader proves; a proof that never passes is an error."""
+    from idiotypic_robot.sim import solvability
+
+    legs: list[int | None] = []
+    proof = solvability.unsolved_leg_cached
+
+    def counted(*args):
+        legs.append(proof(*args))
+        return legs[-1]
+
+    monkeypatch.setattr(solvability, "unsolved_leg_cached", counted)
+    opts = _options(seed=1, rooms=3, size=6.0, obstacles=[5, 6], door_width=0.8)
+    text = generate_world(opts)
+    assert legs == [1, None]
+    (tmp_path / "w.yaml").write_text(text)
+    assert len(load_world(tmp_path / "w.yaml").doorways) == 2
+    monkeypatch.setattr(solvability, "unsolved_leg_cached", lambda *a: 0)
+    cfg = {**generator_config(), "proof_attempts": 3}
+    with pytest.raises(InputError, match=r"--obstacles 5-6: no layout of seed 1 passed the "
+                                         r"solvability proof in 3 attempts"):
+        generate_world(opts, cfg=cfg)
