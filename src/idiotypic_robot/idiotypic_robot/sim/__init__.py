@@ -23,7 +23,8 @@ API (stable; see also worlds/README.md for the world-file format):
 
 Not exported here (import them from their modules): ``sim.planning.plan_route(world, params)
 -> Route | None``, the grid search proving a world solvable; ``sim.world_doc``, the numbers and
-layout sketch of a world that worlds/README.md shows.
+layout sketch of a world that worlds/README.md shows; ``sim.world_generator.generate_world(
+options) -> str``, a random world file the loader proves (`idiotypic world generate`).
 """
 
 from idiotypic_robot.sim.mirror import mirror_world
