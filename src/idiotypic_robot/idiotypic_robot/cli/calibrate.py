@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
 
@@ -40,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     from idiotypic_robot.experiments.calibration.output import write_best
     from idiotypic_robot.experiments.calibration.plan import load_plan
     from idiotypic_robot.experiments.calibration.search import calibrate, open_study, study_url
-    from idiotypic_robot.experiments.executor import Stopped, stop_on
+    from idiotypic_robot.experiments.executor import Stopped, sigterm_stops, stopped_status
 
     check_executor_options(args)
     if args.trials is not None and args.trials < 1:
@@ -48,18 +47,14 @@ def run(args: argparse.Namespace) -> int:
     plan = load_plan(args.calibration)
     goal = args.trials if args.trials is not None else plan.search.trials
     command = f"idiotypic calibrate {args.calibration} --out {args.out} --trials {goal}"
-    previous = stop_on(signal.SIGTERM)  # SIGTERM stops the pool as Ctrl-C does
     try:
-        outcome = calibrate(plan, args.out, trials=goal, workers=args.workers,
-                            scheduler=args.scheduler, resume=args.resume,
-                            progress=not args.no_progress)
+        with sigterm_stops():
+            outcome = calibrate(plan, args.out, trials=goal, workers=args.workers,
+                                scheduler=args.scheduler, resume=args.resume,
+                                progress=not args.no_progress)
     except Stopped as stop:
-        print(f"{plan.name}: stopped by {signal.Signals(stop.signum).name}: every finished run "
-              f"is in {args.out / 'trials'}, workers stopped; rerun with {command} --resume to "
-              "finish", file=sys.stderr)
-        return 128 + stop.signum
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+        return stopped_status(stop, plan.name, f"every finished run is in {args.out / 'trials'}",
+                              f"{command} --resume")
     table = write_best(plan, open_study(plan, args.out, resume=True), args.out, command)
     print(
         f"{plan.name}: {outcome.new} trial(s) run, {outcome.finished} finished in the study "

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -59,7 +58,8 @@ def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) 
         DEFAULT_RUNNER,
         Stopped,
         run_protocol,
-        stop_on,
+        sigterm_stops,
+        stopped_status,
     )
     from idiotypic_robot.experiments.protocol import check_inputs, load_protocol, load_settings
     from idiotypic_robot.experiments.store import ResultsStore
@@ -90,28 +90,24 @@ def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) 
     except InputError:
         store.close()
         raise
-    previous = stop_on(signal.SIGTERM)  # SIGTERM stops the pool as Ctrl-C does
     try:
-        outcome = run_protocol(
-            protocol,
-            store,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            settings=settings,
-            keep_trajectories=args.keep_trajectories,
-            max_runs=args.max_runs,
-            retry_failed=args.retry_failed,
-            runner=runner or DEFAULT_RUNNER,
-            progress=not args.no_progress,
-        )
+        with sigterm_stops():
+            outcome = run_protocol(
+                protocol,
+                store,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                settings=settings,
+                keep_trajectories=args.keep_trajectories,
+                max_runs=args.max_runs,
+                retry_failed=args.retry_failed,
+                runner=runner or DEFAULT_RUNNER,
+                progress=not args.no_progress,
+            )
     except Stopped as stop:
-        done = len(store.records)
-        print(f"{protocol.name}: stopped by {signal.Signals(stop.signum).name}: {done} runs "
-              f"recorded in {args.out / 'results.jsonl'}, workers stopped; rerun with --resume "
-              "to finish", file=sys.stderr)
-        return 128 + stop.signum
+        return stopped_status(stop, protocol.name, f"{len(store.records)} runs recorded in "
+                              f"{args.out / 'results.jsonl'}", "--resume")
     finally:
-        signal.signal(signal.SIGTERM, previous)
         store.close()
     failed_total = sum(rec["status"] != "ok" for rec in store.records.values())
     left = outcome.total - outcome.skipped - outcome.ok - outcome.failed

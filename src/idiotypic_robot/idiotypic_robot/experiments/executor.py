@@ -108,6 +108,24 @@ def stop_on(signum: int) -> Any:
     return signal.signal(signum, handler)
 
 
+@contextlib.contextmanager
+def sigterm_stops() -> Iterator[None]:
+    """Within the block SIGTERM stops the work as Ctrl-C does (raises Stopped); then the old
+    handler is back."""
+    previous = stop_on(signal.SIGTERM)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def stopped_status(stop: Stopped, name: str, kept: str, resume: str) -> int:
+    """Say what a stopped command kept and how to go on; its exit status (128 + signal)."""
+    print(f"{name}: stopped by {signal.Signals(stop.signum).name}: {kept}, workers stopped; "
+          f"rerun with {resume} to finish", file=sys.stderr)
+    return 128 + stop.signum
+
+
 def _worker_init(parent: int) -> None:
     """In each pool worker: die with the experiment (no orphan if it is SIGKILLed)."""
     from idiotypic_robot.lifetime import die_with_parent

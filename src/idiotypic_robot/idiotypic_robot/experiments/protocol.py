@@ -20,7 +20,7 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments import generated_worlds
 from idiotypic_robot.headless.metrics import ScoreParams
 from idiotypic_robot.params import table
-from idiotypic_robot.params.files import read_yaml
+from idiotypic_robot.params.files import read_mapping, read_yaml
 from idiotypic_robot.params.spec import ParameterError, check_value
 from idiotypic_robot.paths import config_path, world_path
 
@@ -97,15 +97,7 @@ class Protocol:
 def load_settings(path: Path | None = None) -> dict[str, Any]:
     """Experiment-wide parameters (thresholds, phi source, test type) from settings.yaml."""
     path = path or config_path("experiments", SETTINGS_FILE)
-    data = read_yaml(path)
-    if not isinstance(data, dict):
-        raise InputError(f"{path}: expected a mapping of settings")
-    for key in data:
-        if key not in SETTINGS_KEYS:
-            raise InputError(f"{path}: unknown key {key!r}")
-    missing = SETTINGS_KEYS - set(data)
-    if missing:
-        raise InputError(f"{path}: missing key {sorted(missing)[0]!r}")
+    data = read_mapping(path, SETTINGS_KEYS)
     score = Path(data["score_file"])
     score = score if score.is_absolute() else config_path(*score.parts)
     data["score_path"] = score

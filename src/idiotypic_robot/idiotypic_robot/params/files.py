@@ -128,6 +128,20 @@ def read_yaml(path: str | Path, max_bytes: int | None = None, what: str = "YAML 
     return parse_yaml(read_text(path, max_bytes, what), str(path))
 
 
+def read_mapping(path: str | Path, keys: set[str] | frozenset[str]) -> dict[str, Any]:
+    """A YAML file holding exactly `keys` (unknown or missing key: one line naming it)."""
+    doc = read_yaml(path)
+    if not isinstance(doc, dict):
+        raise InputError(f"{path}: expected a mapping")
+    for key in doc:
+        if key not in keys:
+            raise InputError(f"{path}: unknown key {key!r}")
+    missing = sorted(set(keys) - set(doc))
+    if missing:
+        raise InputError(f"{path}: missing key {missing[0]!r}")
+    return doc
+
+
 def section_names(node: str) -> tuple[str, ...]:
     """The keys of a params file that apply to `node`, weakest first (`/**`, then its own:
     `/**/node` in any namespace, `node` or `/node`)."""

@@ -20,7 +20,7 @@ from typing import Any
 import yaml
 
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.params.files import parse_yaml, read_yaml
+from idiotypic_robot.params.files import parse_yaml, read_mapping
 from idiotypic_robot.paths import config_path
 from idiotypic_robot.sim import solvability
 from idiotypic_robot.sim import world_layout as lay
@@ -40,15 +40,7 @@ CONFIG_KEYS = {
 def generator_config() -> dict[str, Any]:
     """config/world_generator.yaml, its keys checked (unknown or missing: one line)."""
     path = config_path(CONFIG_FILE)
-    doc = read_yaml(path)
-    if not isinstance(doc, dict):
-        raise InputError(f"{path}: expected a mapping")
-    for key in doc:
-        if key not in CONFIG_KEYS:
-            raise InputError(f"{path}: unknown key {key!r}")
-    missing = sorted(CONFIG_KEYS - set(doc))
-    if missing:
-        raise InputError(f"{path}: missing key {missing[0]!r}")
+    doc = read_mapping(path, CONFIG_KEYS)
     opts = doc["options"]
     if not isinstance(opts, dict) or set(opts) != set(OPTION_NAMES):
         raise InputError(f"{path}: options must give exactly {', '.join(OPTION_NAMES)}")
