@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "experiment",  # idiotypic experiment
     "report",  # idiotypic report
     "calibrate",  # idiotypic calibrate
+    "evolve",  # idiotypic evolve
     "demo",  # idiotypic demo (the `make demo` job)
 )
 

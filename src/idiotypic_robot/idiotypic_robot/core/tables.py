@@ -18,6 +18,8 @@ from idiotypic_robot.paths import config_path
 N_ANTIBODIES = 16
 N_ANTIGENS = 8
 ROW_SUM_TOLERANCE = 1e-6
+MATRIX_RANGE = (0.0, 1.0)  # every paratope and idiotope entry lies in it
+CSV_DECIMALS = 6  # decimals of a matrix written as CSV (`csv_values` gives what reads back)
 ANTIBODY_TYPES = ("forward", "wander", "spin", "reverse", "track")
 ANTIBODY_TARGETS = ("max_sector", "away_from_min", "marker")
 
@@ -48,8 +50,10 @@ def read_matrix(path: str | Path, *, unit_interval: bool = True) -> np.ndarray:
                 ) from None
             if not np.isfinite(value):
                 raise InputError(f"{path}: row {row_index} column {col}: {cell!r} is not finite")
-            if unit_interval and not 0.0 <= value <= 1.0:
-                raise InputError(f"{path}: row {row_index} column {col}: {value} is outside [0, 1]")
+            low, high = MATRIX_RANGE
+            if unit_interval and not low <= value <= high:
+                raise InputError(f"{path}: row {row_index} column {col}: {value} is outside "
+                                 f"[{low:g}, {high:g}]")
             values.append(value)
         rows.append(values)
     if len(rows) != N_ANTIBODIES:
@@ -73,10 +77,20 @@ def read_paratope(path: str | Path) -> np.ndarray:
     return read_matrix(path)
 
 
+def _cell(value: float) -> str:
+    return f"{value:.{CSV_DECIMALS}f}"
+
+
+def csv_values(matrix: np.ndarray) -> np.ndarray:
+    """The matrix as `write_matrix` then `read_matrix` give it back (CSV_DECIMALS decimals)."""
+    values = np.asarray(matrix, dtype=float)
+    return np.array([float(_cell(v)) for v in values.ravel()]).reshape(values.shape)
+
+
 def write_matrix(path: str | Path, matrix: np.ndarray, header: str = "") -> None:
     path = Path(path)
     lines = [f"# {h}" for h in header.splitlines()] if header else []
-    lines += [",".join(f"{v:.6f}" for v in row) for row in np.asarray(matrix)]
+    lines += [",".join(_cell(v) for v in row) for row in np.asarray(matrix)]
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text("\n".join(lines) + "\n")

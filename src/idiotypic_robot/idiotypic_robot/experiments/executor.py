@@ -21,7 +21,7 @@ import socket
 import sys
 import time
 import traceback
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -235,11 +235,14 @@ def run_protocol(
     progress: bool = True,
     backend: LocalBackend | DaskBackend | None = None,
     on_record: Callable[[dict[str, Any]], None] | None = None,
+    matrices: Mapping[str, list[list[float]]] | None = None,
 ) -> ExperimentOutcome:
     """Schedule every run not yet recorded; append each record as soon as it arrives.
 
     `backend` (from `make_backend`) lets a caller keep one pool across several calls (the
     calibration's trials); it is then left open. `on_record` sees each record once stored.
+    `matrices` (run id -> starting paratope) replaces the paratope file of those first-stage
+    runs (an evolution's individuals).
     """
     from tqdm import tqdm
 
@@ -259,6 +262,7 @@ def run_protocol(
     suspects: list[str] = []
     alone: list[str | None] = [None]
     budget = max_runs if max_runs is not None else len(todo)
+    given = matrices or {}
     counts = {"ok": 0, "failed": 0}
 
     own_backend = backend is None
@@ -296,13 +300,15 @@ def run_protocol(
                 spec = specs[rid]
                 parent = store.records.get(spec.depends_on) if spec.depends_on else None
                 matrix = ((parent or {}).get("result") or {}).get("final_paratope")
+                if spec.depends_on is None:
+                    matrix = given.get(rid)
                 backend.submit(rid, spec.to_dict(), matrix, runner, drop)
             return
         for rid in list(waiting):
             if submitted >= budget:
                 return
             spec = waiting[rid]
-            matrix = None
+            matrix = given.get(rid)
             if spec.depends_on is not None:
                 parent = store.records.get(spec.depends_on)
                 if parent is None or (

@@ -162,8 +162,9 @@ def _base_documents(source: str, entries: Mapping[str, Any]) -> dict[str, Any]:
     return bases
 
 
-def _check_seeds(source: str, seeds: Sequence[int]) -> None:
-    """Calibration seeds must be disjoint from the seeds of every experiment protocol."""
+def _check_seeds(source: str, seeds: Sequence[int], what: str = "calibration") -> None:
+    """Calibration (or an evolution's training) seeds must be disjoint from the seeds of every
+    experiment protocol."""
     settings = load_settings()
     clashes = []
     for name in available_protocols():
@@ -172,7 +173,7 @@ def _check_seeds(source: str, seeds: Sequence[int]) -> None:
         if shared:
             clashes.append(f"{name!r} ({protocol.source}: {shared})")
     if clashes:
-        raise InputError(f"{source}: seeds: used by protocol {', '.join(clashes)}; calibration "
+        raise InputError(f"{source}: seeds: used by protocol {', '.join(clashes)}; {what} "
                          "seeds must be disjoint from every evaluation seed")
 
 

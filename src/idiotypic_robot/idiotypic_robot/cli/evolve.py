@@ -1,0 +1,77 @@
+"""`idiotypic evolve FILE --out DIR`: evolve starting paratopes with a genetic algorithm."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from pathlib import Path
+
+from idiotypic_robot.cli.experiment import add_executor_options, check_executor_options
+from idiotypic_robot.errors import InputError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "evolve",
+        help="evolve starting paratopes with a genetic algorithm (config/evolution/NAME.yaml)",
+        description="Evolve 16 x 8 starting paratopes: a genetic algorithm (tournament "
+        "selection, crossover, mutation, elitism; every rate in the file) whose fitness is the "
+        "mean score S of an individual's runs over the file's training worlds x seeds (lower is "
+        "better). Runs go to a local process pool (default) or a Dask cluster (--scheduler); "
+        "each is appended to DIR/evaluations/results.jsonl at once and every generation is "
+        "checkpointed in DIR/generations/ (--resume continues exactly). DIR/best.csv is the "
+        "fittest matrix (a paratope CSV for `idiotypic run --paratope` and protocols), "
+        "DIR/stats.csv and DIR/fitness.png the fitness per generation. "
+        "Exit 0: done; 1: some runs failed (recorded); 2: bad input; 130: stopped (Ctrl-C).",
+    )
+    p.add_argument("evolution", help="evolution file (config/evolution/paratopes.yaml) or its "
+                   "name (paratopes)")
+    p.add_argument("--out", required=True, type=Path, help="output dir, e.g. results/evolve")
+    p.add_argument("--generations", type=int, metavar="N",
+                   help="generations DIR should hold when done (default: the file's "
+                   "ga.generations); with --resume, a larger N extends an evolution")
+    add_executor_options(p.add_mutually_exclusive_group())
+    p.add_argument("--resume", action="store_true",
+                   help="continue the evolution in DIR (same evolution file and inputs)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from idiotypic_robot.experiments.evolution.output import GENERATIONS_DIR
+    from idiotypic_robot.experiments.evolution.plan import load_plan
+    from idiotypic_robot.experiments.evolution.search import EVALUATIONS_DIR, evolve
+    from idiotypic_robot.experiments.executor import Stopped, stop_on
+
+    check_executor_options(args)
+    if args.generations is not None and args.generations < 1:
+        raise InputError(f"--generations {args.generations}: must be >= 1")
+    plan = load_plan(args.evolution)
+    goal = args.generations if args.generations is not None else plan.generations
+    command = f"idiotypic evolve {args.evolution} --out {args.out} --generations {goal}"
+    previous = stop_on(signal.SIGTERM)  # SIGTERM stops the pool as Ctrl-C does
+    try:
+        outcome = evolve(plan, args.out, generations=goal, workers=args.workers,
+                         scheduler=args.scheduler, resume=args.resume,
+                         progress=not args.no_progress, command=command)
+    except KeyboardInterrupt as stop:
+        name = signal.Signals(stop.signum).name if isinstance(stop, Stopped) else "SIGINT"
+        print(f"{plan.name}: stopped by {name}: the generations done are in "
+              f"{args.out / GENERATIONS_DIR}, every finished run in "
+              f"{args.out / EVALUATIONS_DIR}; workers stopped; rerun with --resume to go on",
+              file=sys.stderr)
+        return 128 + (stop.signum if isinstance(stop, Stopped) else signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    best = outcome.best
+    print(f"{plan.name}: {outcome.generations} generation(s) in {args.out}, {outcome.new_runs} "
+          f"run(s) this time, {outcome.failed} individual evaluation(s) failed; "
+          f"{outcome.wall_s:.1f} s", file=sys.stderr)
+    if best is None:
+        print("no individual was scored: no best.csv", file=sys.stderr)
+    else:
+        print(f"best: fitness {best['fitness']:.4f} (generation {best['generation']}, "
+              f"individual {best['individual']}) -> {args.out / 'best.csv'}; "
+              f"stats {args.out / 'stats.csv'}, plot {args.out / 'fitness.png'}")
+    return 1 if outcome.failed else 0
