@@ -134,7 +134,12 @@ def evolve(
         raise InputError(f"--generations {goal}: must be >= 1")
     command = command or f"idiotypic evolve {plan.source} --out {out}"
     settings = load_settings()
-    open_evolution(plan, out, resume)
+    backend = make_backend(workers, scheduler, settings)  # a bad --scheduler: nothing written
+    try:
+        open_evolution(plan, out, resume)
+    except InputError:
+        backend.close()
+        raise
     records = read_generations(out)
     store = ResultsStore(out / EVALUATIONS_DIR, {"protocol": f"evolve/{plan.name}",
                                                  "protocol_hash": plan.hash}, resume=True)
@@ -158,8 +163,6 @@ def evolve(
         bar.set_postfix_str(f"gen {generation[0]} best {best['fitness']:.1f}" if best else
                             f"gen {generation[0]}", refresh=False)
 
-    backend = make_backend(workers, scheduler, settings) if todo else None
-
     def run(protocol: Protocol, matrices: dict[str, list[list[float]]]) -> None:
         run_protocol(protocol, store, settings=settings, runner=runner, progress=False,
                      backend=backend, on_record=on_record, matrices=matrices)
@@ -182,14 +185,12 @@ def evolve(
             records.append(record)
             write_outputs(out, plan, records, command)
     except KeyboardInterrupt:
-        if backend is not None:
-            backend.close(cancel=True)
+        backend.close(cancel=True)
         raise
     finally:
         bar.close()
         store.close()
-    if backend is not None:
-        backend.close()
+    backend.close()
     if records and not todo:
         write_outputs(out, plan, records, command)
     return Outcome(generations=len(records), new_runs=counts["new"],
