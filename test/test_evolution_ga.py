@@ -179,3 +179,16 @@ def test_bad_options_exit_2_with_one_line(tmp_path: Path, capsys, argv, message)
     code = cli_main(["evolve", *argv, "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0], err
+
+
+def test_evolved_protocol_holds_the_evolved_paratope_against_p1_p5_on_held_seeds():
+    from idiotypic_robot.experiments.protocol import load_protocol
+
+    proto = load_protocol("evolved")
+    assert len(proto.runs) == 2 * 6 * 6
+    assert {r.world for r in proto.runs} == {"maze.yaml", "mirror.yaml"}
+    assert {r.paratope for r in proto.runs} == {"evolved", "P1", "P2", "P3", "P4", "P5"}
+    assert {r.system for r in proto.runs} == {"S3"} and {r.stage for r in proto.runs} == {"first"}
+    held = {r.seed for r in proto.runs}
+    assert held == set(range(10, 16)) and not held & set(load_plan("paratopes").seeds)
+    assert resolve_paratope("evolved") == config_path("paratope", "evolved.csv")

@@ -11,7 +11,7 @@
 # Every key below is required (but training.timeout) and checked; generations may change on
 # --resume (to extend an evolution), nothing else may.
 name: paratopes
-description: S3 in Maze World, seeds 200-203; 16 individuals x 12 generations
+description: S3 in Maze World, seeds 200-203; 16 individuals x 15 generations
 training:
   system: S3
   worlds: [maze.yaml]              # files under worlds/ or paths; Mirror World is held out
@@ -21,7 +21,9 @@ training:
 ga:
   seed: 1                          # the GA's generator: the same file gives the same evolution
   population: 16                   # individuals per generation (>= 2)
-  generations: 12                  # default of --generations
+  generations: 15                  # default of --generations (16 + 14 x 14 new individuals:
+                                   # about 15 min on 2 workers at `python -m benchmarks
+                                   # evolve`'s 13.7 evaluations/min)
   include: [P1, P2, P3, P4, P5]    # paratopes in the first generation ([] = none); the rest
                                    # are eq. 10 matrices drawn from the GA's generator
   elites: 2                        # best individuals copied unchanged (not run again)
