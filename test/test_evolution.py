@@ -209,3 +209,22 @@ def test_stopped_evolution_leaves_no_worker_and_resumes(tmp_path, how):
     ids = [json.loads(x)["run_id"] for x in
            (out / "evaluations" / "results.jsonl").read_text().splitlines()]
     assert len(ids) == len(set(ids))  # nothing run twice
+
+
+def test_dask_cluster_gives_the_same_generation(full, tmp_path):
+    """--scheduler: the individuals' matrices reach Dask workers; the same fitness results."""
+    distributed = pytest.importorskip("distributed")
+    from idiotypic_robot.experiments.evolution.plan import load_plan
+    from idiotypic_robot.experiments.evolution.search import evolve as evolve_api
+
+    plan = load_plan(str(full["path"]))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=":0") as cluster:
+        outcome = evolve_api(plan, tmp_path / "dask", generations=1, progress=False,
+                             scheduler=cluster.scheduler_address)
+    assert outcome.generations == 1 and outcome.failed == 0
+    name = "generations/gen-0000.json"
+    assert json.loads((tmp_path / "dask" / name).read_text()) == \
+        json.loads((full["out"] / name).read_text())
+    workers = {r["worker"] for r in read_records(tmp_path / "dask" / "evaluations").values()}
+    assert len(workers) == 2

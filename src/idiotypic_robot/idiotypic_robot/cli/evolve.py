@@ -27,7 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("evolution", help="evolution file (config/evolution/paratopes.yaml) or its "
                    "name (paratopes)")
-    p.add_argument("--out", required=True, type=Path, help="output dir, e.g. results/evolve")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR",
+                   help="output dir, e.g. results/evolve")
     p.add_argument("--generations", type=int, metavar="N",
                    help="generations DIR should hold when done (default: the file's "
                    "ga.generations); with --resume, a larger N extends an evolution")
