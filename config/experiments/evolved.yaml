@@ -15,9 +15,9 @@ defaults:
   b: 80.0
   k2: 0.05
   weak: false
-groups:
-  - {id: maze-evolved, label: evolved, world: maze.yaml, paratopes: [evolved]}
-  - {id: maze-paper, label: P1-P5, world: maze.yaml, paratopes: [P1, P2, P3, P4, P5]}
-  - {id: mirror-evolved, label: evolved, world: mirror.yaml, paratopes: [evolved]}
-  - {id: mirror-paper, label: P1-P5, world: mirror.yaml, paratopes: [P1, P2, P3, P4, P5]}
+groups:   # labels name the world too: the report groups runs by label
+  - {id: maze-evolved, label: evolved Maze, world: maze.yaml, paratopes: [evolved]}
+  - {id: maze-paper, label: P1-P5 Maze, world: maze.yaml, paratopes: [P1, P2, P3, P4, P5]}
+  - {id: mirror-evolved, label: evolved Mirror, world: mirror.yaml, paratopes: [evolved]}
+  - {id: mirror-paper, label: P1-P5 Mirror, world: mirror.yaml, paratopes: [P1, P2, P3, P4, P5]}
 report: [summary]
