@@ -25,7 +25,8 @@ antigen_node:
 arbiter_node:
   ros__parameters:
     paratope_file: config/paratope/example.csv   # starting 16 x 8 paratope CSV
-    idiotope_file: ""          # "" = config/idiotope.csv
+    idiotope_file: ""          # "" = config/idiotope.csv (fixed idiotope) or a random start (variable)
+    seed: 0                    # run seed: the variable idiotope's start (own stream); launch passes sim_node's
     save_paratope_to: ""       # write the final paratope here (at shutdown / run end); "" = no
     stale_periods: 2.0         # stop the robot when /antigens is older than this many periods
     arbiter_id: ""             # identity sent in /arbiter/state ("" = node name, pid and a random token)

@@ -8,3 +8,7 @@ arbiter_node:
     k1: 0.625           # suppression weight (eq. 6)
     b: 80.0             # concentration rate constant (eq. 8)
     k2: 0.05            # death rate (eq. 8), kept low compared to b
+    # fixed: Table IV, "Only one fixed idiotope matrix I is used" (the paper's S1-S3).
+    # variable: "an initially random variable idiotope" developed during the run (VII-B),
+    # rates in idiotope.yaml; with S2 or S3 only (S1 has no network).
+    idiotope: fixed

@@ -119,9 +119,11 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
         sim["sensor_rate"] = args.sensor_rate
     arbiter: dict[str, Any] = {"use_sim_time": True,
                                "paratope_file": _resolved(args.paratope, "--paratope"),
-                               "arbiter_id": args.arbiter_id}
+                               "arbiter_id": args.arbiter_id, "seed": int(args.seed)}
     if args.system:
         arbiter["system"] = args.system
+    if args.idiotope:
+        arbiter["idiotope"] = args.idiotope
     if args.weak:
         arbiter["learning"] = "weak"
     for key in ("k1", "b", "k2"):
@@ -152,7 +154,8 @@ def _check_inputs(args: argparse.Namespace) -> None:
 
     load_world(args.world)
     read_paratope(args.paratope)
-    network_params(system=args.system, k1=args.k1, b=args.b, k2=args.k2, weak=args.weak)
+    network_params(system=args.system, k1=args.k1, b=args.b, k2=args.k2, weak=args.weak,
+                   idiotope=args.idiotope)
     # The identity the sim accepts /arbiter/state under (lockstep): this launch's arbiter only.
     args.arbiter_id = f"arbiter_node/{uuid.uuid4().hex[:12]}"
     from idiotypic_robot.errors import InputError
@@ -219,6 +222,7 @@ def recorder_overrides(args: argparse.Namespace) -> dict[str, Any] | None:
     meta = {
         "world": load_world(args.world).name, "world_file": _resolved(args.world, "--world"),
         "seed": str(args.seed), "system": args.system or "", "weak": str(bool(args.weak)),
+        "idiotope": args.idiotope or "",
         "paratope_file": _resolved(args.paratope, "--paratope"),
         "lockstep": str(bool(args.lockstep)),
         "sensor_rate": sensor_rate(args),

@@ -22,6 +22,9 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=param_type("seed"), default=table.default("seed"),
                         help="simulator noise seed")
     parser.add_argument("--weak", action="store_true", help="weak learning scheme")
+    parser.add_argument("--idiotope", choices=table.IDIOTOPE_MODES, type=param_type("idiotope"),
+                        help="fixed (Table IV) or variable (random start developed by negative "
+                        "scores, paper VII-B; S2/S3); default from params")
     parser.add_argument("--k1", type=param_type("k1"), help=param_help("k1"))
     parser.add_argument("--b", type=param_type("b"), help=param_help("b"))
     parser.add_argument("--k2", type=param_type("k2"), help=param_help("k2"))
@@ -44,6 +47,7 @@ def run_config(args: argparse.Namespace) -> dict[str, Any]:
         "paratope": args.paratope,
         "seed": args.seed,
         "weak": args.weak,
+        "idiotope_mode": args.idiotope,
         "k1": args.k1,
         "b": args.b,
         "k2": args.k2,

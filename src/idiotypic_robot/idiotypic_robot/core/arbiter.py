@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from idiotypic_robot.core.behaviours import command
+from idiotypic_robot.core.idiotope import VARIABLE, IdiotopeRates, update_idiotope
 from idiotypic_robot.core.learning import RewardParams, score
 from idiotypic_robot.core.network import NetworkParams, Selection, reinforce, select
 from idiotypic_robot.core.sensing import SensorSummary
@@ -22,7 +23,11 @@ class Decision:
 
 
 class Arbiter:
-    """Holds P and C across a run; `arbitrate` then `learn` once per period."""
+    """Holds P, C and I across a run; `arbitrate` then `learn` once per period.
+
+    With `params.idiotope` variable, `learn` also develops the idiotope (core.idiotope) at
+    `idiotope_rates` (default config/params/idiotope.yaml); a fixed idiotope never changes.
+    """
 
     def __init__(
         self,
@@ -31,9 +36,14 @@ class Arbiter:
         params: NetworkParams,
         rewards: RewardParams,
         table: AntibodyTable,
+        idiotope_rates: IdiotopeRates | None = None,
     ) -> None:
         self.paratope = np.array(paratope, dtype=float)
         self.idiotope = idiotope
+        self.idiotope_rates: IdiotopeRates | None = None
+        if params.idiotope == VARIABLE:
+            self.idiotope = np.array(idiotope, dtype=float)
+            self.idiotope_rates = idiotope_rates or IdiotopeRates.from_yaml()
         self.params = params
         self.rewards = rewards
         self.table = table
@@ -65,4 +75,7 @@ class Arbiter:
         self.paratope, self.concentrations = reinforce(
             self.paratope, selection, reward, self.params.system
         )
+        if self.idiotope_rates is not None:
+            self.idiotope = update_idiotope(self.idiotope, selection.winner, selection.dominant,
+                                            reward, self.idiotope_rates)
         return reward

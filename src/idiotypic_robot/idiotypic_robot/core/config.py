@@ -16,10 +16,12 @@ def network_params(
     b: float | None = None,
     k2: float | None = None,
     weak: bool | None = None,
+    idiotope: str | None = None,
 ) -> NetworkParams:
     """Values from the params file (keys it lacks: the project's network.yaml), overridden by
     whichever arguments are not None (`weak` only when true)."""
     values = table.NETWORK.load(path, partial=True, system=system, k1=k1, b=b, k2=k2,
-                                learning="weak" if weak else None)
+                                learning="weak" if weak else None, idiotope=idiotope)
     return NetworkParams(system=values["system"], k1=values["k1"], b=values["b"],
-                         k2=values["k2"], weak=values["learning"] == "weak")
+                         k2=values["k2"], weak=values["learning"] == "weak",
+                         idiotope=values["idiotope"])

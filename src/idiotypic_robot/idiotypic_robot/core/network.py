@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from idiotypic_robot.errors import InputError
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_fields
 
@@ -23,17 +24,21 @@ def _default(name: str) -> object:
 
 @dataclass(frozen=True, slots=True)
 class NetworkParams:
-    """System, k1, b, k2 and the learning scheme; defaults and ranges from params.table
-    (values in config/params/network.yaml)."""
+    """System, k1, b, k2, the learning scheme and the idiotope mode; defaults and ranges from
+    params.table (values in config/params/network.yaml)."""
 
     system: str = _default("system")  # type: ignore[assignment]
     k1: float = _default("k1")  # type: ignore[assignment]
     b: float = _default("b")  # type: ignore[assignment]
     k2: float = _default("k2")  # type: ignore[assignment]
     weak: bool = field(default_factory=lambda: table.default("learning") == "weak")
+    idiotope: str = _default("idiotope")  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        check_fields(self, table.NETWORK, ("system", "k1", "b", "k2"))
+        check_fields(self, table.NETWORK, ("system", "k1", "b", "k2", "idiotope"))
+        if self.system == "S1" and self.idiotope != table.IDIOTOPE_MODES[0]:
+            raise InputError(f"parameter 'idiotope' = {self.idiotope!r} needs S2 or S3: S1 has "
+                             "no network, so no idiotope to vary")
 
 
 @dataclass(frozen=True, slots=True)

@@ -22,9 +22,11 @@ from idiotypic_robot.params.files import read_yaml
 from idiotypic_robot.params.spec import ParameterError, check_value
 from idiotypic_robot.paths import config_path, world_path
 
-REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak")
+REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak", "idiotope")
 TOP_KEYS = {"name", "description", "phi", "defaults", "groups", "report"}
-RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "timeout", "mirror"}
+RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "timeout", "mirror",
+            "idiotope"}
+FIXED_IDIOTOPE, VARIABLE_IDIOTOPE = table.IDIOTOPE_MODES
 GROUP_KEYS = RUN_KEYS | {"id", "label"}
 SETTINGS_FILE = "settings.yaml"
 SETTINGS_KEYS = {
@@ -60,11 +62,15 @@ class RunSpec:
     # config files replaced for this run (path under config/ -> YAML document): a calibration
     # trial's parameters. Left out of to_dict when None, so protocol hashes stay as they were.
     config_files: dict[str, Any] | None = None
+    # "variable" for a variable-idiotope run (S4); None = the fixed idiotope, left out of
+    # to_dict (and of the run id) so fixed runs keep the ids and hashes they always had.
+    idiotope: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
-        if out["config_files"] is None:
-            del out["config_files"]
+        for key in ("config_files", "idiotope"):
+            if out[key] is None:
+                del out[key]
         return out
 
 
@@ -282,6 +288,7 @@ def _expand_group(
     mirror = g.get("mirror")
     if mirror is not None:
         mirror = _name(where, "mirror", mirror)
+    idiotope = _idiotope(where, g, system, mirror)
     label = str(g.get("label", gid))
     count = len(k1s) * len(bs) * len(paratopes) * len(seeds) * (1 if mirror is None else 2)
     if count > room:
@@ -295,7 +302,7 @@ def _expand_group(
             for paratope in paratopes:
                 for seed in seeds:
                     base = RunSpec(
-                        run_id=_run_id(gid, world, paratope, seed, k1, b),
+                        run_id=_run_id(gid, world, paratope, seed, k1, b, idiotope),
                         protocol=protocol,
                         group=gid,
                         label=label,
@@ -310,6 +317,7 @@ def _expand_group(
                         k2=k2,
                         timeout=timeout,
                         phi=phi,
+                        idiotope=idiotope,
                     )
                     out.append(base)
                     if mirror is not None:
@@ -327,8 +335,23 @@ def _expand_group(
     return out
 
 
-def _run_id(gid: str, world: str, paratope: str, seed: int, k1: float, b: float) -> str:
-    return f"{gid}/{Path(world).stem}/{Path(paratope).stem}/s{seed}/k1={k1:.3f}/b={b:g}"
+def _idiotope(where: str, g: dict[str, Any], system: str, mirror: str | None) -> str | None:
+    """The group's idiotope mode: None (fixed, the default) or "variable" (S2/S3, no mirror)."""
+    mode = _param(where, "idiotope", g.get("idiotope", table.default("idiotope")))
+    if mode == FIXED_IDIOTOPE:
+        return None
+    if system == "S1":
+        raise InputError(f"{where}: idiotope {mode!r} needs system S2 or S3 (S1 has no network)")
+    if mirror is not None:
+        raise InputError(f"{where}: idiotope {mode!r} with mirror: a Mirror run takes the Maze "
+                         "run's final paratope only, not its idiotope; give no mirror")
+    return mode
+
+
+def _run_id(gid: str, world: str, paratope: str, seed: int, k1: float, b: float,
+            idiotope: str | None = None) -> str:
+    rid = f"{gid}/{Path(world).stem}/{Path(paratope).stem}/s{seed}/k1={k1:.3f}/b={b:g}"
+    return rid if idiotope is None else f"{rid}/idiotope={idiotope}"
 
 
 def resolve_world(name: str) -> Path:
@@ -372,6 +395,7 @@ def runner_config(
         "k2": spec.k2,
         "timeout": spec.timeout,
         "phi": spec.phi,
+        "idiotope_mode": spec.idiotope or FIXED_IDIOTOPE,
     }
     if spec.config_files:
         config["config_files"] = spec.config_files

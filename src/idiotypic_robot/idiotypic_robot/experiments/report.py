@@ -14,12 +14,13 @@ from typing import Any
 from idiotypic_robot.core.files import output_dir
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.figures import ReportFigures, plot_good_bad
+from idiotypic_robot.experiments.report_idiotope import ReportIdiotope
 from idiotypic_robot.experiments.report_runs import Pair, Run
 from idiotypic_robot.experiments.report_tables import ReportTables
 from idiotypic_robot.experiments.store import read_meta, read_records
 
 
-class Report(ReportTables, ReportFigures):
+class Report(ReportTables, ReportFigures, ReportIdiotope):
     """One report over results dirs: loads the runs, selects them, runs the analyses, writes."""
 
     def __init__(self, folders: Sequence[Path], settings: dict[str, Any]) -> None:
@@ -91,6 +92,8 @@ class Report(ReportTables, ReportFigures):
                 self.params()
             elif item == "weak":
                 self.weak()
+            elif item == "idiotope":
+                self.idiotope()
             elif item == "k1-sweep":
                 self.k1_sweep(out)
             elif item == "b-sweep":

@@ -68,3 +68,25 @@ def confidence_interval(values: Sequence[float | None], level: float = 0.95) -> 
 
 def percent(flags: Sequence[bool]) -> float | None:
     return 100.0 * sum(flags) / len(flags) if flags else None
+
+
+def paired(
+    a: Sequence[float], b: Sequence[float], levels: Sequence[float] = (0.95, 0.99)
+) -> dict[str, Any]:
+    """Two-tailed paired t-test of a - b (pairs with a missing value are dropped).
+
+    `significant` is the highest level at which H0 (mean difference 0) is rejected, or None.
+    """
+    kept = [(float(x), float(y)) for x, y in zip(a, b, strict=True)
+            if x is not None and y is not None and math.isfinite(x) and math.isfinite(y)]
+    diffs = [x - y for x, y in kept]
+    out: dict[str, Any] = {"n": len(diffs), "mean_diff": describe(diffs)["mean"],
+                           "sd_diff": describe(diffs)["sd"], "t": None, "df": None, "p": None,
+                           "significant": None}
+    if len(diffs) < 2 or np.std(diffs) == 0:
+        return out  # t undefined: too few pairs, or every difference the same
+    res = sps.ttest_rel([x for x, _ in kept], [y for _, y in kept])
+    out.update(t=float(res.statistic), df=float(len(diffs) - 1), p=float(res.pvalue))
+    passed = [lvl for lvl in levels if out["p"] < 1.0 - lvl]
+    out["significant"] = max(passed) if passed else None
+    return out

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
+from idiotypic_robot.core.idiotope import VARIABLE as VARIABLE_IDIOTOPE
 from idiotypic_robot.core.tables import read_yaml
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.paths import config_path
@@ -186,8 +187,13 @@ def run_summary(
     final_paratope: np.ndarray,
     final_concentrations: np.ndarray,
     phi: float | None = None,
+    final_idiotope: np.ndarray | None = None,
 ) -> dict[str, Any]:
-    """The summary object of `idiotypic run --json` (and of `idiotypic launch --json`)."""
+    """The summary object of `idiotypic run --json` (and of `idiotypic launch --json`).
+
+    `final_idiotope`: given for a variable idiotope only; the summary then also says
+    `idiotope: variable` (a fixed-idiotope summary has neither key).
+    """
     params = ScoreParams.from_yaml()
     if phi is not None:
         params = replace(params, phi=float(phi))
@@ -207,4 +213,7 @@ def run_summary(
         final_paratope=np.asarray(final_paratope, dtype=float).round(6).tolist(),
         final_concentrations=np.asarray(final_concentrations, dtype=float).round(6).tolist(),
     )
+    if final_idiotope is not None:
+        out.update(idiotope=VARIABLE_IDIOTOPE,
+                   final_idiotope=np.asarray(final_idiotope, dtype=float).round(6).tolist())
     return out

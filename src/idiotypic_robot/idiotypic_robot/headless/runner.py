@@ -15,12 +15,12 @@ import numpy as np
 from idiotypic_robot.core.antigens import Classifier, Thresholds
 from idiotypic_robot.core.arbiter import Arbiter
 from idiotypic_robot.core.config import network_params
+from idiotypic_robot.core.idiotope import VARIABLE, initial_idiotope
 from idiotypic_robot.core.learning import RewardParams
 from idiotypic_robot.core.tables import (
     N_ANTIBODIES,
     N_ANTIGENS,
     read_antibodies,
-    read_idiotope,
     read_paratope,
 )
 from idiotypic_robot.errors import InputError
@@ -65,7 +65,8 @@ class RunConfig:
     k2: float | None = None
     timeout: float | None = None
     phi: float | None = None
-    idiotope: str | None = None
+    idiotope: str | None = None  # idiotope CSV (None: config/idiotope.csv, or random if variable)
+    idiotope_mode: str | None = None  # fixed | variable (None: config/params/network.yaml)
     keep_trajectory: bool = True
     # config files replaced for this run: path under config/ -> YAML document (calibration)
     config_files: dict[str, Any] | None = None
@@ -105,11 +106,12 @@ class HeadlessRun:
         self.world = world if world is not None else load_world(config.world)
         self.sim = Simulator(self.world, SimParams.from_yaml(), int(config.seed))
         params = network_params(
-            system=config.system, k1=config.k1, b=config.b, k2=config.k2, weak=config.weak
+            system=config.system, k1=config.k1, b=config.b, k2=config.k2, weak=config.weak,
+            idiotope=config.idiotope_mode,
         )
         self.arbiter = Arbiter(
             initial_paratope(config),
-            read_idiotope(config.idiotope),
+            initial_idiotope(params.idiotope, config.idiotope, int(config.seed)),
             params,
             RewardParams.from_yaml(),
             read_antibodies(),
@@ -177,6 +179,7 @@ class HeadlessRun:
             final_paratope=self.arbiter.paratope,
             final_concentrations=self.arbiter.concentrations,
             phi=self.config.phi,
+            final_idiotope=self.arbiter.idiotope if params.idiotope == VARIABLE else None,
         )
 
 

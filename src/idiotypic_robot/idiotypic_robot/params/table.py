@@ -23,6 +23,8 @@ SEED_MAX = 2**31 - 1
 SEED_RANGE = (0, SEED_MAX)
 SYSTEMS = ("S1", "S2", "S3")  # S1 RL only, S2 simplified network, S3 full network
 LEARNING_SCHEMES = ("strong", "weak")  # SPEC section 6
+# The idiotope: Table IV's fixed matrix (the paper), or the variable one of VII-B (S4).
+IDIOTOPE_MODES = ("fixed", "variable")
 SIM_NODE, ANTIGEN_NODE, ARBITER_NODE, RECORDER_NODE, FOXGLOVE_NODE = (
     "sim_node", "antigen_node", "arbiter_node", "recorder_node", "foxglove_node")
 LAUNCH_SECTION = "idiotypic_launch"  # graph.yaml: the launcher's own settings (no node's)
@@ -71,6 +73,16 @@ NETWORK = Group("network.yaml", ARBITER_NODE, (ARBITER_NODE,), (
     # Eq. 8: a death rate, kept low compared to b; k2 = 1 would forget every concentration
     # at each step (and k2 > 1 make them negative before the floor).
     _d("k2", "death rate (eq. 8)", 0.0, 1.0, "[)"),
+    _s("idiotope", "fixed = Table IV (config/idiotope.csv or idiotope_file); variable = "
+       "random start developed by negative scores (paper VII-B; S2/S3 only)", IDIOTOPE_MODES),
+))
+
+# The variable idiotope's rates (core/idiotope.py; config/params/idiotope.yaml quotes VII-B).
+IDIOTOPE = Group("idiotope.yaml", ARBITER_NODE, (ARBITER_NODE,), (
+    _d("idiotope_increment", "variable idiotope: fraction of the distance to 1 an element "
+       "closes after a negative score", 0.0, 1.0),
+    _d("idiotope_decay", "variable idiotope: fraction of itself an element loses after a "
+       "score >= 0", 0.0, 1.0, "[)"),
 ))
 
 _REWARD = "reward scale (config/params/learning.yaml)"
@@ -154,7 +166,10 @@ ANTIGEN_GRAPH = Group("graph.yaml", ANTIGEN_NODE, (ANTIGEN_NODE,), (
 
 ARBITER_GRAPH = Group("graph.yaml", ARBITER_NODE, (ARBITER_NODE,), (
     _s("paratope_file", "starting 16 x 8 paratope CSV"),
-    _s("idiotope_file", "idiotope CSV; '' = config/idiotope.csv"),
+    _s("idiotope_file", "idiotope CSV; '' = config/idiotope.csv (fixed) or a random start "
+       "(variable)"),
+    _i("seed", "run seed; a variable idiotope's random start is drawn from a stream of its own "
+       "derived from it (idiotypic launch passes sim_node's seed)", *SEED_RANGE),
     _s("save_paratope_to",
        "write the final paratope here at shutdown and when the run ends; '' = no"),
     _d("stale_periods",
@@ -272,13 +287,13 @@ FOXGLOVE = Group("foxglove.yaml", FOXGLOVE_NODE, (FOXGLOVE_NODE,), (
     _s("arbiter_topic", "ArbiterState topic the winner channel reads"),
 ))
 
-GROUPS = (NETWORK, LEARNING, THRESHOLDS, CONTROL, CLOCK, SIM_GRAPH, ANTIGEN_GRAPH,
+GROUPS = (NETWORK, IDIOTOPE, LEARNING, THRESHOLDS, CONTROL, CLOCK, SIM_GRAPH, ANTIGEN_GRAPH,
           ARBITER_GRAPH, LAUNCH, SIM, RECORDER, FOXGLOVE)
 
 NODE_GROUPS: dict[str, tuple[Group, ...]] = {
     SIM_NODE: (SIM_GRAPH, CONTROL, CLOCK, SIM),
     ANTIGEN_NODE: (THRESHOLDS, CONTROL, CLOCK, ANTIGEN_GRAPH),
-    ARBITER_NODE: (NETWORK, LEARNING, CONTROL, CLOCK, ARBITER_GRAPH),
+    ARBITER_NODE: (NETWORK, IDIOTOPE, LEARNING, CONTROL, CLOCK, ARBITER_GRAPH),
     RECORDER_NODE: (RECORDER,),
     FOXGLOVE_NODE: (FOXGLOVE,),  # + the recorder parameters it shares (foxglove_node.SHARED)
 }
