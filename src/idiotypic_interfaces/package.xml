@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>idiotypic_interfaces</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>Messages of the idiotypic robot node graph: camera blobs, antigens, the arbiter's network state and the run status.</description>
   <maintainer email="maintainers@idiotypic-robot.invalid">idiotypic_robot maintainers</maintainer>
   <license>Apache-2.0</license>

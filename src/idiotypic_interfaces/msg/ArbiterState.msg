@@ -24,6 +24,8 @@ float64[16] tg             # total strength Tg = T1 - k1 T2 + T3
 float64[16] concentrations # C after this period's update (all 1 for S1 and S2)
 float64[16] activations    # A = C Tg (S3)
 float64[128] paratope      # P after this point, row-major (16 antibodies x 8 antigens)
+string idiotope_mode       # fixed (Table IV) or variable (random start developed by negative scores, paper VII-B)
+float64[128] idiotope      # I after this point, row-major like paratope (changes only when variable); since 0.2.0
 float64 reward             # LEARN: r_f given to this period's action; ARBITRATE: the previous one's (NaN if none)
 bool penalised             # r_f < 0 (the winner's concentration was restored)
 uint32 period              # arbitration period index

@@ -125,9 +125,13 @@ class Trail:
         return self._marker(HISTORY_NS, 0, LINE_STRIP, self.points)
 
 
-def winner_strength(data: bytes) -> bytes:
-    """JSON {period, phase, winner, t1, tg} of an ArbiterState (CDR)."""
-    state = decoder(ARBITER_TYPE)(data)
+def winner_strength(data: bytes, definition: str | None = None) -> bytes:
+    """JSON {period, phase, winner, t1, tg} of an ArbiterState (CDR) of the full definition
+    `definition` (a bag's own; default today's)."""
+    from idiotypic_robot.bag.compat import decoder_for
+
+    state = (decoder(ARBITER_TYPE) if definition is None
+             else decoder_for(ARBITER_TYPE, definition))(data)
     w = int(state.winner)
     return json.dumps({"period": int(state.period), "phase": int(state.phase), "winner": w,
                        "t1": float(state.t1[w]), "tg": float(state.tg[w])}).encode()

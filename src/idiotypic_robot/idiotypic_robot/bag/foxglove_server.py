@@ -144,6 +144,7 @@ class FoxgloveSink:
         self._lock = threading.Lock()
         self._context = foxglove.Context()
         self._channels: dict[str, Any] = {}
+        self._definitions: dict[str, str] = {}  # topic -> the full definition of its schema
         self._latched: dict[str, tuple[bytes, int]] = {}
         self._latched_topics: set[str] = set()
         self._clock_now: int | None = None  # last time from time_topic
@@ -197,8 +198,9 @@ class FoxgloveSink:
         transient local (updated by each call, as the recorder learns the publishers)."""
         with self._lock:
             if topic not in self._channels:
-                self._channels[topic] = self._channel(
-                    topic, type_name, definition or full_definition(type_name))
+                definition = definition or full_definition(type_name)
+                self._channels[topic] = self._channel(topic, type_name, definition)
+                self._definitions[topic] = definition.text
             if is_latched(list(qos_profiles or [])):
                 self._latched_topics.add(topic)
             else:
@@ -230,8 +232,9 @@ class FoxgloveSink:
             if segment is not None:
                 self._channels[opts.trail_topic].log(segment, log_time=log_time_ns)
         if opts.winner_topic and topic == opts.arbiter_topic:
-            self._channels[opts.winner_topic].log(derived.winner_strength(data),
-                                                  log_time=log_time_ns)
+            self._channels[opts.winner_topic].log(
+                derived.winner_strength(data, self._definitions.get(topic)),
+                log_time=log_time_ns)
 
     def tick(self) -> None:
         """Nothing to flush (the recorder calls this on a timer)."""

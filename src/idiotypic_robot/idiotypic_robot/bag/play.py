@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.bag import qos as qosmod
+from idiotypic_robot.bag.compat import transcoder
 from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.bag.reader_types import RawMessage
 from idiotypic_robot.errors import InputError
@@ -119,6 +120,8 @@ class Player:
                                  f"(has {', '.join(sorted(known))})")
         self.result = PlayResult()
         self.publishers: dict[str, Any] = {}
+        # topics recorded under an older definition of their type: bytes converted to today's
+        self.transcoders: dict[str, Callable[[bytes], bytes]] = {}
         self._clock_pub: Any = None
         self._make_publishers()
 
@@ -137,6 +140,11 @@ class Player:
             except InputError as exc:
                 self.result.skipped_topics[topic] = str(exc)
                 continue
+            convert = transcoder(info.type_name, info.schema_encoding, info.schema_text)
+            if convert is not None:
+                self.transcoders[topic] = convert
+                print(f"idiotypic bag play: {topic}: recorded with an older definition of "
+                      f"{info.type_name}; converting to the installed one", file=sys.stderr)
             profile = qosmod.offer_for_playback(info.qos_profiles)
             name = self.options.remap.get(topic, topic)
             self.publishers[topic] = self.node.create_publisher(
@@ -249,7 +257,8 @@ class Player:
                 sleep_for = wake - wall - SPIN_MARGIN
                 if sleep_for > 0:
                     time.sleep(min(sleep_for, 0.05 if keys.enabled else sleep_for))
-            self.publishers[msg.topic].publish(msg.data)
+            convert = self.transcoders.get(msg.topic)
+            self.publishers[msg.topic].publish(msg.data if convert is None else convert(msg.data))
             self.result.lateness.append(self.now() - due)
             self.result.published[msg.topic] += 1
             bag_now = msg.log_time_ns

@@ -1,7 +1,14 @@
-"""`idiotypic explain`: one selection step laid out like the paper's Table VI."""
+"""`idiotypic explain`: one selection step laid out like the paper's Table VI.
+
+`--idiotope` takes a CSV (Table IV's format), or the idiotope a variable-idiotope run ended
+with: a run summary JSON (`idiotypic run --json`, `idiotypic launch --json`, `bag report`'s
+summary.json, or one results.jsonl line) by its `final_idiotope`, or an MCAP bag by the
+idiotope of its last /arbiter/state.
+"""
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -40,7 +47,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "explain", help="show one selection step (T1, T2, T3, Tg, winners) like Table VI"
     )
     parser.add_argument("--paratope", required=True, help="16 x 8 paratope CSV")
-    parser.add_argument("--idiotope", help="16 x 8 idiotope CSV (default config/idiotope.csv)")
+    parser.add_argument("--idiotope", metavar="FILE",
+                        help="16 x 8 idiotope CSV (default config/idiotope.csv), or the final "
+                        "idiotope of a variable-idiotope run: its summary .json or its .mcap bag")
     parser.add_argument("--antigens", required=True, help="presenting antigen ids, e.g. 1,3,5")
     parser.add_argument("--dominant", type=int, help="dominant antigen (default: highest priority)")
     parser.add_argument("--system", choices=SYSTEMS, type=param_type("system"),
@@ -60,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         args.params, system=args.system, k1=args.k1, b=args.b, k2=args.k2, weak=args.weak
     )
     p = read_paratope(args.paratope)
-    idiotope = read_idiotope(args.idiotope)
+    idiotope = load_idiotope(args.idiotope)
     flags = parse_antigens(args.antigens)
     d = dominant_of(flags, read_antigens()) if args.dominant is None else args.dominant
     if not (0 <= d < N_ANTIGENS and flags[d]):
@@ -76,7 +85,65 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(as_json(selection, params.system)))
     else:
         print(as_table(selection, params.system, params.k1))
+        if args.idiotope:
+            print(f"idiotope: {args.idiotope}")
     return 0
+
+
+def load_idiotope(source: str | None) -> np.ndarray:
+    """The idiotope of `--idiotope`: CSV, a run summary's `final_idiotope` or a bag's last
+    /arbiter/state idiotope (InputError naming the file if it has none)."""
+    if source is None or Path(source).suffix.lower() not in (".json", ".mcap"):
+        return read_idiotope(source)
+    if Path(source).suffix.lower() == ".mcap":
+        matrix = _bag_idiotope(source)
+    else:
+        from idiotypic_robot.params.files import read_text
+
+        try:
+            data = json.loads(read_text(source, what="run summary JSON"))
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{source}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+        if isinstance(data, dict) and isinstance(data.get("result"), dict):
+            data = data["result"]  # a results.jsonl record
+        matrix = data.get("final_idiotope") if isinstance(data, dict) else None
+        if matrix is None:
+            raise InputError(f"{source}: no 'final_idiotope' (only a variable-idiotope run's "
+                             "summary has one)")
+    return _checked(source, matrix)
+
+
+def _bag_idiotope(source: str) -> np.ndarray:
+    from idiotypic_robot.bag.reader import BagReader
+    from idiotypic_robot.topics.names import ARBITER_STATE
+    from idiotypic_robot.topics.run import final_idiotope
+
+    last = None
+    with BagReader(source) as reader:
+        for _raw, msg in reader.decoded([ARBITER_STATE]):
+            last = msg
+    if last is None:
+        raise InputError(f"bag {source}: no {ARBITER_STATE} messages")
+    matrix = final_idiotope(last)
+    if matrix is None:
+        raise InputError(f"bag {source}: its last {ARBITER_STATE} carries no variable idiotope "
+                         "(a fixed-idiotope run, or recorded before idiotypic_interfaces 0.2.0)")
+    return matrix
+
+
+def _checked(source: str, matrix: object) -> np.ndarray:
+    """16 x 8 numbers in [0, 1]; rows renormalised (a summary rounds them to 6 decimals)."""
+    from idiotypic_robot.core.idiotope import normalise_rows
+
+    try:
+        m = np.asarray(matrix, dtype=float)
+    except (TypeError, ValueError):
+        m = np.zeros(0)
+    if m.shape != (N_ANTIBODIES, N_ANTIGENS) or not np.isfinite(m).all() \
+            or (m < 0).any() or (m > 1).any():
+        raise InputError(f"{source}: the idiotope must be {N_ANTIBODIES} x {N_ANTIGENS} "
+                         "numbers in [0, 1]")
+    return normalise_rows(m)
 
 
 def as_json(selection: Selection, system: str) -> dict:

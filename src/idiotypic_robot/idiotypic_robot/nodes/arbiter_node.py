@@ -19,14 +19,10 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.core.arbiter import Arbiter
+from idiotypic_robot.core.idiotope import IdiotopeRates, initial_idiotope
 from idiotypic_robot.core.learning import RewardParams
 from idiotypic_robot.core.network import NetworkParams
-from idiotypic_robot.core.tables import (
-    read_antibodies,
-    read_idiotope,
-    read_paratope,
-    write_matrix,
-)
+from idiotypic_robot.core.tables import read_antibodies, read_paratope, write_matrix
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes import graph
 from idiotypic_robot.nodes.common import (
@@ -38,7 +34,6 @@ from idiotypic_robot.nodes.common import (
 from idiotypic_robot.nodes.conversions import fill_arbiter_state, summary_from_antigens
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_timing
-from idiotypic_robot.paths import config_path
 
 NODE = table.ARBITER_NODE
 SUB_DEPTH = 100
@@ -60,12 +55,14 @@ class ArbiterNode(ManagedNode):
         p = self.params
         check_timing(p)
         params = NetworkParams(system=p["system"], k1=p["k1"], b=p["b"], k2=p["k2"],
-                               weak=p["learning"] == "weak")
+                               weak=p["learning"] == "weak", idiotope=p["idiotope"])
         rewards = RewardParams(**{name: p[name] for name in table.LEARNING.names})
+        rates = IdiotopeRates(**{name: p[name] for name in table.IDIOTOPE.names})
         paratope = read_paratope(graph.resolve_file(p["paratope_file"]))
-        idiotope = read_idiotope(graph.resolve_file(p["idiotope_file"],
-                                                    config_path("idiotope.csv")))
-        self.arbiter = Arbiter(paratope, idiotope, params, rewards, read_antibodies())
+        idiotope_file = p["idiotope_file"]  # '' = Table IV (fixed) or a random start (variable)
+        idiotope = initial_idiotope(params.idiotope, graph.resolve_file(idiotope_file)
+                                    if idiotope_file else None, p["seed"])
+        self.arbiter = Arbiter(paratope, idiotope, params, rewards, read_antibodies(), rates)
         self.period_s = p["arbitration_every"] / p["control_rate"]
         self.stale_ns = int(p["stale_periods"] * self.period_s * graph.NS)
         self.save_to = p["save_paratope_to"]
@@ -80,6 +77,7 @@ class ArbiterNode(ManagedNode):
         self.state.system = params.system
         self.state.weak = params.weak
         self.state.k1, self.state.b, self.state.k2 = params.k1, params.b, params.k2
+        self.state.idiotope_mode = params.idiotope
         self.state.arbiter_id = p["arbiter_id"] or (
             f"{self.get_fully_qualified_name()}/{os.getpid()}-{secrets.token_hex(4)}")
         self.pub_cmd = self.create_publisher(Twist, "/cmd_vel", qos_for("/cmd_vel"))
@@ -91,7 +89,7 @@ class ArbiterNode(ManagedNode):
         self.create_timer(self.period_s / 2.0, self._check_stale)
         self.get_logger().info(
             f"{params.system}, {p['learning']} learning, k1 {params.k1}, b {params.b}, "
-            f"k2 {params.k2}, paratope {p['paratope_file']}")
+            f"k2 {params.k2}, {params.idiotope} idiotope, paratope {p['paratope_file']}")
 
     def _on_antigens(self, msg: Any) -> None:
         # The stamp (sim time of the tick), not the arrival time: the node clock may still be
@@ -126,7 +124,7 @@ class ArbiterNode(ManagedNode):
         s.period, s.phase = msg.period, phase
         s.presenting = list(msg.presenting)
         fill_arbiter_state(s, selection, self.arbiter.concentrations, self.arbiter.paratope,
-                           reward)
+                           reward, self.arbiter.idiotope)
         s.linear, s.angular = self.twist.linear.x, self.twist.angular.z
         self.pub_state.publish(s)
 

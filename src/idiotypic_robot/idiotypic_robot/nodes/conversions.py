@@ -100,7 +100,8 @@ def sensor_frame(scan: Any, sonar: Sequence[Any], blobs: Any, odom: Any,
 
 
 def fill_arbiter_state(s: Any, selection: Selection | None, concentrations: np.ndarray,
-                       paratope: np.ndarray, reward: float) -> None:
+                       paratope: np.ndarray, reward: float,
+                       idiotope: np.ndarray | None = None) -> None:
     """Write a selection (if any), the network state and a reward into an ArbiterState."""
     if selection is not None:
         s.dominant, s.stage1_winner, s.winner = (
@@ -110,6 +111,8 @@ def fill_arbiter_state(s: Any, selection: Selection | None, concentrations: np.n
         s.activations = np.asarray(selection.activation, dtype=float)
     s.concentrations = np.asarray(concentrations, dtype=float)
     s.paratope = np.asarray(paratope, dtype=float).ravel()
+    if idiotope is not None:
+        s.idiotope = np.asarray(idiotope, dtype=float).ravel()
     s.reward = reward
     s.penalised = bool(reward < 0)
 

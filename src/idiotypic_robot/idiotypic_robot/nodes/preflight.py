@@ -78,9 +78,11 @@ def _check_meaning(node: str, p: dict[str, Any], given: set[str]) -> None:
     if node == "sim_node":
         _check_sim(p, given)
     elif node == "arbiter_node":
+        from idiotypic_robot.core.network import NetworkParams
         from idiotypic_robot.core.tables import read_idiotope, read_paratope
         from idiotypic_robot.paths import config_path
 
+        NetworkParams(system=p["system"], idiotope=p["idiotope"])  # variable needs S2/S3
         read_paratope(graph.resolve_file(p["paratope_file"]))
         read_idiotope(graph.resolve_file(p["idiotope_file"], config_path("idiotope.csv")))
     elif node == "recorder_node":

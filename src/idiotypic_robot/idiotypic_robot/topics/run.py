@@ -12,12 +12,23 @@ from typing import Any
 
 import numpy as np
 
+from idiotypic_robot.core.idiotope import VARIABLE
 from idiotypic_robot.core.tables import N_ANTIBODIES, N_ANTIGENS
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.headless.metrics import TRAJECTORY_DECIMALS, run_summary
 from idiotypic_robot.params import table
 from idiotypic_robot.topics.clock import NS, PHASE_ARBITRATE, TickClock, to_ns
 from idiotypic_robot.topics.quaternion import yaw_of
+
+
+def final_idiotope(state: Any) -> np.ndarray | None:
+    """The idiotope an ArbiterState carries if it is a variable one (16 x 8), else None.
+
+    States recorded before idiotypic_interfaces 0.2.0 have no idiotope fields: None.
+    """
+    if getattr(state, "idiotope_mode", None) != VARIABLE:
+        return None
+    return np.asarray(state.idiotope, dtype=float).reshape(N_ANTIBODIES, N_ANTIGENS)
 
 
 class RunTopics:
@@ -98,4 +109,5 @@ class RunTopics:
             trajectory=self.trajectory(),
             final_paratope=np.asarray(last.paratope, dtype=float).reshape(N_ANTIBODIES, N_ANTIGENS),
             final_concentrations=np.asarray(last.concentrations, dtype=float),
+            final_idiotope=final_idiotope(last),
         )
