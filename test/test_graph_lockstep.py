@@ -76,3 +76,19 @@ def test_decision_sensor_rate_needs_lockstep(ros_env: dict[str, str]) -> None:
     assert out.returncode == 2
     assert out.stderr.strip().splitlines() == [
         "idiotypic launch: error: --sensor-rate decision: needs --lockstep"]
+
+
+@pytest.mark.timeout(180)
+def test_lockstep_graph_equals_headless_with_a_variable_idiotope(
+        ros_env: dict[str, str]) -> None:
+    """`--idiotope variable` reaches arbiter_node (-p idiotope:=variable, seed): the graph's
+    summary, final idiotope included, equals the headless run's."""
+    args = ["--world", str(ROOT / "worlds" / "maze.yaml"), "--system", "S3", "--paratope",
+            str(ROOT / "config" / "paratope" / "P2.csv"), "--seed", "12", "--idiotope",
+            "variable", "--timeout", "120", "--json"]
+    headless = _json([*CLI, "run", *args], dict(os.environ), 60)
+    graph = _json([*CLI, "launch", *args, "--lockstep", "--real-time-factor", "0"], ros_env, 150)
+    assert headless["idiotope"] == "variable" and len(headless["final_idiotope"]) == 16
+    rest = {k: v for k, v in graph.items() if k != "trajectory"}
+    assert rest == {k: v for k, v in headless.items() if k != "trajectory"}
+    assert list(graph) == list(headless)
