@@ -29,6 +29,9 @@ CASES = [
     ("arbiter_node", ["-p", "k1:=high"], "k1"),
     ("arbiter_node", ["-p", "paratope_file:=/no/such.csv"], "/no/such.csv"),
     ("arbiter_node", ["-p", "no_such_parameter:=1"], "no_such_parameter"),
+    ("arbiter_node", ["-p", "idiotope:=sometimes"], "idiotope"),
+    ("arbiter_node", ["-p", "system:=S1", "-p", "idiotope:=variable"], "S1 has no network"),
+    ("arbiter_node", ["-p", "idiotope_decay:=1.0"], "idiotope_decay"),
 ]
 
 
@@ -51,6 +54,15 @@ def test_launch_bad_input_exits_2(ros_env: dict[str, str]) -> None:
     assert out.returncode == 2
     lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "world.yaml" in lines[0], out.stderr
+
+
+def test_launch_refuses_a_variable_idiotope_with_s1(ros_env: dict[str, str]) -> None:
+    cmd = [sys.executable, "-m", "idiotypic_robot.cli.main", "launch", "--world",
+           "worlds/maze.yaml", "--paratope", "config/paratope/P1.csv", "--system", "S1",
+           "--idiotope", "variable"]
+    out = subprocess.run(cmd, env=ros_env, capture_output=True, text=True, timeout=60)
+    lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert out.returncode == 2 and len(lines) == 1 and "S1 has no network" in lines[0], out.stderr
 
 
 def test_rear_sonars_parameter_selects_the_blocked_behind_mean(ros_env: dict[str, str]) -> None:
