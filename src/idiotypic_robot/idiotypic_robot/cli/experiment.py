@@ -35,8 +35,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "Exit 0: all runs ok; 1: some runs in the results dir failed (recorded; rerun them with "
         "--resume --retry-failed); 2: bad input.",
     )
-    p.add_argument("protocol", help="protocol name (main, k1-sweep, b-sweep, params, weak, "
-                   "smoke) or a path to a protocol YAML")
+    from idiotypic_robot.experiments.protocol import available_protocols
+
+    p.add_argument("protocol", help=f"protocol name ({', '.join(available_protocols())}: "
+                   "config/experiments/NAME.yaml) or a path to a protocol YAML")
     p.add_argument("--out", required=True, type=Path, help="results dir, e.g. results/main")
     add_executor_options(p)
     p.add_argument("--resume", action="store_true",
