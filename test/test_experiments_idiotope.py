@@ -95,13 +95,14 @@ PHI = 9.0
 
 
 def _run(group: str, label: str, seed: int, paratope: str, variable: bool, t: float,
-         stalls: int) -> dict:
+         stalls: int, doorways: int) -> dict:
     rid = f"{group}/maze/{paratope}/s{seed}/k1=0.625/b=80" + ("/idiotope=variable" * variable)
     spec = {"run_id": rid, "protocol": "idiotope", "group": group, "label": label,
             "system": "S3", "world": "maze.yaml", "stage": "first", "paratope": paratope,
             "seed": seed, "weak": False, "k1": 0.625, "b": 80.0, "k2": 0.05, "timeout": None,
             "phi": PHI, "depends_on": None}
-    result: dict = {"finished": True, "t": t, "stalls": stalls, "rates": {}}
+    result: dict = {"finished": doorways == 5, "t": t, "stalls": stalls, "rates": {},
+                    "doorways_passed": doorways}
     if variable:
         spec["idiotope"] = "variable"
         result["final_idiotope"] = random_idiotope(seed + 100).tolist()
@@ -114,9 +115,9 @@ def test_idiotope_report_paired_test_matches_an_independent_computation(tmp_path
     for paratope in ("P1", "P2"):
         for seed in range(10, 16):
             f = _run("S3", "S3 fixed", seed, paratope, False, rng.uniform(200, 900),
-                     rng.randint(5, 80))
+                     rng.randint(5, 80), rng.randint(0, 5))
             v = _run("S3-variable", "S3 variable", seed, paratope, True, rng.uniform(200, 900),
-                     rng.randint(5, 80))
+                     rng.randint(5, 80), rng.randint(0, 5))
             lines += [f, v]
             pairs.append((f, v))
     rng.shuffle(lines)  # pairing is by key, not by order
@@ -148,6 +149,13 @@ def test_idiotope_report_paired_test_matches_an_independent_computation(tmp_path
     df = n - 1
     p = betainc(df / 2, 0.5, df / (df + t * t))
     assert got["p"] == pytest.approx(p, rel=1e-9)
+    doors = [v["result"]["doorways_passed"] - f["result"]["doorways_passed"] for f, v in pairs]
+    got_doors = data["idiotope_idiotope_paired"]["doorways"]
+    assert got_doors["mean_diff"] == pytest.approx(statistics.mean(doors))
+    assert got_doors["sd_diff"] == pytest.approx(statistics.stdev(doors))
+    assert data["idiotope_idiotope_paired"]["finished"] == {
+        "S3 fixed": sum(f["result"]["finished"] for f, _ in pairs),
+        "S3 variable": sum(v["result"]["finished"] for _, v in pairs)}
     mats = data["idiotope_idiotope_matrices"]
     assert mats["runs"] == n and len(mats["mean_final_idiotope"]) == 16
     assert data["idiotope_idiotope"]["S3 variable"]["N"] == n

@@ -27,6 +27,15 @@ from idiotypic_robot.experiments.report_runs import (
 )
 
 PAIR_KEYS = ("world", "system", "paratope", "seed")
+# S, t and n_s, and the doorways passed: how far a run got (most informative when runs time out)
+PAIRED_MEASURES = (*MEASURES, ("doorways", "doorways passed"))
+
+
+def _value(run: Run, measure: str) -> float | None:
+    if measure == "doorways":
+        value = run.result.get("doorways_passed")
+        return None if value is None else float(value)
+    return run.value(measure)
 
 
 def _key(run: Run) -> tuple:
@@ -70,15 +79,21 @@ class ReportIdiotope(ReportState):
         head = ["measure", "mean diff (SD)", "variable lower", "paired t-test (two-tailed)"]
         lines = [md_row(head), md_row(["---"] * len(head))]
         out: dict[str, Any] = {}
-        for m, name in MEASURES:
-            res = stats.paired([v.value(m) for _, v in pairs], [f.value(m) for f, _ in pairs],
-                               self.levels)
-            res["variable_lower"] = sum(v.value(m) < f.value(m) for f, v in pairs)
+        for m, name in PAIRED_MEASURES:
+            values = [(_value(f, m), _value(v, m)) for f, v in pairs]
+            res = stats.paired([b for _, b in values], [a for a, _ in values], self.levels)
+            res["variable_lower"] = sum(a is not None and b is not None and b < a
+                                        for a, b in values)
             out[m] = res
             lines.append(md_row([name, f"{fmt(res['mean_diff'])} ({fmt(res['sd_diff'])})",
                                  f"{res['variable_lower']} of {len(pairs)}", sig(res)]))
+        done_f = sum(bool(f.result.get("finished")) for f, _ in pairs)
+        done_v = sum(bool(v.result.get("finished")) for _, v in pairs)
+        out["finished"] = {label_f: done_f, label_v: done_v}
         self.md += [*lines, "", "A test cell gives the highest level (95% or 99%) at which the "
-                    "mean paired difference differs from 0, or `no`.", ""]
+                    "mean paired difference differs from 0, or `no`. Finished runs (goal "
+                    f"reached before the timeout): {label_f} {done_f}, {label_v} {done_v} of "
+                    f"{len(pairs)}.", ""]
         self.data[f"idiotope_{proto}_paired"] = out
 
     def _matrices(self, proto: str, variable: Sequence[Run]) -> None:
