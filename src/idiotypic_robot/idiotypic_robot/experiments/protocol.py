@@ -26,7 +26,7 @@ REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak", "idiotope
 TOP_KEYS = {"name", "description", "phi", "defaults", "groups", "report"}
 RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "timeout", "mirror",
             "idiotope"}
-FIXED_IDIOTOPE, VARIABLE_IDIOTOPE = table.IDIOTOPE_MODES
+FIXED_IDIOTOPE = table.IDIOTOPE_MODES[0]
 GROUP_KEYS = RUN_KEYS | {"id", "label"}
 SETTINGS_FILE = "settings.yaml"
 SETTINGS_KEYS = {
@@ -62,8 +62,7 @@ class RunSpec:
     # config files replaced for this run (path under config/ -> YAML document): a calibration
     # trial's parameters. Left out of to_dict when None, so protocol hashes stay as they were.
     config_files: dict[str, Any] | None = None
-    # "variable" for a variable-idiotope run (S4); None = the fixed idiotope, left out of
-    # to_dict (and of the run id) so fixed runs keep the ids and hashes they always had.
+    # "variable" (S4); None = fixed, left out of to_dict and the run id (ids, hashes as before)
     idiotope: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
@@ -351,7 +350,7 @@ def _idiotope(where: str, g: dict[str, Any], system: str, mirror: str | None) ->
 def _run_id(gid: str, world: str, paratope: str, seed: int, k1: float, b: float,
             idiotope: str | None = None) -> str:
     rid = f"{gid}/{Path(world).stem}/{Path(paratope).stem}/s{seed}/k1={k1:.3f}/b={b:g}"
-    return rid if idiotope is None else f"{rid}/idiotope={idiotope}"
+    return f"{rid}/idiotope={idiotope}" if idiotope else rid
 
 
 def resolve_world(name: str) -> Path:
