@@ -24,9 +24,12 @@ from idiotypic_robot.params.files import read_mapping, read_yaml
 from idiotypic_robot.params.spec import ParameterError, check_value
 from idiotypic_robot.paths import config_path, world_path
 
-REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak", "generalisation")
+REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak", "generalisation",
+           "idiotope")
 TOP_KEYS = {"name", "description", "phi", "defaults", "groups", "report"}
-RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "timeout", "mirror"}
+RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "timeout", "mirror",
+            "idiotope"}
+FIXED_IDIOTOPE = table.IDIOTOPE_MODES[0]
 GROUP_KEYS = RUN_KEYS | {"id", "label"}
 SETTINGS_FILE = "settings.yaml"
 SETTINGS_KEYS = {
@@ -65,10 +68,12 @@ class RunSpec:
     # a generated world (experiments/generated_worlds.py): its generator options and, once
     # materialised, its file's sha256. Left out of to_dict when None, as config_files.
     world_generator: dict[str, Any] | None = None
+    # "variable" (S4); None = fixed, left out of to_dict and the run id (ids, hashes as before)
+    idiotope: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
-        for key in ("config_files", "world_generator"):
+        for key in ("config_files", "world_generator", "idiotope"):
             if out[key] is None:
                 del out[key]
         return out
@@ -286,6 +291,7 @@ def _expand_group(
     mirror = g.get("mirror")
     if mirror is not None:
         mirror = _name(where, "mirror", mirror)
+    idiotope = _idiotope(where, g, system, mirror)
     label = str(g.get("label", gid))
     count = (len(worlds) * len(k1s) * len(bs) * len(paratopes) * len(seeds)
              * (1 if mirror is None else 2))
@@ -298,10 +304,10 @@ def _expand_group(
     for (world, generator), k1, b, paratope, seed in itertools.product(worlds, k1s, bs,
                                                                       paratopes, seeds):
         base = RunSpec(
-            run_id=_run_id(gid, world, paratope, seed, k1, b), protocol=protocol, group=gid,
-            label=label, system=system, world=world, stage="first", paratope=paratope,
-            seed=seed, weak=weak, k1=k1, b=b, k2=k2, timeout=timeout, phi=phi,
-            world_generator=generator,
+            run_id=_run_id(gid, world, paratope, seed, k1, b, idiotope), protocol=protocol,
+            group=gid, label=label, system=system, world=world, stage="first",
+            paratope=paratope, seed=seed, weak=weak, k1=k1, b=b, k2=k2, timeout=timeout,
+            phi=phi, world_generator=generator, idiotope=idiotope,
         )
         out.append(base)
         if mirror is not None:
@@ -315,8 +321,23 @@ def _expand_group(
     return out
 
 
-def _run_id(gid: str, world: str, paratope: str, seed: int, k1: float, b: float) -> str:
-    return f"{gid}/{Path(world).stem}/{Path(paratope).stem}/s{seed}/k1={k1:.3f}/b={b:g}"
+def _idiotope(where: str, g: dict[str, Any], system: str, mirror: str | None) -> str | None:
+    """The group's idiotope mode: None (fixed, the default) or "variable" (S2/S3, no mirror)."""
+    mode = _param(where, "idiotope", g.get("idiotope", table.default("idiotope")))
+    if mode == FIXED_IDIOTOPE:
+        return None
+    if system == "S1":
+        raise InputError(f"{where}: idiotope {mode!r} needs system S2 or S3 (S1 has no network)")
+    if mirror is not None:
+        raise InputError(f"{where}: idiotope {mode!r} with mirror: a Mirror run takes the Maze "
+                         "run's final paratope only, not its idiotope; give no mirror")
+    return mode
+
+
+def _run_id(gid: str, world: str, paratope: str, seed: int, k1: float, b: float,
+            idiotope: str | None = None) -> str:
+    rid = f"{gid}/{Path(world).stem}/{Path(paratope).stem}/s{seed}/k1={k1:.3f}/b={b:g}"
+    return f"{rid}/idiotope={idiotope}" if idiotope else rid
 
 
 def resolve_world(name: str) -> Path:
@@ -361,6 +382,7 @@ def runner_config(
         "k2": spec.k2,
         "timeout": spec.timeout,
         "phi": spec.phi,
+        "idiotope_mode": spec.idiotope or FIXED_IDIOTOPE,
     }
     if spec.config_files:
         config["config_files"] = spec.config_files

@@ -87,13 +87,15 @@ class ReportGeneralisation(ReportState):
             f"{lb} {n}" for lb, n in best.items()) + f" (of {len(worlds)}).", ""]
         self.md += ["### Pooled over all worlds", ""]
         self.metric_rows("generalisation_pooled", [(lb, groups[lb]) for lb in labels])
-        paired = self._paired(system_comparisons([(lb, groups[lb]) for lb in labels]))
+        paired = self._generalisation_paired(
+            system_comparisons([(lb, groups[lb]) for lb in labels]))
         self.data["generalisation"] = {"worlds": len(worlds), "per_world": per_world,
                                        "lowest_S_worlds": best, "paired": paired,
                                        "paired_by": list(PAIRED_BY)}
 
-    def _paired(self, comparisons: Sequence[tuple[str, Sequence[Run], str, Sequence[Run], str]]
-                ) -> dict[str, Any]:
+    def _generalisation_paired(
+        self, comparisons: Sequence[tuple[str, Sequence[Run], str, Sequence[Run], str]]
+    ) -> dict[str, Any]:
         """Paired one-tailed tests for each comparison and measure (the Markdown table)."""
         self.md += [f"### Paired comparisons (pairs: same {', '.join(PAIRED_BY)})", ""]
         head = ["H1", "measure", "pairs", "mean difference", "paired t-test",
@@ -106,7 +108,7 @@ class ReportGeneralisation(ReportState):
             h1 = f"{la} {'<' if alt == 'less' else '>'} {lb}"
             entry = {}
             for m, name in MEASURES:
-                res = stats.paired_one_tailed([x.value(m) for x, _ in matched],
+                res = stats.paired([x.value(m) for x, _ in matched],
                                               [y.value(m) for _, y in matched], alt,
                                               self.levels)
                 entry[m] = res

@@ -70,38 +70,37 @@ def percent(flags: Sequence[bool]) -> float | None:
     return 100.0 * sum(flags) / len(flags) if flags else None
 
 
-def paired_one_tailed(
+def paired(
     a: Sequence[float | None],
     b: Sequence[float | None],
-    alternative: str = "less",
+    alternative: str = "two-sided",
     levels: Sequence[float] = (0.95, 0.99),
 ) -> dict[str, Any]:
-    """H1: a is below ("less") or above ("greater") b, pair by pair (a[i] with b[i]): the paired
-    t-test and, as the non-parametric check, the Wilcoxon signed-rank test (zero differences
-    dropped). `significant` / `significant_wilcoxon`: the highest level at which H0 is rejected.
-    A pair with a value missing is dropped."""
+    """Paired tests of a against b (a[i] with b[i]; a pair with a value missing is dropped):
+    the paired t-test and, as the non-parametric check, the Wilcoxon signed-rank test (zero
+    differences dropped). `alternative`: "two-sided" (H1: the mean difference a - b is not 0),
+    "less" (a below b) or "greater". `significant` / `significant_wilcoxon`: the highest level
+    at which H0 is rejected, or None."""
     pairs = [(float(x), float(y)) for x, y in zip(a, b, strict=True)
              if x is not None and y is not None and math.isfinite(float(x))
              and math.isfinite(float(y))]
-    out: dict[str, Any] = {"n": len(pairs), "mean_diff": None, "t": None, "df": None, "p": None,
+    diffs = [x - y for x, y in pairs]
+    out: dict[str, Any] = {"n": len(pairs), "mean_diff": describe(diffs)["mean"],
+                           "sd_diff": describe(diffs)["sd"], "t": None, "df": None, "p": None,
                            "significant": None, "w": None, "p_wilcoxon": None,
                            "significant_wilcoxon": None, "alternative": alternative}
-    if not pairs:
-        return out
+    if len(pairs) < 2 or np.std(diffs) == 0:
+        return out  # t undefined: too few pairs, or every difference the same
     xa, xb = np.asarray([p[0] for p in pairs]), np.asarray([p[1] for p in pairs])
-    diff = xa - xb
-    out["mean_diff"] = float(diff.mean())
-    if len(pairs) < 2 or np.std(diff) == 0:
-        return out  # t undefined: too few pairs or a constant difference
 
     def level(p: float) -> float | None:
         passed = [lvl for lvl in levels if p < 1.0 - lvl]
         return max(passed) if passed else None
 
     res = sps.ttest_rel(xa, xb, alternative=alternative)
-    out.update(t=float(res.statistic), df=float(res.df), p=float(res.pvalue))
+    out.update(t=float(res.statistic), df=float(len(pairs) - 1), p=float(res.pvalue))
     out["significant"] = level(out["p"])
-    if np.any(diff != 0):
+    if np.any(np.asarray(diffs) != 0):
         w = sps.wilcoxon(xa, xb, alternative=alternative)
         out.update(w=float(w.statistic), p_wilcoxon=float(w.pvalue))
         out["significant_wilcoxon"] = level(out["p_wilcoxon"])
