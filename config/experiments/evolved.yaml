@@ -20,4 +20,4 @@ groups:   # labels name the world too: the report groups runs by label
   - {id: maze-paper, label: P1-P5 Maze, world: maze.yaml, paratopes: [P1, P2, P3, P4, P5]}
   - {id: mirror-evolved, label: evolved Mirror, world: mirror.yaml, paratopes: [evolved]}
   - {id: mirror-paper, label: P1-P5 Mirror, world: mirror.yaml, paratopes: [P1, P2, P3, P4, P5]}
-report: [summary]
+report: [summary, evolved]

@@ -25,7 +25,7 @@ from idiotypic_robot.params.spec import ParameterError, check_value
 from idiotypic_robot.paths import config_path, world_path
 
 REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak", "generalisation",
-           "idiotope")
+           "idiotope", "evolved")
 TOP_KEYS = {"name", "description", "phi", "defaults", "groups", "report"}
 RUN_KEYS = {"world", "system", "paratopes", "seeds", "k1", "b", "k2", "weak", "timeout", "mirror",
             "idiotope"}

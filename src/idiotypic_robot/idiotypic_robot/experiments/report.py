@@ -14,6 +14,7 @@ from typing import Any
 from idiotypic_robot.core.files import output_dir
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.figures import ReportFigures, plot_good_bad
+from idiotypic_robot.experiments.report_evolved import ReportEvolved
 from idiotypic_robot.experiments.report_generalisation import ReportGeneralisation
 from idiotypic_robot.experiments.report_idiotope import ReportIdiotope
 from idiotypic_robot.experiments.report_runs import Pair, Run
@@ -21,7 +22,7 @@ from idiotypic_robot.experiments.report_tables import ReportTables
 from idiotypic_robot.experiments.store import read_meta, read_records
 
 
-class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope):
+class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, ReportEvolved):
     """One report over results dirs: loads the runs, selects them, runs the analyses, writes."""
 
     def __init__(self, folders: Sequence[Path], settings: dict[str, Any]) -> None:
@@ -105,6 +106,8 @@ class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope):
                 self.b_sweep(out)
             elif item == "generalisation":
                 self.generalisation()
+            elif item == "evolved":
+                self.evolved()
         if self._fig7_groups and any(g for _, g in self._fig7_groups):
             plot_good_bad(out / "fig7_good_bad.png", self._fig7_groups, self.settings)
             self.figures.append("fig7_good_bad.png")
