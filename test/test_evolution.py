@@ -5,20 +5,16 @@ The runs are the real headless runner (S3, Maze World) cut off at SHORT_RUN_S si
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from test_experiments_signals import _alive, _descendants
+from process_helpers import stop_when
 
 from idiotypic_robot.cli.main import main as cli_main
 from idiotypic_robot.core.tables import read_paratope
@@ -174,28 +170,7 @@ def test_stopped_evolution_leaves_no_worker_and_resumes(tmp_path, how):
     cmd = [*CLI, "evolve", str(path), "--out", str(out), "--workers", "2", "--no-progress"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
-    everything: set[int] = set()
-    try:
-        deadline = time.monotonic() + 180
-        while not (out / "generations" / "gen-0000.json").is_file():
-            assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
-            assert time.monotonic() < deadline, "generation 0 never finished"
-            everything |= _descendants(proc.pid)
-            time.sleep(0.1)
-        everything |= _descendants(proc.pid)
-        os.kill(proc.pid, getattr(signal, how))
-        _, err = proc.communicate(timeout=60)
-        deadline = time.monotonic() + 30
-        while _alive(everything) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        left = _alive(everything)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        for pid in _alive(everything | _descendants(proc.pid)):
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGKILL)
+    left, err = stop_when(proc, (out / "generations" / "gen-0000.json").is_file, how, 180)
     assert not left, f"left running after {how}: {sorted(left)}"
     if how == "SIGINT":
         assert proc.returncode == 130 and "stopped by SIGINT" in err and "--resume" in err, err

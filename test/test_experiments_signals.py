@@ -3,9 +3,7 @@ death leave no worker behind."""
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -13,36 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
+from process_helpers import pool_workers, stop_when
 
 CLI = [sys.executable, "-m", "idiotypic_robot.cli.main"]
-
-
-def _descendants(pid: int) -> set[int]:
-    """Every process below `pid` (children, their children, ...)."""
-    out: set[int] = set()
-    todo = [pid]
-    while todo:
-        p = todo.pop()
-        path = Path(f"/proc/{p}/task/{p}/children")
-        try:
-            kids = [int(c) for c in path.read_text().split()]
-        except OSError:
-            continue
-        out.update(kids)
-        todo.extend(kids)
-    return out
-
-
-def _alive(pids: set[int]) -> set[int]:
-    alive = set()
-    for pid in pids:
-        try:
-            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-        except OSError:
-            continue
-        if state != "Z":  # a zombie has exited (its parent just has not reaped it yet)
-            alive.add(pid)
-    return alive
 
 
 def _protocol(tmp: Path) -> Path:
@@ -70,34 +41,16 @@ def _command(tmp: Path, command: str) -> list[str]:
 @pytest.mark.parametrize("command", ["experiment", "calibrate"])
 @pytest.mark.parametrize("how", ["SIGTERM", "SIGINT", "SIGKILL"])
 def test_no_worker_is_left_behind(tmp_path: Path, how: str, command: str) -> None:
-    everything: set[int] = set()
     proc = subprocess.Popen(_command(tmp_path, command), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:
-        deadline = time.monotonic() + 120
-        workers: set[int] = set()
-        while len(workers) < 2:  # both pool workers started (spawned python processes)
-            assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
-            assert time.monotonic() < deadline, "the pool's workers never started"
-            workers = {p for p in _descendants(proc.pid)
-                       if b"multiprocessing" in Path(f"/proc/{p}/cmdline").read_bytes()}
-            time.sleep(0.2)
-        time.sleep(1.0)  # the workers are in their first runs
-        everything = _descendants(proc.pid)
-        os.kill(proc.pid, getattr(signal, how))
-        proc.wait(timeout=60)
-        _, err = proc.communicate(timeout=10)
-        deadline = time.monotonic() + 30
-        while _alive(everything) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        left = _alive(everything)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        for pid in _alive(everything | _descendants(proc.pid)):  # never leave any behind
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGKILL)
+    started: list[float] = []
+
+    def ready() -> bool:  # both pool workers have been in their first runs for a second
+        if not started and len(pool_workers(proc.pid)) >= 2:
+            started.append(time.monotonic())
+        return bool(started) and time.monotonic() - started[0] > 1.0
+
+    left, err = stop_when(proc, ready, how)
     assert not left, f"left running after {how}: {sorted(left)}"
     if how == "SIGTERM":
         assert proc.returncode == 128 + signal.SIGTERM, err

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
 
@@ -43,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     from idiotypic_robot.experiments.evolution.output import GENERATIONS_DIR
     from idiotypic_robot.experiments.evolution.plan import load_plan
     from idiotypic_robot.experiments.evolution.search import EVALUATIONS_DIR, evolve
-    from idiotypic_robot.experiments.executor import Stopped, stop_on
+    from idiotypic_robot.experiments.executor import sigterm_stops, stopped_status
 
     check_executor_options(args)
     if args.generations is not None and args.generations < 1:
@@ -51,20 +50,15 @@ def run(args: argparse.Namespace) -> int:
     plan = load_plan(args.evolution)
     goal = args.generations if args.generations is not None else plan.generations
     command = f"idiotypic evolve {args.evolution} --out {args.out} --generations {goal}"
-    previous = stop_on(signal.SIGTERM)  # SIGTERM stops the pool as Ctrl-C does
     try:
-        outcome = evolve(plan, args.out, generations=goal, workers=args.workers,
-                         scheduler=args.scheduler, resume=args.resume,
-                         progress=not args.no_progress, command=command)
-    except KeyboardInterrupt as stop:
-        name = signal.Signals(stop.signum).name if isinstance(stop, Stopped) else "SIGINT"
-        print(f"{plan.name}: stopped by {name}: the generations done are in "
-              f"{args.out / GENERATIONS_DIR}, every finished run in "
-              f"{args.out / EVALUATIONS_DIR}; workers stopped; rerun with --resume to go on",
-              file=sys.stderr)
-        return 128 + (stop.signum if isinstance(stop, Stopped) else signal.SIGINT)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+        with sigterm_stops():
+            outcome = evolve(plan, args.out, generations=goal, workers=args.workers,
+                             scheduler=args.scheduler, resume=args.resume,
+                             progress=not args.no_progress, command=command)
+    except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM (Stopped)
+        return stopped_status(stop, plan.name, f"the generations done are in "
+                              f"{args.out / GENERATIONS_DIR}, every finished run in "
+                              f"{args.out / EVALUATIONS_DIR}", "--resume")
     best = outcome.best
     print(f"{plan.name}: {outcome.generations} generation(s) in {args.out}, {outcome.new_runs} "
           f"run(s) this time, {outcome.failed} individual evaluation(s) failed; "

@@ -119,11 +119,13 @@ def sigterm_stops() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def stopped_status(stop: Stopped, name: str, kept: str, resume: str) -> int:
-    """Say what a stopped command kept and how to go on; its exit status (128 + signal)."""
-    print(f"{name}: stopped by {signal.Signals(stop.signum).name}: {kept}, workers stopped; "
+def stopped_status(stop: KeyboardInterrupt, name: str, kept: str, resume: str) -> int:
+    """Say what a stopped command kept and how to go on; its exit status (128 + signal).
+    `stop`: Stopped (SIGTERM) or a plain KeyboardInterrupt (SIGINT)."""
+    signum = stop.signum if isinstance(stop, Stopped) else int(signal.SIGINT)
+    print(f"{name}: stopped by {signal.Signals(signum).name}: {kept}, workers stopped; "
           f"rerun with {resume} to finish", file=sys.stderr)
-    return 128 + stop.signum
+    return 128 + signum
 
 
 def _worker_init(parent: int) -> None:

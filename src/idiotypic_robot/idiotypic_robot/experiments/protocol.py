@@ -20,7 +20,7 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments import generated_worlds
 from idiotypic_robot.headless.metrics import ScoreParams
 from idiotypic_robot.params import table
-from idiotypic_robot.params.files import read_mapping, read_yaml
+from idiotypic_robot.params.files import named_file, read_mapping, read_yaml
 from idiotypic_robot.params.spec import ParameterError, check_value
 from idiotypic_robot.paths import config_path, world_path
 
@@ -115,13 +115,8 @@ def load_settings(path: Path | None = None) -> dict[str, Any]:
 
 def protocol_file(name_or_path: str) -> Path:
     """A protocol name (config/experiments/NAME.yaml) or a path to a YAML file."""
-    candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
-        if not candidate.is_file():
-            raise InputError(f"protocol {name_or_path!r}: no such file")
-        return candidate
-    path = config_path("experiments", f"{name_or_path}.yaml")
-    if not path.is_file() or path.name == SETTINGS_FILE:
+    path = named_file(name_or_path, "experiments", "protocol")
+    if path is None or name_or_path == Path(SETTINGS_FILE).stem:  # settings: not a protocol
         known = ", ".join(available_protocols()) or "none"
         raise InputError(f"protocol {name_or_path!r}: unknown (known: {known})")
     return path

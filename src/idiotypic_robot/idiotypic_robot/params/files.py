@@ -25,6 +25,7 @@ from typing import Any
 import yaml
 
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.paths import config_path
 
 ALL_NODES = "/**"
 LIMITS_FILE = "limits.yaml"
@@ -126,6 +127,19 @@ def parse_yaml(text: str, where: str) -> Any:
 def read_yaml(path: str | Path, max_bytes: int | None = None, what: str = "YAML file") -> Any:
     """A YAML file read with `read_text` and `parse_yaml`."""
     return parse_yaml(read_text(path, max_bytes, what), str(path))
+
+
+def named_file(name_or_path: str, folder: str, what: str) -> Path | None:
+    """`name_or_path` as a path to a YAML file (InputError if it is no file), or as NAME of
+    config/FOLDER/NAME.yaml: that file, or None when there is none (the caller names what
+    is known)."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        if not candidate.is_file():
+            raise InputError(f"{what} {name_or_path!r}: no such file")
+        return candidate
+    path = config_path(folder, f"{name_or_path}.yaml")
+    return path if path.is_file() else None
 
 
 def read_mapping(path: str | Path, keys: set[str] | frozenset[str]) -> dict[str, Any]:

@@ -36,6 +36,7 @@ from idiotypic_robot.experiments.protocol import (
     resolve_paratope,
     resolve_world,
 )
+from idiotypic_robot.params.files import named_file
 from idiotypic_robot.paths import config_path
 
 MIN_RUNS_PER_TRIAL = 20  # issue 9: a trial's measures average over at least this many runs
@@ -113,13 +114,8 @@ def trial_id(number: int) -> str:
 
 def calibration_file(name_or_path: str) -> Path:
     """A path, or a name under config/calibration/; an experiment protocol's name is refused."""
-    candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
-        if not candidate.is_file():
-            raise InputError(f"calibration file {name_or_path!r}: no such file")
-        return candidate
-    path = config_path("calibration", f"{name_or_path}.yaml")
-    if path.is_file():
+    path = named_file(name_or_path, "calibration", "calibration file")
+    if path is not None:
         return path
     if name_or_path in available_protocols():
         _refuse_protocol(str(protocol_file(name_or_path)), None)

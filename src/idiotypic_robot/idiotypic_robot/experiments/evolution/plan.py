@@ -29,7 +29,7 @@ from idiotypic_robot.experiments.protocol import (
     resolve_world,
 )
 from idiotypic_robot.params import table
-from idiotypic_robot.paths import config_path
+from idiotypic_robot.params.files import named_file
 
 TOP_KEYS = {"name", "description", "training", "ga"}
 TRAINING_KEYS = {"system", "worlds", "seeds", "timeout"}
@@ -84,13 +84,8 @@ class EvolutionPlan:
 
 def evolution_file(name_or_path: str) -> Path:
     """A path, or a name under config/evolution/."""
-    candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
-        if not candidate.is_file():
-            raise InputError(f"evolution file {name_or_path!r}: no such file")
-        return candidate
-    path = config_path("evolution", f"{name_or_path}.yaml")
-    if not path.is_file():
+    path = named_file(name_or_path, "evolution", "evolution file")
+    if path is None:
         raise InputError(f"evolution file {name_or_path!r}: no such file (nor "
                          f"config/evolution/{name_or_path}.yaml)")
     return path
