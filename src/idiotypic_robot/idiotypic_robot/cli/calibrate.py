@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from idiotypic_robot.cli.experiment import add_executor_options, check_executor_options
+from idiotypic_robot.cli.experiment import add_search_options, check_executor_options
 from idiotypic_robot.errors import InputError
 
 
@@ -22,16 +21,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "it). At the end DIR/best/ holds the best trial's config files and its target table. "
         "Exit 0: done; 1: some trials failed (recorded); 2: bad input.",
     )
-    p.add_argument("calibration", help="calibration file (config/calibration/paper-s1.yaml) or "
-                   "its name (paper-s1)")
-    p.add_argument("--out", required=True, type=Path, help="output dir, e.g. results/calibration")
-    p.add_argument("--trials", type=int, metavar="N",
-                   help="finished trials the study should hold (default: the file's "
-                   "search.trials); with --resume, a larger N extends a study")
-    add_executor_options(p.add_mutually_exclusive_group())
-    p.add_argument("--resume", action="store_true",
-                   help="continue the study in DIR (same calibration file and base config)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_search_options(p, "calibration", "config/calibration/paper-s1.yaml",
+                       "results/calibration", "trials",
+                       "finished trials the study should hold (default: the file's "
+                       "search.trials); with --resume, a larger N extends a study",
+                       "continue the study in DIR (same calibration file and base config)")
     p.set_defaults(func=run)
 
 

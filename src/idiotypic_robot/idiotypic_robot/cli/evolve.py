@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from idiotypic_robot.cli.experiment import add_executor_options, check_executor_options
+from idiotypic_robot.cli.experiment import add_search_options, check_executor_options
 from idiotypic_robot.errors import InputError
 
 
@@ -24,17 +23,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "DIR/stats.csv and DIR/fitness.png the fitness per generation. "
         "Exit 0: done; 1: some runs failed (recorded); 2: bad input; 130: stopped (Ctrl-C).",
     )
-    p.add_argument("evolution", help="evolution file (config/evolution/paratopes.yaml) or its "
-                   "name (paratopes)")
-    p.add_argument("--out", required=True, type=Path, metavar="DIR",
-                   help="output dir, e.g. results/evolve")
-    p.add_argument("--generations", type=int, metavar="N",
-                   help="generations DIR should hold when done (default: the file's "
-                   "ga.generations); with --resume, a larger N extends an evolution")
-    add_executor_options(p.add_mutually_exclusive_group())
-    p.add_argument("--resume", action="store_true",
-                   help="continue the evolution in DIR (same evolution file and inputs)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_search_options(p, "evolution", "config/evolution/paratopes.yaml", "results/evolve",
+                       "generations",
+                       "generations DIR should hold when done (default: the file's "
+                       "ga.generations); with --resume, a larger N extends an evolution",
+                       "continue the evolution in DIR (same evolution file and inputs)")
     p.set_defaults(func=run)
 
 

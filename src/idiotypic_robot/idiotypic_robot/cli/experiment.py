@@ -18,6 +18,19 @@ def add_executor_options(parser: argparse.ArgumentParser | argparse._ActionsCont
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="Dask scheduler address")
 
 
+def add_search_options(parser: argparse.ArgumentParser, what: str, example: str, out: str,
+                       count: str, count_help: str, resume_help: str) -> None:
+    """The options of a search over many runs (`calibrate`, `evolve`): its file, --out, how
+    many rounds (`count`), where runs go, --resume and --no-progress."""
+    parser.add_argument(what, help=f"{what} file ({example}) or its name ({Path(example).stem})")
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR",
+                        help=f"output dir, e.g. {out}")
+    parser.add_argument(f"--{count}", type=int, metavar="N", help=count_help)
+    add_executor_options(parser.add_mutually_exclusive_group())
+    parser.add_argument("--resume", action="store_true", help=resume_help)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
 def check_executor_options(args: argparse.Namespace) -> None:
     if args.workers < 1:
         raise InputError(f"--workers {args.workers}: must be >= 1")
