@@ -37,6 +37,9 @@ TIMEOUT_S = 600.0  # simulated seconds at most: the recorded run is expected to 
 SENSORS = ["/clock", "/scan", *(f"/sonar/rear_{i}" for i in range(8)), "/blobs", "/odom",
            "/stall"]
 PUBLISHED_LOG = "published per topic:"
+# Paced replay (--pace /arbiter/state) cannot outrun the fresh nodes, so the rate only caps
+# its speed: the run replays about as fast as the nodes answer.
+REPLAY_RATE = "100"
 
 
 @dataclass
@@ -192,11 +195,11 @@ def test_replay_into_fresh_nodes_reproduces_the_selections(
             assert all(p.poll() is None for p in nodes), "a fresh node exited"
             executor.spin_once(timeout_sec=0.05)
         play = subprocess.Popen(
-            [str(BIN / "idiotypic"), "bag", "play", str(recorded.bag), "--rate", "10",
+            [str(BIN / "idiotypic"), "bag", "play", str(recorded.bag), "--rate", REPLAY_RATE,
              "--wait-for-subscribers", "20", "--delay", "1.0",
              "--no-progress", "--pace", "/arbiter/state", "--topics", *SENSORS],
             env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 180  # paced: as long as the nodes take (38 s idle)
+        deadline = time.monotonic() + 180  # paced: as long as the nodes take
         while play.poll() is None:
             assert time.monotonic() < deadline, "bag play did not end"
             executor.spin_once(timeout_sec=0.05)

@@ -192,8 +192,9 @@ class Player:
         def answered(_data: bytes) -> None:
             self._answers += 1
 
-        self.node.create_subscription(resolve_message_type(info.type_name), topic, answered,
-                                      qosmod.to_rclpy(profile), raw=True)
+        self._pace_sub = self.node.create_subscription(
+            resolve_message_type(info.type_name), topic, answered, qosmod.to_rclpy(profile),
+            raw=True)
         self._executor = SingleThreadedExecutor(context=self.node.context)
         self._executor.add_node(self.node)
 
@@ -255,10 +256,8 @@ class Player:
 
     def _wait_for_subscribers(self, timeout: float) -> None:
         """Replaying into nodes: a message sent before its reader matched would be lost."""
-        if timeout <= 0:
-            return
         deadline = time.monotonic() + timeout
-        missing = list(self.publishers)
+        missing = list(self.publishers) if timeout > 0 else []
         while missing and time.monotonic() < deadline:
             missing = [t for t, pub in self.publishers.items() if pub.get_subscription_count() == 0]
             if missing:
@@ -266,6 +265,15 @@ class Player:
         if missing:
             print(f"idiotypic bag play: warning: no subscriber after {timeout:g} s on "
                   f"{', '.join(missing)}; playing anyway", file=sys.stderr)
+        if self._pacer is not None:  # an answer sent before we matched would never be counted
+            timeout = max(timeout, self.options.pace_timeout)
+            deadline = time.monotonic() + timeout
+            while self._pace_sub.get_publisher_count() == 0 and time.monotonic() < deadline:
+                time.sleep(0.02)
+            if self._pace_sub.get_publisher_count() == 0:
+                print(f"idiotypic bag play: warning: nothing publishes {self.options.pace} "
+                      f"after {timeout:g} s; pacing may wait for answers that never come",
+                      file=sys.stderr)
 
     def _play_once(self, keys: _Keyboard) -> None:
         opts = self.options
