@@ -14,9 +14,12 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Point
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import LaserScan, Range
 from visualization_msgs.msg import Marker
 
 from idiotypic_interfaces.msg import Blob as BlobMsg
+from idiotypic_interfaces.msg import BlobArray
 from idiotypic_robot.core.network import Selection
 from idiotypic_robot.core.sensing import Blob, SensorFrame, SensorSummary
 from idiotypic_robot.topics.clock import to_ns
@@ -169,3 +172,29 @@ def world_markers(world: Any, stamp: Any) -> list[Any]:
         m.scale.x, m.scale.y, m.scale.z = 0.01, float(mk.size), float(mk.size)
         markers.append(m)
     return markers
+
+
+def sensor_templates(sp: Any, sonar_frames: Sequence[str]) -> tuple[Any, list[Any], Any, Any]:
+    """The sim's reused sensor messages (LaserScan, one Range per rear sonar, BlobArray,
+    Odometry) with every field that never changes filled from the simulator params `sp`."""
+    scan = LaserScan()
+    scan.header.frame_id = "laser"
+    half = math.radians(sp.laser_fov_deg) / 2.0
+    scan.angle_min, scan.angle_max = -half, half
+    scan.angle_increment = 2 * half / (sp.laser_beams - 1) if sp.laser_beams > 1 else 0.0
+    scan.scan_time = sp.control_dt
+    scan.range_min, scan.range_max = sp.laser_range_min, sp.laser_range_max
+    sonars = []
+    for frame in sonar_frames:
+        r = Range()
+        r.header.frame_id = frame
+        r.radiation_type = Range.ULTRASOUND
+        r.field_of_view = math.radians(sp.sonar_cone_deg)
+        r.min_range, r.max_range = 0.0, sp.sonar_range_max
+        sonars.append(r)
+    blobs = BlobArray()
+    blobs.header.frame_id = "camera"
+    blobs.image_width, blobs.image_height = sp.camera_width, sp.camera_height_px
+    odom = Odometry()
+    odom.header.frame_id, odom.child_frame_id = "odom", "base_link"
+    return scan, sonars, blobs, odom

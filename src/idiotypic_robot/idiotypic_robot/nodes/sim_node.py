@@ -13,17 +13,12 @@ A lockstep run that loses sync is not the run that was asked for: if no answer c
 its /antigens of that tick never came, else the arbiter), published in the final /run/status.
 Free-running mode keeps the /cmd_vel watchdog.
 
-Publisher identity: every /arbiter/state carries its arbiter's `arbiter_id`. The sim accepts
-states from one arbiter only (the `arbiter_id` parameter, or the first that answers); a state
-from another one (a second graph on the ROS_DOMAIN_ID, a stray publisher), or a second
-/arbiter/state publisher at the lockstep start, ends the run with an error instead of letting
-a foreign arbiter steer the robot or count its stalls.
-
-The final /run/status (finished, timed out or error) carries the sim's own count of the
-messages it published per topic, so a recording can be checked complete.
-
-The loop is driven by `SimExecutor.spin_once`, so run_node's signal handling and parameter
-errors apply unchanged, and ticks between synchronisation points cost no executor round trip.
+Publisher identity: the sim accepts /arbiter/state from one `arbiter_id` only (the parameter,
+or the first that answers); another one (a second graph on the domain, a stray publisher) or a
+second /arbiter/state publisher at the lockstep start ends the run with an error. The final
+/run/status carries the sim's count of the messages it published per topic (a recording can
+be checked complete). `SimExecutor.spin_once` drives the loop: run_node's signal handling and
+parameter errors apply, and ticks between synchronisation points cost no executor round trip.
 """
 
 from __future__ import annotations
@@ -40,13 +35,8 @@ from rclpy.executors import SingleThreadedExecutor
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes import graph
-from idiotypic_robot.nodes.common import (
-    ManagedNode,
-    ParamSpec,
-    qos_for,
-    run_node,
-)
-from idiotypic_robot.nodes.conversions import world_markers
+from idiotypic_robot.nodes.common import ManagedNode, ParamSpec, qos_for, run_node
+from idiotypic_robot.nodes.conversions import sensor_templates, world_markers
 from idiotypic_robot.nodes.sim_support import (
     Counted,
     SimExecutor,
@@ -114,26 +104,8 @@ class SimNode(ManagedNode):
 
         # Reused messages: publish() serialises at once, so mutating them afterwards is safe.
         self.m_clock = Clock()
-        self.m_scan = LaserScan()
-        self.m_scan.header.frame_id = "laser"
-        half = math.radians(sp.laser_fov_deg) / 2.0
-        self.m_scan.angle_min, self.m_scan.angle_max = -half, half
-        self.m_scan.angle_increment = 2 * half / (sp.laser_beams - 1) if sp.laser_beams > 1 else 0.0
-        self.m_scan.scan_time = sp.control_dt
-        self.m_scan.range_min, self.m_scan.range_max = sp.laser_range_min, sp.laser_range_max
-        self.m_sonar = []
-        for i in range(N_REAR_SONARS):
-            r = Range()
-            r.header.frame_id = SONAR_FRAME.format(i)
-            r.radiation_type = Range.ULTRASOUND
-            r.field_of_view = math.radians(sp.sonar_cone_deg)
-            r.min_range, r.max_range = 0.0, sp.sonar_range_max
-            self.m_sonar.append(r)
-        self.m_blobs = BlobArray()
-        self.m_blobs.header.frame_id = "camera"
-        self.m_blobs.image_width, self.m_blobs.image_height = sp.camera_width, sp.camera_height_px
-        self.m_odom = Odometry()
-        self.m_odom.header.frame_id, self.m_odom.child_frame_id = "odom", "base_link"
+        self.m_scan, self.m_sonar, self.m_blobs, self.m_odom = sensor_templates(
+            sp, [SONAR_FRAME.format(i) for i in range(N_REAR_SONARS)])
         self.m_stall = Bool()
         self.m_status = RunStatus()
         self._last_status: tuple[Any, ...] | None = None
