@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.experiments.calibration import checks
 from idiotypic_robot.sim.solvability import cache_dir
 from idiotypic_robot.sim.world_generator import (
     WorldOptions,
@@ -42,13 +43,8 @@ def expand(where: str, value: Any) -> list[tuple[str, dict[str, Any]]]:
     if not isinstance(value, dict) or set(value) != WORLD_KEYS:
         raise InputError(f"{where}: world {value!r} must be a file name or "
                          "{generate: {seeds: [...], ...}}")
-    gen = value["generate"]
-    if not isinstance(gen, dict):
-        raise InputError(f"{where}: world.generate {gen!r} must be a mapping")
-    for key in gen:
-        if key not in GENERATE_KEYS:
-            raise InputError(f"{where}: world.generate: unknown key {key!r} (known: "
-                             f"{', '.join(sorted(GENERATE_KEYS))})")
+    gen = checks.entry(f"{where}: world.generate", value["generate"], GENERATE_KEYS,
+                       "the generator's options")
     seeds = gen.get("seeds")
     if isinstance(seeds, int) and not isinstance(seeds, bool) and seeds >= 1:
         seeds = list(range(seeds))

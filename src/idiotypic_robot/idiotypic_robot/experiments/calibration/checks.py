@@ -12,7 +12,7 @@ from idiotypic_robot.errors import InputError
 def entry(where: str, value: Any, known: Iterable[str], shape: str) -> Mapping[str, Any]:
     """`value` as a mapping whose keys are all `known` (`shape` says what it should hold)."""
     if not isinstance(value, Mapping):
-        raise InputError(f"{where}: must be a mapping ({shape})")
+        raise InputError(f"{where}: {value!r} must be a mapping ({shape})")
     names = sorted(known)
     for key in value:
         if key not in names:

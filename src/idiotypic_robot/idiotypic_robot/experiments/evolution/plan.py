@@ -182,13 +182,7 @@ def load_plan(name_or_path: str) -> EvolutionPlan:
 
     path = evolution_file(name_or_path)
     source = str(path)
-    doc = read_yaml(path)
-    if not isinstance(doc, Mapping):
-        raise InputError(f"{source}: expected a mapping with keys name, training, ga")
-    for key in doc:
-        if key not in TOP_KEYS:
-            raise InputError(f"{source}: unknown key {key!r} "
-                             f"(known: {', '.join(sorted(TOP_KEYS))})")
+    doc = checks.entry(source, read_yaml(path), TOP_KEYS, "keys name, training, ga")
     name = _name(source, "name", doc.get("name"))
     if "/" in name:
         raise InputError(f"{source}: name {name!r} must not contain '/'")
