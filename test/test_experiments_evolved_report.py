@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
+from results_helpers import write_results
 from scipy import stats as sps
 
 from idiotypic_robot.cli.main import main as cli_main
@@ -24,12 +25,7 @@ def _run(world: str, paratope: str, seed: int, t: float, stalls: int) -> dict:
 
 
 def _report(tmp_path: Path, lines: list[dict]) -> dict:
-    folder = tmp_path / "evolved"
-    folder.mkdir()
-    meta = {"format": 1, "protocol": "evolved", "protocol_hash": "x",
-            "report": ["summary", "evolved"], "phi": PHI}
-    (folder / "meta.json").write_text(json.dumps(meta))
-    (folder / "results.jsonl").write_text("\n".join(json.dumps(x) for x in lines) + "\n")
+    folder = write_results(tmp_path / "evolved", "evolved", ["summary", "evolved"], lines, PHI)
     assert cli_main(["report", str(folder)]) == 0
     assert "Evolved starting paratope vs P1-P5" in (folder / "report.md").read_text()
     return json.loads((folder / "report.json").read_text())["evolved_evolved_tests"]

@@ -10,6 +10,7 @@ import random
 from pathlib import Path
 
 import pytest
+from results_helpers import write_results
 
 from idiotypic_robot.cli import experiment as experiment_cli
 from idiotypic_robot.cli.main import main as cli_main
@@ -179,13 +180,9 @@ def _results(folder: Path, shift: float, worlds: int = 6, paratopes: int = 4) ->
                         "label": system, "system": system, "world": f"gen-s{w}",
                         "stage": "first", "paratope": f"P{p}", "seed": 10, "phi": PHI,
                         "world_generator": {"seed": w, "sha256": f"{w:064x}"}}
-                lines.append(json.dumps({"run_id": rid, "status": "ok", "spec": spec,
-                                         "result": {"t": 1200.0, "stalls": stalls}}))
-    folder.mkdir()
-    (folder / "meta.json").write_text(json.dumps({
-        "format": 1, "protocol": "generalisation", "protocol_hash": "x", "phi": PHI,
-        "report": ["generalisation", "summary"]}))
-    (folder / "results.jsonl").write_text("\n".join(lines) + "\n")
+                lines.append({"run_id": rid, "status": "ok", "spec": spec,
+                              "result": {"t": 1200.0, "stalls": stalls}})
+    write_results(folder, "generalisation", ["generalisation", "summary"], lines, PHI)
 
 
 def _runs(folder: Path) -> list[dict]:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from results_helpers import write_results
 
 from idiotypic_robot.cli.main import main as cli_main
 from idiotypic_robot.core.idiotope import random_idiotope
@@ -121,12 +122,8 @@ def test_idiotope_report_paired_test_matches_an_independent_computation(tmp_path
             lines += [f, v]
             pairs.append((f, v))
     rng.shuffle(lines)  # pairing is by key, not by order
-    folder = tmp_path / "idiotope"
-    folder.mkdir()
-    meta = {"format": 1, "protocol": "idiotope", "protocol_hash": "x",
-            "report": ["idiotope", "summary"], "phi": PHI}
-    (folder / "meta.json").write_text(json.dumps(meta))
-    (folder / "results.jsonl").write_text("\n".join(json.dumps(x) for x in lines) + "\n")
+    folder = write_results(tmp_path / "idiotope", "idiotope", ["idiotope", "summary"], lines,
+                           PHI)
     assert cli_main(["report", str(folder)]) == 0
     data = json.loads((folder / "report.json").read_text())
     md = (folder / "report.md").read_text()

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from results_helpers import write_results
 
 from idiotypic_robot.cli.main import main as cli_main
 
@@ -27,15 +28,9 @@ def _rates(rng: random.Random) -> dict:
 
 
 def _write(folder: Path, protocol: str, report: list[str], runs: list[dict]) -> None:
-    folder.mkdir(parents=True)
-    meta = {"format": 1, "protocol": protocol, "protocol_hash": "x", "report": report, "phi": PHI}
-    (folder / "meta.json").write_text(json.dumps(meta))
-    lines = []
-    for r in runs:
-        lines.append(json.dumps({"run_id": r["spec"]["run_id"], "status": r.get("status", "ok"),
-                                 "spec": r["spec"], "result": r.get("result"),
-                                 "error": r.get("error")}))
-    (folder / "results.jsonl").write_text("\n".join(lines) + "\n")
+    write_results(folder, protocol, report, [
+        {"run_id": r["spec"]["run_id"], "status": r.get("status", "ok"), "spec": r["spec"],
+         "result": r.get("result"), "error": r.get("error")} for r in runs], PHI)
 
 
 def _spec(protocol, group, system, stage, seed, k1=0.625, b=80.0, weak=False, depends=None):
