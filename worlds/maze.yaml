@@ -70,8 +70,11 @@ doorways:
   - {from: D, to: E, at: [18.0, 16.2], marker: {}}
   - {from: E, to: F, at: [9.0, 10.8], marker: {}}
 goal:
-  # The final line: a thin board mid-way through room F carrying the goal marker on the face
-  # towards the E->F doorway, at camera height so it fills the image when the robot is close.
-  line: [[4.5, 12.6], [4.5, 14.4]]
+  # The final line mid-way through room F, across the room from wall to wall: "its final target
+  # mid-way through room F, i.e. it is allowed to stop when the blob area from the final line
+  # is greater than 1,000 pixels". Stage's blob finder (the default camera) sees the whole
+  # line's face towards the E->F doorway in the marker colour; the pinhole camera of the
+  # aria-p3dx profile sees the marker square on it.
+  line: [[4.5, 9.075], [4.5, 17.9]]
   thickness: 0.05
   marker: {size: 1.0, height: 0.45}

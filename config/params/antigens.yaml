@@ -1,11 +1,9 @@
-# Calibrated by `idiotypic calibrate config/calibration/paper-s1.yaml --out results/calibration --trials 400 --workers 2 (stopped after 65 complete trials)`: trial-0001 of its study (results/calibration/study.db, not committed; every trial in docs/calibration/trials.md) (plan c450e2ae7d58e9fe), distance 0.6777.
-# The base file follows with the calibrated values in place.
 # Antigen thresholds (Table I, reconstructed), a ROS 2 params file for antigen_node.
 antigen_node:
   ros__parameters:
-    object_distance: 0.893084 # m, laser minimum below this presents an obstacle antigen (0-2)
-    average_threshold: 2.66244 # m, average laser reading at or above: open space (3), else enclosed (4)
-    rear_distance: 0.20177   # m, mean rear sonar below this presents "blocked behind" (6)
+    object_distance: 0.8     # m, laser minimum below this presents an obstacle antigen (0-2)
+    average_threshold: 1.5   # m, average laser reading at or above: open space (3), else enclosed (4)
+    rear_distance: 0.3       # m, mean rear sonar below this presents "blocked behind" (6)
     # Which rear sonars (indices 0-7, the ARIA poses of sim.yaml: 0 and 7 face sideways, 3 and
     # 4 straight back) the "blocked behind" mean is taken over. The paper: "The condition
     # parameters are selected from the results of conducting pre-trials that enabled the door

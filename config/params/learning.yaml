@@ -1,74 +1,80 @@
-# Calibrated by `idiotypic calibrate config/calibration/paper-s1.yaml --out results/calibration --trials 400 --workers 2 (stopped after 65 complete trials)`: trial-0001 of its study (results/calibration/study.db, not committed; every trial in docs/calibration/trials.md) (plan c450e2ae7d58e9fe), distance 0.6777.
-# The base file follows with the calibrated values in place.
 # Reinforcement scoring (paper section V-E; SPEC section 6), a ROS 2 params file for
 # arbiter_node. "Note that the absolute values of the scoring parameters are not presented as
 # they are somewhat arbitrary": the values are ours (reconstructed), free parameters of the
 # S1 calibration. Each key quotes the sentence of the paper it implements. The action is
 # scored "approximately half a second after acting ... by re-reading the sensor values":
-# distances and speeds below are measured from odometry, laser and camera, never taken from
-# the antibody's nominal speed. Scores are added to P[winner, dominant] (eq. 15).
+# distances below are measured from odometry, laser and camera; the speed that "faster
+# antibodies" is judged by is set by speed_reading (last key). Scores are added to P[winner, dominant] (eq. 15).
 arbiter_node:
   ros__parameters:
     # -- dominant 0, 1, 2 (obstacle) -------------------------------------------------------
     # "the learning algorithm provides linear rewards for an increase in the distance between
     # the robot and the obstacle and linear penalties for a decrease" (per m of change of the
     # minimum laser reading)
-    obstacle_gain: 0.249724
+    obstacle_gain: 0.5
     # "if the sector producing the minimum reading changes ... the scores are reduced by a
     # factor of 4"
     sector_change_divisor: 4.0
     # "Reverse antibodies are awarded an additional penalty since reversing away from
     # obstacles does not contribute to the overall goal"
-    obstacle_reverse_penalty: 0.00555995
+    obstacle_reverse_penalty: 0.05
 
     # -- dominant 4 (enclosed) -------------------------------------------------------------
     # "the algorithm scores in a linear fashion, rewarding an increase in average laser
     # reading and penalizing a decrease" (per m of change of the average reading)
-    enclosed_gain: 0.171747
+    enclosed_gain: 0.2
     # "reverse antibodies that have reduced the average reading are penalized further to
     # discourage their general use"
-    enclosed_reverse_penalty: 0.0297193
+    enclosed_reverse_penalty: 0.05
 
     # -- every dominant antigen ------------------------------------------------------------
     # "The change in average reading is hence also used as a global assessment metric for all
     # cases, regardless of the dominant antigen" (per m)
-    global_gain: 0.0693004
+    global_gain: 0.3
 
     # -- dominant 5, 6 (stalled, blocked behind) -------------------------------------------
     # "assessment is based on the distance traveled in the half second between reading the
     # sensors and scoring. This scheme provides linear rewards for movement" (per m of
     # odometry displacement)
-    move_gain: 0.169117
+    move_gain: 0.5
     # "... and a fixed penalty for failing to move": the robot moved when its odometry
     # displacement exceeds this (m)
-    move_threshold: 0.00923047
+    move_threshold: 0.02
     # "... and a fixed penalty for failing to move"
-    no_move_penalty: 0.0346395
+    no_move_penalty: 0.1
 
     # -- dominant 3, 7 (open space, door marker seen); the weak scheme uses this for all ----
     # "The reward and penalty increments coded are ratio orientated e.g. the robot is rewarded
     # more when it travels fast than when it travels slow"; "rewards faster antibodies": an
-    # action is fast when its measured speed over the half period, as a ratio of M, is at
+    # action is fast when its speed (see speed_reading), as a ratio of M, is at
     # least this
-    fast_speed: 0.339724
-    # "rewards faster antibodies": reward = fast_reward x measured speed ratio (fast ones only)
-    fast_reward: 0.024782
+    fast_speed: 0.5
+    # "rewards faster antibodies": reward = fast_reward x speed ratio (fast ones only)
+    fast_reward: 0.1
     # "Slower antibodies receive a small penalty": the penalty is this fraction (< 1, checked)
     # of the smallest fast reward, fast_reward x fast_speed
-    slow_penalty_fraction: 0.577964
+    slow_penalty_fraction: 0.5
     # "antibodies that keep the door marker in sight are rewarded further" (marker seen at
     # both readings)
-    in_sight_reward: 0.0604793
+    in_sight_reward: 0.05
     # "the score is even greater for those moving directly toward it" (marker nearer at the
     # second reading and centred in the image)
-    straight_reward: 0.0169296
+    straight_reward: 0.1
     # "moving directly toward it": |blob x - width/2| below this fraction of the image width
-    centre_fraction: 0.229752
+    centre_fraction: 0.2
     # "antibodies close to a door marker that then lose sight of it are penalized"
-    lost_penalty: 0.0205759
+    lost_penalty: 0.1
     # "close to a door marker": the marker's blob range (m) at the first reading is at most
     # this (1.4 m: where a 0.25 m marker's blob reaches about 150 px)
-    close_distance: 2.46334
-    # "Again, r_f is reduced for negative speeds": reduced by this x the measured backward
+    close_distance: 1.4
+    # "Again, r_f is reduced for negative speeds": reduced by this x the backward
     # speed ratio
-    negative_speed_gain: 0.164994
+    negative_speed_gain: 0.1
+
+    # -- which speed "faster antibodies" means (dominant 3/7, and the weak scheme) ------------
+    # "rewards faster antibodies ... Slower antibodies receive a small penalty ... r_f is
+    # reduced for negative speeds": the text admits two readings. measured = the forward
+    # speed odometry shows between the two readings; antibody = the antibody's own signed
+    # speed of Table II (config/antibodies.yaml), which is what "faster antibodies" names.
+    # Chosen on S1 alone by the calibration (README "Calibration").
+    speed_reading: antibody

@@ -4,7 +4,8 @@ Every term is one sentence of the paper's section V-E; config/params/learning.ya
 next to the scale it uses. The action is judged "by re-reading the sensor values": what the
 robot did is measured from the two readings (odometry, laser, camera), never taken from the
 antibody's nominal speed. The only property of the antibody itself the text uses is whether it
-is a reverse antibody (dominant 0-2 and 4). The score r_f is added to P[winner, dominant] by
+is a reverse antibody (dominant 0-2 and 4), and, where learning.yaml's speed_reading says so,
+its own signed speed for "rewards faster antibodies" (dominant 3/7). The score r_f is added to P[winner, dominant] by
 network.reinforce (eq. 15).
 """
 
@@ -53,6 +54,7 @@ class RewardParams:
     lost_penalty: float
     close_distance: float
     negative_speed_gain: float
+    speed_reading: str
 
     def __post_init__(self) -> None:
         check_fields(self, table.LEARNING)
@@ -88,11 +90,21 @@ def measured_speed(before: SensorSummary, after: SensorSummary) -> float:
 
 # ---- the rules -----------------------------------------------------------------------------
 
+def speed_ratio(antibody: Antibody, before: SensorSummary, after: SensorSummary,
+                params: RewardParams, max_speed: float) -> float:
+    """The signed speed, as a ratio of M, that 'faster antibodies' is judged by: measured by
+    odometry between the two readings, or the antibody's own (learning.yaml speed_reading)."""
+    if params.speed_reading == "antibody":
+        return antibody.speed
+    return measured_speed(before, after) / max_speed
+
+
 def tracking_score(
-    before: SensorSummary, after: SensorSummary, params: RewardParams, max_speed: float
+    before: SensorSummary, after: SensorSummary, params: RewardParams, max_speed: float,
+    antibody: Antibody,
 ) -> float:
-    """The dominant-3/7 rule: reward measured speed, keeping the marker in sight, heading at it."""
-    speed = measured_speed(before, after) / max_speed  # ratio of the maximum speed M
+    """The dominant-3/7 rule: reward speed, keeping the marker in sight, heading at it."""
+    speed = speed_ratio(antibody, before, after, params, max_speed)
     if speed >= params.fast_speed:  # rewarded more when it travels fast than when slow
         score = params.fast_reward * speed
     else:  # a small penalty: a fraction < 1 of the smallest fast reward
@@ -126,7 +138,7 @@ def score(
     reverse = antibody.type == REVERSE
     change_in_average = after.average - before.average
     if weak:  # the door tracking part of the algorithm applied to all antigens
-        r = tracking_score(before, after, params, max_speed)
+        r = tracking_score(before, after, params, max_speed, antibody)
     elif dominant in OBSTACLE_ANTIGENS:
         r = params.obstacle_gain * (after.min_range - before.min_range)
         if after.min_sector != before.min_sector:
@@ -142,5 +154,5 @@ def score(
         r = params.move_gain * distance if distance > params.move_threshold else (
             -params.no_move_penalty)
     else:  # open space (3) or door marker seen (7)
-        r = tracking_score(before, after, params, max_speed)
+        r = tracking_score(before, after, params, max_speed, antibody)
     return r + params.global_gain * change_in_average

@@ -36,7 +36,16 @@ N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim
 SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS = "tick", "decision"
 SENSOR_RATES = (SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS)
 # How the robot meets the world (sim.yaml `contact_model`).
-CONTACT_MODELS = ("stage", "physics")
+CONTACT_MODELS = ("stage-2.0.1", "stage", "physics")
+# The dominant-3/7 rule's "faster antibodies": the speed the odometry measured between the two
+# readings, or the antibody's own signed speed of Table II (learning.yaml `speed_reading`).
+SPEED_READINGS = ("measured", "antibody")
+# The blob finder (sim.yaml `camera_model`): a pinhole camera counting the pixels of each
+# marker face, or Stage 2.0.1's column blob finder (heights for a fixed-size object).
+CAMERA_MODELS = ("pinhole", "stage")
+# What stands in for the real-time running of the paper's Player clients (sim.yaml
+# `realtime_standin`): actuation noise on every tick, or a random delay of each new command.
+REALTIME_STANDINS = ("actuation", "jitter")
 
 
 # --------------------------------------------------------------------------------------------
@@ -108,6 +117,9 @@ LEARNING = Group("learning.yaml", ARBITER_NODE, (ARBITER_NODE,), (
     _non_negative("lost_penalty", _REWARD),
     _non_negative("close_distance", _REWARD),
     _non_negative("negative_speed_gain", _REWARD),
+    _s("speed_reading", "dominant 3/7: what 'faster antibodies' judges - measured = the "
+       "odometry speed between the readings, antibody = the antibody's signed Table II speed",
+       SPEED_READINGS),
 ))
 
 THRESHOLDS = Group("antigens.yaml", ANTIGEN_NODE, (ANTIGEN_NODE,), (
@@ -189,10 +201,15 @@ LAUNCH = Group("graph.yaml", LAUNCH_SECTION, (), (
 _SIM = "simulator parameter, sim.yaml"
 SIM = Group("sim.yaml", SIM_NODE, (SIM_NODE,), (
     _i("substeps", f"{_SIM}: motion substeps per control tick", 1),
-    _s("contact_model", f"{_SIM}: stage refuses a substep that would overlap anything solid "
-       "(as Stage); physics lets pymunk's solver push back", CONTACT_MODELS),
-    _positive("robot_length", f"{_SIM}: m, P3DX footprint length"),
-    _positive("robot_width", f"{_SIM}: m, P3DX footprint width"),
+    _s("contact_model", f"{_SIM}: stage-2.0.1 moves as Stage 2.0.1's position model (Euler "
+       "step, a colliding move redone in fifths, unclamped commands); stage refuses a ramped "
+       "substep that would overlap anything solid; physics lets pymunk's solver push back",
+       CONTACT_MODELS),
+    _positive("robot_length", f"{_SIM}: m, footprint length (bounding box)"),
+    _positive("robot_width", f"{_SIM}: m, footprint width (bounding box)"),
+    Entry("footprint_x", "double[]", f"{_SIM}: m, body polygon x (forward) about the rotation "
+          "centre; [] = the robot_length x robot_width rectangle"),
+    Entry("footprint_y", "double[]", f"{_SIM}: m, body polygon y (left), as footprint_x"),
     _positive("robot_mass", f"{_SIM}: kg"),
     _positive("max_linear_speed", f"{_SIM}: m/s, commands are clipped to this"),
     _positive("max_angular_speed", f"{_SIM}: rad/s"),
@@ -227,6 +244,15 @@ SIM = Group("sim.yaml", SIM_NODE, (SIM_NODE,), (
     _d("camera_z", f"{_SIM}: m above the floor"),
     _positive("camera_range_max", f"{_SIM}: m, markers further away are not reported"),
     _i("blob_min_area", f"{_SIM}: px, smaller blobs are not reported", 0),
+    _s("camera_model", f"{_SIM}: pinhole counts each marker face's pixels; stage is Stage "
+       "2.0.1's column blob finder", CAMERA_MODELS),
+    _positive("blob_object_height", f"{_SIM}: m, camera_model stage: the fixed object height "
+              "every blob's rows are drawn for"),
+    _s("realtime_standin", f"{_SIM}: what stands in for real-time running: actuation noise "
+       "(motion/turn_noise_std) or jitter (each new command starts 0..command_jitter_ticks "
+       "ticks late)", REALTIME_STANDINS),
+    _i("command_jitter_ticks", f"{_SIM}: realtime_standin jitter: largest delay (ticks) of a "
+       "new command", 0, 1000),
     _i("marker_samples", f"{_SIM}: points across a marker tested for occlusion", 1),
     _positive("plan_resolution", f"{_SIM}: m, grid of the solvability check"),
     Entry("colors", "string", "world colour name '{key}' (#RRGGBB)", nested=True),

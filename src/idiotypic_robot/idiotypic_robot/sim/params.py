@@ -10,6 +10,7 @@ from typing import Any
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_fields
+from idiotypic_robot.paths import config_path
 
 NODE = "sim_node"
 # How the robot meets the world (sim.yaml `contact_model`, choices in params.table): "stage"
@@ -32,6 +33,8 @@ class SimParams:
     contact_model: str
     robot_length: float
     robot_width: float
+    footprint_x: tuple[float, ...]
+    footprint_y: tuple[float, ...]
     robot_mass: float
     max_linear_speed: float
     max_angular_speed: float
@@ -65,6 +68,10 @@ class SimParams:
     camera_z: float
     camera_range_max: float
     blob_min_area: int
+    camera_model: str
+    blob_object_height: float
+    realtime_standin: str
+    command_jitter_ticks: int
     marker_samples: int
     plan_resolution: float
     colors: tuple[tuple[str, int], ...]
@@ -78,9 +85,18 @@ class SimParams:
         return self.control_dt / self.substeps
 
     @property
+    def footprint(self) -> tuple[tuple[float, float], ...]:
+        """The body polygon about the rotation centre (x forward, y left)."""
+        if self.footprint_x:
+            return tuple(zip(self.footprint_x, self.footprint_y, strict=True))
+        hl, hw = self.robot_length / 2.0, self.robot_width / 2.0
+        return ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))
+
+    @property
     def robot_radius(self) -> float:
-        """Circumscribed radius of the footprint (a disc this big can turn anywhere)."""
-        return 0.5 * math.hypot(self.robot_length, self.robot_width)
+        """Circumscribed radius of the footprint about the rotation centre (a disc this big
+        can turn anywhere)."""
+        return max(math.hypot(x, y) for x, y in self.footprint)
 
     @property
     def focal_px(self) -> float:
@@ -94,17 +110,29 @@ class SimParams:
 
     # ---- loading ----------------------------------------------------------------------
     @classmethod
-    def from_yaml(cls, path: str | Path | None = None, **overrides: Any) -> SimParams:
-        """Load `path` (default config/params/sim.yaml; a file must give every value), then
-        apply keyword overrides (e.g. ``laser_noise_std=0.0``, ``control_dt=0.05``)."""
+    def profile(cls, name: str, **overrides: Any) -> SimParams:
+        """A robot profile of config/profiles/ (NAME.yaml, a partial sim_node file) laid over
+        config/params/sim.yaml (whose own profile is stage-2.0.1)."""
+        path = config_path("profiles", f"{name}.yaml")
+        if not path.is_file():
+            raise InputError(f"{path}: no robot profile {name!r}")
+        return cls.from_yaml(path, partial=True, **overrides)
+
+    @classmethod
+    def from_yaml(cls, path: str | Path | None = None, *, partial: bool = False,
+                  **overrides: Any) -> SimParams:
+        """Load `path` (default config/params/sim.yaml; a file must give every value unless
+        `partial`, where sim.yaml gives the rest), then apply keyword overrides (e.g.
+        ``laser_noise_std=0.0``, ``control_dt=0.05``)."""
         control_dt = overrides.pop("control_dt", None)
         if control_dt is None:
             control_dt = 1.0 / table.CONTROL.load()["control_rate"]
-        values = table.SIM.load(path, **overrides)
+        values = table.SIM.load(path, partial=partial, **overrides)
         where = str(path if path is not None else table.SIM.path)
         colors = tuple((name, _color(name, code, where)) for name, code in values["colors"].items())
         values.update(colors=colors, control_dt=control_dt, **{
-            key: tuple(values[key]) for key in ("sonar_x", "sonar_y", "sonar_heading_deg")})
+            key: tuple(values[key]) for key in ("sonar_x", "sonar_y", "sonar_heading_deg",
+                                            "footprint_x", "footprint_y")})
         params = cls(**values)
         params._check(where)
         return params
@@ -117,6 +145,10 @@ class SimParams:
             raise InputError(f"{where}: keys sonar_x, sonar_y, sonar_heading_deg must be "
                              f"non-empty lists of one length, got {n}, {len(self.sonar_y)}, "
                              f"{len(self.sonar_heading_deg)}")
+        if len(self.footprint_x) != len(self.footprint_y) or len(self.footprint_x) in (1, 2):
+            raise InputError(f"{where}: keys footprint_x, footprint_y must be lists of one "
+                             f"length, empty or at least 3 points, got {len(self.footprint_x)}, "
+                             f"{len(self.footprint_y)}")
 
 
 def _color(name: str, code: str, where: str) -> int:

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from idiotypic_robot.core.sensing import Blob, SensorFrame
+from idiotypic_robot.sim import blobfinder as stage_blobs
 from idiotypic_robot.sim import world as wmod
 from idiotypic_robot.sim.camera import (
     max_finish_distance,
@@ -24,13 +25,15 @@ from idiotypic_robot.sim.camera import (
 from idiotypic_robot.sim.geometry import point_in_polygon
 from idiotypic_robot.sim.params import SimParams
 from idiotypic_robot.sim.physics_contacts import PhysicsContacts
+from idiotypic_robot.sim.stage201_contacts import Stage201Contacts
 from idiotypic_robot.sim.stage_contacts import StageContacts
 from idiotypic_robot.sim.world import World
 from idiotypic_robot.sim.world_file import load_world
 
 MOTION_NOISE_BATCH = 1024  # actuation-noise draws made at a time
 NS = 1_000_000_000
-CONTACTS = {"stage": StageContacts, "physics": PhysicsContacts}  # by sim.yaml contact_model
+CONTACTS = {"stage-2.0.1": Stage201Contacts, "stage": StageContacts,
+            "physics": PhysicsContacts}  # by sim.yaml contact_model
 
 
 class Simulator:
@@ -47,6 +50,14 @@ class Simulator:
         # Actuation noise: one draw per tick from a stream of the seed (step runs once a tick).
         self._motion_rng = np.random.Generator(np.random.Philox(key=seed, counter=[0, 1, 0, 0]))
         self._motion_noise = np.empty((0, 2))
+        # Command jitter (realtime_standin jitter): a stream of its own; one draw per new command.
+        self._jitter_rng = np.random.Generator(np.random.Philox(key=seed, counter=[0, 2, 0, 0]))
+        self._applied = (0.0, 0.0)  # the command the wheels run now
+        self._pending: tuple[float, float] | None = None
+        self._delay = 0
+        self._last_command = (0.0, 0.0)
+        self._limits = getattr(self._base, "limits", True)
+        self._stage_camera = p.camera_model == "stage"
         # Sensor noise: one Philox keyed by the seed whose counter is set to the tick per sense
         # (the state a fresh Philox(key=seed, counter=tick) starts in: same draws, no rebuild).
         self._sense_bits = np.random.Philox(key=self.seed, counter=0)
@@ -64,6 +75,12 @@ class Simulator:
         self._finish_reach = max_finish_distance(world.goal.marker, p, world.finish_area)
         self._frame: SensorFrame | None = None
         self._markers = (*(d.marker for d in world.doorways), world.goal.marker)
+        # camera_model stage: the coloured faces (doorway markers, then the whole goal line).
+        faces = (*(d.marker for d in world.doorways), wmod.goal_face(world))
+        self._faces = stage_blobs.face_segments(faces)
+        self._face_colors = tuple(f.color_value for f in faces)
+        self._goal_face = len(faces) - 1
+        self._stage_reach = stage_blobs.max_finish_range(p, world.finish_area)
         half = math.radians(p.laser_fov_deg) / 2.0
         self._laser_rel = np.linspace(-half, half, p.laser_beams)
         self._laser_step = 2.0 * half / (p.laser_beams - 1) if p.laser_beams > 1 else 0.0
@@ -129,24 +146,43 @@ class Simulator:
     def step(self, v: float, w: float) -> None:
         """Advance one control tick at commanded forward speed v (m/s) and yaw rate w (rad/s)."""
         p = self.params
-        if p.motion_noise_std > 0.0 or p.turn_noise_std > 0.0:
+        if p.realtime_standin == "jitter":
+            v, w = self._jittered(float(v), float(w))
+        elif p.motion_noise_std > 0.0 or p.turn_noise_std > 0.0:
             k = self._tick % MOTION_NOISE_BATCH
             if k == 0:  # drawn every batch whatever the commands: the stream stays aligned
                 self._motion_noise = self._motion_rng.normal(0.0, 1.0, (MOTION_NOISE_BATCH, 2))
             if v != 0.0 or w != 0.0:  # wheels told to stand still do stand still
                 v = float(v) * (1.0 + p.motion_noise_std * self._motion_noise[k, 0])
                 w = float(w) + p.turn_noise_std * self._motion_noise[k, 1]
-        v = min(max(float(v), -p.max_linear_speed), p.max_linear_speed)
-        w = min(max(float(w), -p.max_angular_speed), p.max_angular_speed)
-        dt = p.substep_dt
-        if v == 0.0 and w == 0.0:  # a commanded stop brakes at the stop deceleration
-            dv, dw = p.stop_linear_decel * dt, p.stop_angular_decel * dt
+        if not self._limits:  # Stage 2.0.1: velocity commands run as given
+            self._stalled = self._base.step(float(v), float(w))
         else:
-            dv, dw = p.max_linear_accel * dt, p.max_angular_accel * dt
-        self._stalled = self._base.step(v, w, dv, dw)
+            v = min(max(float(v), -p.max_linear_speed), p.max_linear_speed)
+            w = min(max(float(w), -p.max_angular_speed), p.max_angular_speed)
+            dt = p.substep_dt
+            if v == 0.0 and w == 0.0:  # a commanded stop brakes at the stop deceleration
+                dv, dw = p.stop_linear_decel * dt, p.stop_angular_decel * dt
+            else:
+                dv, dw = p.max_linear_accel * dt, p.max_angular_accel * dt
+            self._stalled = self._base.step(v, w, dv, dw)
         self._tick += 1
         self._frame = None
         self._update_task()
+
+    def _jittered(self, v: float, w: float) -> tuple[float, float]:
+        """The command the wheels run this tick: a new command waits 0..command_jitter_ticks
+        ticks (uniform, drawn when it arrives) while the previous one goes on."""
+        if (v, w) != self._last_command:
+            self._last_command = (v, w)
+            self._pending = (v, w)
+            self._delay = int(self._jitter_rng.integers(0, self.params.command_jitter_ticks + 1))
+        if self._pending is not None:
+            if self._delay <= 0:
+                self._applied, self._pending = self._pending, None
+            else:
+                self._delay -= 1
+        return self._applied
 
     def _update_task(self) -> None:
         x, y, _ = self._base.pose
@@ -172,8 +208,25 @@ class Simulator:
         cx = self.params.camera_x
         return x + cx * math.cos(yaw), y + cx * math.sin(yaw), yaw
 
+    def _stage_blobs(self) -> list[tuple[Blob, frozenset[int]]]:
+        faces = self._faces.copy()
+        faces[:self._passed] = np.nan  # passed doorways' markers are behind their lines
+        face, dist = stage_blobs.column_hits(self._camera_pose(), self.params, self._rays, faces)
+        return stage_blobs.blobs_from_columns(face, dist, self._face_colors, self.params)
+
+    def _stage_goal_area(self) -> int:
+        # The blob's rows come from the centre column's range, never nearer than the line.
+        cx, cy, _ = self._camera_pose()
+        (ax, ay), (bx, by) = self.world.goal.line
+        if float(wmod.geo.point_segment_distance(cx, cy, (ax, ay), (bx, by))) > self._stage_reach:
+            return 0
+        areas = [b.area for b, faces in self._stage_blobs() if self._goal_face in faces]
+        return max(areas, default=0)
+
     def goal_area(self) -> int:
         """Current blob area (px) of the goal marker, 0 when unseen or out of finishing reach."""
+        if self._stage_camera:
+            return self._stage_goal_area()
         x, y, _ = self.pose
         m = self.world.goal.marker
         if math.hypot(m.position[0] - x, m.position[1] - y) > self._finish_reach:
@@ -184,6 +237,8 @@ class Simulator:
     def _goal_exceeds(self, area: float) -> bool:
         """goal_area() > area; the occlusion rays are cast only once the unoccluded blob could
         exceed `area` (occlusion only shrinks a blob, so the answer is the same)."""
+        if self._stage_camera:
+            return self._stage_goal_area() > area
         x, y, _ = self.pose
         m = self.world.goal.marker
         if math.hypot(m.position[0] - x, m.position[1] - y) > self._finish_reach:
@@ -197,6 +252,8 @@ class Simulator:
 
     def blobs(self) -> tuple[Blob, ...]:
         """Blobs of the markers seen now, largest first (doorways not yet passed, and the goal)."""
+        if self._stage_camera:
+            return _sorted_blobs([b for b, _ in self._stage_blobs()])
         found, _ = project_markers(self._markers[self._passed:], self._camera_pose(),
                                    self.params, self._rays)
         return _sorted_blobs(found)
@@ -228,10 +285,13 @@ class Simulator:
             ranges = np.maximum(ranges, p.laser_range_min)
         ox = x + c * self._sonar_x - s * self._sonar_y
         oy = y + s * self._sonar_x + c * self._sonar_y
-        # Sonar rays and the camera's occlusion rays go to the ray caster in one batch.
-        found, echo = project_markers(
-            self._markers[self._passed:], self._camera_pose(), p, self._rays,
-            (ox, oy, yaw + self._sonar_rel, self._sonar_limit))
+        if self._stage_camera:
+            found = [b for b, _ in self._stage_blobs()]
+            echo = self._rays.cast_rays(ox, oy, yaw + self._sonar_rel, self._sonar_limit)
+        else:  # sonar rays and the camera's occlusion rays go to the ray caster in one batch
+            found, echo = project_markers(
+                self._markers[self._passed:], self._camera_pose(), p, self._rays,
+                (ox, oy, yaw + self._sonar_rel, self._sonar_limit))
         echo[echo > p.sonar_range_max] = np.inf
         rear = echo.reshape(self._n_sonar, -1).min(axis=1)
         snoise = rng.normal(0.0, 1.0, rear.shape)

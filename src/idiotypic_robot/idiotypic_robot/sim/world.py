@@ -205,6 +205,16 @@ def static_polygons(world: World) -> tuple[tuple[geo.Point, ...], ...]:
     return tuple(polys)
 
 
+def goal_face(world: World) -> Marker:
+    """The goal line's coloured face as one wide marker: the whole line, on the side (and in the
+    colour) of the goal marker. Stage's blob finder (camera_model stage) sees this face; the
+    pinhole camera sees the goal marker square."""
+    (ax, ay), (bx, by) = world.goal.line
+    m = world.goal.marker
+    return Marker(m.position, m.height, math.hypot(bx - ax, by - ay), m.facing_deg, m.color,
+                  m.color_value)
+
+
 def blocking_polygon(world: World, index: int) -> tuple[geo.Point, ...]:
     """Rectangle closing doorway `index` once the robot has passed it."""
     a, b = doorway_geometry(world)[index].gap
@@ -250,13 +260,17 @@ def clearance(world: World, xs: np.ndarray, ys: np.ndarray, closed: int = 0) -> 
 
 
 def goal_finish_points(world: World, params: SimParams, step: float | None = None,
-                       origin: Point = (0.0, 0.0)) -> list[tuple[float, float, float]]:
+                       origin: Point = (0.0, 0.0), first: bool = False
+                       ) -> list[tuple[float, float, float]]:
     """Poses (x, y, yaw) on the grid origin + k*step in the last room, clear of everything by the
-    robot radius, facing the goal marker, from which its blob exceeds finish_area (all doorways
-    closed)."""
+    robot radius, facing the goal (the marker for the pinhole camera, square on to the line for
+    Stage's blob finder), from which its blob exceeds finish_area (all doorways closed).
+    `first`: stop at the first such pose (enough to prove there is one)."""
     from idiotypic_robot.sim.camera import max_finish_distance, project_marker
 
     step = step if step is not None else 2.0 * params.plan_resolution
+    if params.camera_model == "stage":
+        return _stage_finish_points(world, params, step, origin, first)
     m = world.goal.marker
     reach = max_finish_distance(m, params, world.finish_area)
     mx, my = m.position
@@ -283,6 +297,51 @@ def goal_finish_points(world: World, params: SimParams, step: float | None = Non
         blob = project_marker(m, cx, cy, yaw, params, rays)
         if blob is not None and blob.area > world.finish_area:
             out.append((x, y, yaw))
+            if first:
+                break
+    return out
+
+
+def _stage_finish_points(world: World, params: SimParams, step: float, origin: Point,
+                         first: bool) -> list[tuple[float, float, float]]:
+    """goal_finish_points for camera_model stage: poses facing the goal line square on, within
+    the range at which a blob can exceed finish_area, whose blob of the line does."""
+    from idiotypic_robot.sim import blobfinder
+
+    face = goal_face(world)
+    faces = blobfinder.face_segments([face])
+    x1, y1, x2, y2, nx, ny = faces[0]
+    reach = blobfinder.max_finish_range(params, world.finish_area)
+    xs = (x1, x2, x1 + nx * reach, x2 + nx * reach)
+    ys = (y1, y2, y1 + ny * reach, y2 + ny * reach)
+    kx = np.arange(math.floor((min(xs) - origin[0]) / step), math.ceil((max(xs) - origin[0])
+                                                                        / step) + 1)
+    ky = np.arange(math.floor((min(ys) - origin[1]) / step), math.ceil((max(ys) - origin[1])
+                                                                        / step) + 1)
+    gx, gy = np.meshgrid(origin[0] + kx * step, origin[1] + ky * step)
+    gx, gy = gx.ravel(), gy.ravel()
+    depth = (gx - x1) * nx + (gy - y1) * ny
+    along = ((gx - x1) * (x2 - x1) + (gy - y1) * (y2 - y1)) / face.size ** 2
+    keep = (depth > 0.0) & (depth <= reach) & (along >= 0.0) & (along <= 1.0)
+    gx, gy = gx[keep], gy[keep]
+    inside = geo.points_in_polygon(gx, gy, world.room(world.room_order[-1]).polygon)
+    gx, gy = gx[inside], gy[inside]
+    closed = len(world.doorways)
+    ok = clearance(world, gx, gy, closed) > params.robot_radius
+    gx, gy = gx[ok], gy[ok]
+    rays = build_ray_geometry(world, closed)
+    yaw = math.atan2(-ny, -nx)
+    c, s = math.cos(yaw), math.sin(yaw)
+    colors = (face.color_value,)
+    out = []
+    for x, y in zip(gx.tolist(), gy.tolist(), strict=True):
+        cam = (x + params.camera_x * c, y + params.camera_x * s, yaw)
+        hit, dist = blobfinder.column_hits(cam, params, rays, faces)
+        blobs = blobfinder.blobs_from_columns(hit, dist, colors, params)
+        if any(b.area > world.finish_area for b, _ in blobs):
+            out.append((x, y, yaw))
+            if first:
+                break
     return out
 
 

@@ -312,8 +312,8 @@ def _validate(world: World, params: SimParams, p: _Parser) -> None:
     s = world.start
     if not geo.point_in_polygon(s.x, s.y, world.room(order[0]).polygon):
         raise p.fail("start", f"({s.x}, {s.y}) is not inside room {order[0]!r}")
-    foot = geo.box_corners((s.x, s.y), params.robot_length, params.robot_width,
-                           math.radians(s.yaw_deg))
+    c, sn = math.cos(math.radians(s.yaw_deg)), math.sin(math.radians(s.yaw_deg))
+    foot = tuple((s.x + c * px - sn * py, s.y + sn * px + c * py) for px, py in params.footprint)
     for i, poly in enumerate(static_polygons(world)):
         if geo.convex_overlap(foot, poly):
             what = "the goal line" if i == len(static_polygons(world)) - 1 else "a wall/obstacle"
@@ -327,7 +327,7 @@ def _validate(world: World, params: SimParams, p: _Parser) -> None:
     for j, pt in enumerate(world.goal.line):
         if not geo.point_in_polygon(pt[0], pt[1], last):
             raise p.fail(f"goal.line[{j}]", f"{list(pt)} is not inside room {order[-1]!r}")
-    if not goal_finish_points(world, params):
+    if not goal_finish_points(world, params, first=True):
         raise p.fail("goal.marker", f"the goal marker can never exceed {world.finish_area} px: "
                                     f"no free pose in room {order[-1]!r} sees it that large")
 

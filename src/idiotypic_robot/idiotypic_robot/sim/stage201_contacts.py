@@ -1,0 +1,145 @@
+"""The robot base as Stage 2.0.1's position model moves it (sim.yaml `contact_model:
+stage-2.0.1`).
+
+Read from Stage 2.0.1 (src/model.c, src/model_position.c): in velocity mode the command is
+the velocity, unclamped and with no acceleration limit. Each update is one explicit Euler step
+of the update interval in the robot frame, with the heading from before the step:
+x += v cos(a) dt, y += v sin(a) dt, a += w dt. Only the new pose is tested against the world.
+If the body would overlap anything, the move is undone and redone in sub-steps of a fifth of
+the interval until one collides; the last free sub-step's pose is kept, the velocity is zeroed
+and the stall flag is set. A free move clears the flag; with a zero command nothing moves and
+the flag keeps its value.
+
+The body is the footprint polygon of sim.yaml (pioneer2dx: Stage's 8-point outline scaled to
+0.44 x 0.33 m and shifted 0.04 m back from the rotation centre). One update per control tick
+(sim.yaml substeps: 1 gives Stage's 100 ms interval).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from idiotypic_robot.sim import world as wmod
+from idiotypic_robot.sim.geometry import Point, convex_overlap, point_in_polygon
+from idiotypic_robot.sim.params import SimParams
+from idiotypic_robot.sim.stage_contacts import Obstacles
+from idiotypic_robot.sim.world import World
+
+CREEP_STEPS = 5  # Stage redoes a colliding move in sub-steps of interval / 5
+
+
+class Stage201Contacts:
+    """Pose, velocity and stall flag of Stage 2.0.1's position model."""
+
+    limits = False  # commands run as given: the simulator neither clamps nor ramps them
+
+    def __init__(self, world: World, params: SimParams) -> None:
+        self.params = params
+        self._foot = params.footprint
+        self._radius = params.robot_radius
+        self._obstacles = Obstacles(params.robot_length / 2.0, params.robot_width / 2.0)
+        for poly in wmod.static_polygons(world):
+            self._obstacles.add_polygon(poly)
+        for cyl in world.cylinders:
+            self._obstacles.add_circle(cyl.center, cyl.radius)
+        self._x, self._y = world.start.x, world.start.y
+        self._a = math.radians(world.start.yaw_deg)
+        self._v = self._w = 0.0
+        self._stall = False
+        self._boxes: dict[int, tuple[float, float, float, float]] = {}
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, yaw) with yaw unwrapped."""
+        return self._x, self._y, self._a
+
+    @property
+    def velocity(self) -> tuple[float, float]:
+        """(forward m/s, yaw rate rad/s) of the last update; zero after a blocked one."""
+        return self._v, self._w
+
+    def add_polygon(self, poly: Sequence[Point]) -> None:
+        self._obstacles.add_polygon(poly)
+
+    def step(self, v: float, w: float, dv: float = 0.0, dw: float = 0.0) -> bool:
+        """One control tick at velocity (v, w) (dv, dw unused: no ramp); the stall flag."""
+        p = self.params
+        dt = p.substep_dt
+        for _ in range(p.substeps):
+            if v == 0.0 and w == 0.0:
+                self._v = self._w = 0.0
+                continue  # Stage moves nothing and leaves the stall flag as it was
+            x, y, a = _euler(self._x, self._y, self._a, v, w, dt)
+            reach = abs(v) * dt + self._radius * (1.0 + abs(w) * dt)
+            if not self._collides(x, y, a, reach):
+                self._x, self._y, self._a = x, y, a
+                self._v, self._w, self._stall = v, w, False
+                continue
+            x, y, a = self._x, self._y, self._a
+            for _ in range(CREEP_STEPS):
+                nx, ny, na = _euler(x, y, a, v, w, dt / CREEP_STEPS)
+                if self._collides(nx, ny, na, reach):
+                    break
+                x, y, a = nx, ny, na
+            self._x, self._y, self._a = x, y, a
+            self._v = self._w = 0.0
+            self._stall = True
+        return self._stall
+
+    def _collides(self, x: float, y: float, a: float, reach: float) -> bool:
+        """Whether the body at (x, y, a) overlaps any obstacle (touching is no overlap)."""
+        near = self._obstacles.near(x, y, reach)
+        if not near:
+            return False
+        c, s = math.cos(a), math.sin(a)
+        body: tuple[Point, ...] | None = None
+        r = self._radius
+        for item in near:
+            if isinstance(item, tuple):
+                cx, cy, cr = item
+                if math.hypot(cx - x, cy - y) >= cr + r:
+                    continue
+                body = body or self._body(x, y, c, s)
+                if _disc_overlaps(cx, cy, cr, body):
+                    return True
+                continue
+            if _box_distance(self._bounds(item), x, y) >= r:
+                continue
+            body = body or self._body(x, y, c, s)
+            if convex_overlap(body, item.corners):
+                return True
+        return False
+
+    def _bounds(self, item: object) -> tuple[float, float, float, float]:
+        box = self._boxes.get(id(item))
+        if box is None:
+            box = self._boxes[id(item)] = item.bounds()  # type: ignore[attr-defined]
+        return box
+
+    def _body(self, x: float, y: float, c: float, s: float) -> tuple[Point, ...]:
+        return tuple((x + c * px - s * py, y + s * px + c * py) for px, py in self._foot)
+
+
+def _euler(x: float, y: float, a: float, v: float, w: float, dt: float
+           ) -> tuple[float, float, float]:
+    return x + v * math.cos(a) * dt, y + v * math.sin(a) * dt, a + w * dt
+
+
+def _box_distance(box: tuple[float, float, float, float], x: float, y: float) -> float:
+    x0, y0, x1, y1 = box
+    return math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
+
+
+def _disc_overlaps(cx: float, cy: float, r: float, poly: Sequence[Point]) -> bool:
+    """A disc and a convex polygon overlap (scalar arithmetic: called in the motion loop)."""
+    if point_in_polygon(cx, cy, poly):
+        return True
+    n = len(poly)
+    for i in range(n):
+        (x1, y1), (x2, y2) = poly[i], poly[(i + 1) % n]
+        dx, dy = x2 - x1, y2 - y1
+        t = min(1.0, max(0.0, ((cx - x1) * dx + (cy - y1) * dy) / (dx * dx + dy * dy)))
+        if math.hypot(cx - x1 - t * dx, cy - y1 - t * dy) < r:
+            return True
+    return False
