@@ -3,6 +3,11 @@
 # worlds/README.md. Mirror World (worlds/mirror.yaml) is generated from this file:
 #   python -m idiotypic_robot.sim.make_mirror worlds/maze.yaml worlds/mirror.yaml
 name: maze
+# The layout below is drawn on a 27 x 18 m grid; `scale` multiplies every coordinate and
+# obstacle size (not wall thickness, doorway width or markers), `obstacle_scale` the obstacles'
+# sizes again (the S1 calibration searches both, with doorway_width).
+scale: 1.0
+obstacle_scale: 1.0
 finish_area: 1000          # px in the 80 x 60 blob image: the goal marker blob that ends a run
 doorway_width: 1.2         # m, every doorway's gap unless it gives its own `width`
 blocking_thickness: 0.05   # m, the line that closes a doorway once the robot has passed it

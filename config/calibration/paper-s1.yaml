@@ -10,7 +10,10 @@
 #
 # Free parameters (`parameters:`), one entry each:
 #   file:   a YAML file under config/ (params/learning.yaml, params/antigens.yaml,
-#           antibodies.yaml); the value must already be in it
+#           params/sim.yaml, antibodies.yaml), or `world`: the calibration's world file (its
+#           layout keys scale, obstacle_scale, doorway_width, ...; each trial's world is
+#           written content-addressed to the cache and checked before its runs: a layout the
+#           loader refuses scores gate_offset + 1); the value must already be in it
 #   node + key:          a key of a ROS 2 params file's node section (NODE.ros__parameters.KEY)
 #   key alone:           a top-level key (antibodies.yaml track_turn_deg)
 #   table + row + field: a field of one row of a table (antibodies[13].speed; row = id)
@@ -35,15 +38,22 @@
 # to then, and it counts against `finished` (fraction of runs that finish; the paper's S1
 # finished every run, max t 485 s). A trial in which a run fails (an error, not a timeout)
 # is recorded as failed and scores nothing.
+# Finishing is a gate (objective.finish_gate): a trial in which fewer runs finish than that
+# fraction scores gate_offset + (1 - mean progress) instead of D, progress being 1 for a
+# finished run and else the share of the route (doorway centres in order, then the goal
+# line) it covered; so the search sees how far unfinished runs got, and any trial through the
+# gate beats any trial short of it.
+# Pruning (search.prune): the runs go seed by seed (each seed covers every paratope); after
+# after_runs runs a trial reports its value so far, and Optuna's MedianPruner stops it there
+# when that is worse than the median of earlier trials at the same point.
 name: paper-s1
-description: S1 in Maze World against the paper's S1 figures (mean t 277 s, n_s 45, ...)
+description: S1 in Maze World against the paper's S1 figures (every run finishes; mean t 277 s, n_s 45, ...)
 system: S1
 world: maze.yaml
 paratopes: [P1, P2, P3, P4, P5]
 seeds: [100, 101, 102, 103]   # evaluation protocols use 0-29; pre-trials 1-2
 runs_per_trial: 20            # = paratopes x seeds; at least 20
-timeout: 600                  # simulated s per run (the paper's S1 max t was 485 s; a run still
-                              # going at 600 s counts as unfinished with t = 600)
+timeout: 1200                 # simulated s per run, as in every protocol
 
 parameters:
   # Reward scales (config/params/learning.yaml; paper V-E, SPEC section 6). The text fixes
@@ -55,24 +65,29 @@ parameters:
   global_gain:              {file: params/learning.yaml, node: arbiter_node, key: global_gain, low: 0.01, high: 1.0, log: true}
   move_gain:                {file: params/learning.yaml, node: arbiter_node, key: move_gain, low: 0.05, high: 2.0, log: true}
   move_threshold:           {file: params/learning.yaml, node: arbiter_node, key: move_threshold, low: 0.005, high: 0.1, log: true}
-  no_move_penalty:          {file: params/learning.yaml, node: arbiter_node, key: no_move_penalty, low: 0.002, high: 0.2, log: true}
+  no_move_penalty:          {file: params/learning.yaml, node: arbiter_node, key: no_move_penalty, low: 0.002, high: 0.3, log: true}
   fast_speed:               {file: params/learning.yaml, node: arbiter_node, key: fast_speed, low: 0.1, high: 0.9}
   fast_reward:              {file: params/learning.yaml, node: arbiter_node, key: fast_reward, low: 0.01, high: 0.3, log: true}
   # "Slower antibodies receive a small penalty": already a fraction (< 1) of the fast reward.
   slow_penalty_fraction:    {file: params/learning.yaml, node: arbiter_node, key: slow_penalty_fraction, low: 0.05, high: 0.9}
-  in_sight_reward:          {file: params/learning.yaml, node: arbiter_node, key: in_sight_reward, low: 0.01, high: 0.3, log: true}
+  in_sight_reward:          {file: params/learning.yaml, node: arbiter_node, key: in_sight_reward, low: 0.005, high: 0.3, log: true}
   straight_reward:          {file: params/learning.yaml, node: arbiter_node, key: straight_reward, low: 0.01, high: 0.5, log: true}
   centre_fraction:          {file: params/learning.yaml, node: arbiter_node, key: centre_fraction, low: 0.05, high: 0.4}
   lost_penalty:             {file: params/learning.yaml, node: arbiter_node, key: lost_penalty, low: 0.01, high: 0.5, log: true}
   close_distance:           {file: params/learning.yaml, node: arbiter_node, key: close_distance, low: 0.5, high: 3.0}
-  negative_speed_gain:      {file: params/learning.yaml, node: arbiter_node, key: negative_speed_gain, low: 0.005, high: 0.3, log: true}
+  negative_speed_gain:      {file: params/learning.yaml, node: arbiter_node, key: negative_speed_gain, low: 0.005, high: 0.5, log: true}
+  # The two readings of "rewards faster antibodies" (learning.yaml speed_reading).
+  speed_reading:            {file: params/learning.yaml, node: arbiter_node, key: speed_reading, choices: [antibody, measured]}
 
   # Antigen thresholds (config/params/antigens.yaml; Table I, "selected from ... pre-trials").
   object_distance:        {file: params/antigens.yaml, node: antigen_node, key: object_distance, low: 0.3, high: 1.5}
   average_threshold:      {file: params/antigens.yaml, node: antigen_node, key: average_threshold, low: 0.8, high: 3.0}
   rear_distance:          {file: params/antigens.yaml, node: antigen_node, key: rear_distance, low: 0.15, high: 0.8}
-  # Which rear sonars "blocked behind" (antigen 6) averages (ARIA order: 0 and 7 face the
-  # sides, 3 and 4 straight back).
+  # "door marker seen": the smallest blob area that counts (Stage reports a one-column blob
+  # with area 0, so 0 counts every blob seen).
+  marker_min_area:        {file: params/antigens.yaml, node: antigen_node, key: marker_min_area, low: 0, high: 100, type: int}
+  # Which rear sonars "blocked behind" (antigen 6) averages (0 and 7 face the sides, 3 and 4
+  # straight back).
   rear_sonars:
     file: params/antigens.yaml
     node: antigen_node
@@ -82,13 +97,16 @@ parameters:
   # Table II speeds (fraction of max_speed) and turns (deg per period, + = left) of
   # config/antibodies.yaml. Left/right pairs stay mirror images (factor 1 for speeds, -1 for
   # turns); "forward fast" stays the fastest forward antibody and "reverse fast" faster than
-  # "reverse slow"; types, targets and the spins' zero speed are not searched.
-  speed_0:   {file: antibodies.yaml, table: antibodies, row: 0, field: speed, low: 0.6, high: 1.0}
+  # "reverse slow"; types and targets are not searched. Whether a spin also drives forward is
+  # speed_6 (the spins' speed: 0 = on the spot).
+  speed_0:   {file: antibodies.yaml, table: antibodies, row: 0, field: speed, low: 0.3, high: 1.0}
   speed_1:   {file: antibodies.yaml, table: antibodies, row: 1, field: speed, of: speed_0, low: 0.2, high: 0.9}
   speed_2:   {file: antibodies.yaml, table: antibodies, row: 2, field: speed, of: speed_1, factor: 1}
   speed_3:   {file: antibodies.yaml, table: antibodies, row: 3, field: speed, of: speed_0, low: 0.2, high: 0.9}
-  speed_4:   {file: antibodies.yaml, table: antibodies, row: 4, field: speed, low: 0.1, high: 0.5}
+  speed_4:   {file: antibodies.yaml, table: antibodies, row: 4, field: speed, low: 0.05, high: 0.5}
   speed_5:   {file: antibodies.yaml, table: antibodies, row: 5, field: speed, of: speed_4, factor: 1}
+  speed_6:   {file: antibodies.yaml, table: antibodies, row: 6, field: speed, low: 0.0, high: 0.12}
+  speed_7:   {file: antibodies.yaml, table: antibodies, row: 7, field: speed, of: speed_6, factor: 1}
   speed_8:   {file: antibodies.yaml, table: antibodies, row: 8, field: speed, low: 0.02, high: 0.25}
   speed_9:   {file: antibodies.yaml, table: antibodies, row: 9, field: speed, of: speed_8, factor: 1}
   speed_10:  {file: antibodies.yaml, table: antibodies, row: 10, field: speed, low: -0.5, high: -0.1}
@@ -110,6 +128,20 @@ parameters:
   turn_12:   {file: antibodies.yaml, table: antibodies, row: 12, field: turn_deg, low: 15, high: 90}
   track_turn_deg: {file: antibodies.yaml, key: track_turn_deg, low: 10, high: 60}
 
+  # Maze World's layout, within the text's constraints ("doors wide enough for the robot to
+  # pass through, but small enough so that very refined movements are required"; obstacles
+  # that never block a doorway: the loader's solvability proof refuses a layout that does).
+  # Six rooms A-F passed in order stay; Mirror World is regenerated from the result.
+  world_scale:    {file: world, key: scale, low: 0.5, high: 1.0}
+  obstacle_scale: {file: world, key: obstacle_scale, low: 0.5, high: 1.3}
+  doorway_width:  {file: world, key: doorway_width, low: 0.7, high: 1.5}
+
+  # What stands in for real-time running (config/params/sim.yaml; Stage adds no noise).
+  realtime_standin:     {file: params/sim.yaml, node: sim_node, key: realtime_standin, choices: [jitter, actuation]}
+  command_jitter_ticks: {file: params/sim.yaml, node: sim_node, key: command_jitter_ticks, low: 1, high: 3, type: int}
+  motion_noise_std:     {file: params/sim.yaml, node: sim_node, key: motion_noise_std, low: 0.01, high: 0.1}
+  turn_noise_std:       {file: params/sim.yaml, node: sim_node, key: turn_noise_std, of: motion_noise_std, factor: 1}
+
 # The paper's S1 in Maze World (section VI-D): mean t 277 s (min 152, max 485), mean n_s 45
 # (max 127), long stall sequences 8.53 periods with a 19% change rate, reinforcement success
 # 48% overall and 46% in stalls, antibody change 66% overall and 78% in stalls. Rates and
@@ -130,13 +162,18 @@ targets:
 
 objective:
   missing_error: 1.0          # e_k of a measure with no value (as far off as 100%)
+  finish_gate: 0.9            # the paper's S1 finished every run; at least 90% must here
+  gate_offset: 10.0           # value of a trial short of the gate: 10 + (1 - mean progress)
 
 search:
   sampler: tpe                # tpe (Optuna's TPESampler) or random
-  seed: 1                     # sampler seed: the same command gives the same trial sequence
-  startup_trials: 20          # random trials before TPE models the results
+  seed: 2                     # sampler seed: the same command gives the same trial sequence
+  startup_trials: 40          # random trials before TPE models the results
   multivariate: true          # TPE models the parameters jointly
-  trials: 200                 # default of --trials (finished trials the study holds)
-  batch: 1                    # trials run at once, their runs sharing the workers; 1: a
-                              # trial's 20 runs keep 2 workers busy (no gain measured from 2,
-                              # `python -m benchmarks calibration`) and TPE sees every result
+  trials: 600                 # default of --trials (finished trials the study holds)
+  batch: 2                    # trials run at once, their runs sharing the workers (keeps 2
+                              # workers busy across the rungs' boundaries)
+  prune:
+    pruner: median            # Optuna's MedianPruner, or none
+    after_runs: [10]          # judge a trial after its first two seeds (10 runs)
+    startup_trials: 20        # trials run whole before any is pruned

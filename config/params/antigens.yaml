@@ -9,4 +9,4 @@ antigen_node:
     # parameters are selected from the results of conducting pre-trials that enabled the door
     # tracking task to be carried out efficiently using system S1" (section V-B).
     rear_sonars: [0, 1, 2, 3, 4, 5, 6, 7]
-    marker_min_area: 1       # px, smallest marker blob that counts as "door marker seen" (7)
+    marker_min_area: 0       # px, smallest marker blob that counts as "door marker seen" (7)

@@ -188,6 +188,7 @@ def run_summary(
     final_concentrations: np.ndarray,
     phi: float | None = None,
     final_idiotope: np.ndarray | None = None,
+    final_pose: tuple[float, float, float] | None = None,
 ) -> dict[str, Any]:
     """The summary object of `idiotypic run --json` (and of `idiotypic launch --json`).
 
@@ -212,6 +213,8 @@ def run_summary(
         trajectory=trajectory,
         final_paratope=np.asarray(final_paratope, dtype=float).round(6).tolist(),
         final_concentrations=np.asarray(final_concentrations, dtype=float).round(6).tolist(),
+        final_pose=(None if final_pose is None
+                    else [round(float(v), TRAJECTORY_DECIMALS) for v in final_pose]),
     )
     if final_idiotope is not None:
         out.update(idiotope=VARIABLE_IDIOTOPE,

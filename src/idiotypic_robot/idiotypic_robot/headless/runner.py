@@ -180,6 +180,7 @@ class HeadlessRun:
             final_concentrations=self.arbiter.concentrations,
             phi=self.config.phi,
             final_idiotope=self.arbiter.idiotope if params.idiotope == VARIABLE else None,
+            final_pose=self.sim.pose,
         )
 
 

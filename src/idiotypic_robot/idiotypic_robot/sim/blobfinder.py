@@ -63,11 +63,19 @@ def column_hits(cam: tuple[float, float, float], params: SimParams, rays: RayGeo
     solid = np.where(np.isfinite(solid), solid, np.inf)
     face = np.full(w, -1)
     dist = np.full(w, np.inf)
-    if len(faces):
+    x1, y1 = faces[:, 0] - cx, faces[:, 1] - cy
+    x2, y2 = faces[:, 2] - cx, faces[:, 3] - cy
+    # In front of the face (the camera sees its coloured side), one end point within range
+    # or the face crossing the range circle, and not wholly behind the camera.
+    fx, fy = math.cos(yaw), math.sin(yaw)
+    live = np.flatnonzero((x1 * faces[:, 4] + y1 * faces[:, 5] < 0.0)
+                          & ((x1 * fx + y1 * fy > 0.0) | (x2 * fx + y2 * fy > 0.0)))
+    if len(live):
+        faces = faces[live]
+        x1, y1 = x1[live], y1[live]
         ca, sa = np.cos(yaw + angles), np.sin(yaw + angles)
-        x1, y1 = faces[:, 0] - cx, faces[:, 1] - cy
         ex, ey = faces[:, 2] - faces[:, 0], faces[:, 3] - faces[:, 1]
-        front = x1 * faces[:, 4] + y1 * faces[:, 5] < 0.0  # the camera is in front of it
+        front = True
         c, s = ca[:, None], sa[:, None]
         denom = c * ey - s * ex
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -78,7 +86,7 @@ def column_hits(cam: tuple[float, float, float], params: SimParams, rays: RayGeo
         best = np.argmin(t, axis=1)
         near = t[np.arange(w), best]
         seen = (near <= solid + FACE_EPS) & (near <= rng_max)
-        face[seen] = best[seen]
+        face[seen] = live[best[seen]]
         dist[seen] = near[seen]
     return face, dist
 

@@ -57,6 +57,7 @@ class Simulator:
         self._delay = 0
         self._last_command = (0.0, 0.0)
         self._limits = getattr(self._base, "limits", True)
+        self._robot_radius = p.robot_radius
         self._stage_camera = p.camera_model == "stage"
         # Sensor noise: one Philox keyed by the seed whose counter is set to the tick per sense
         # (the state a fresh Philox(key=seed, counter=tick) starts in: same draws, no rebuild).
@@ -193,7 +194,7 @@ class Simulator:
                     break
         world = self.world
         if (self._passed < len(world.doorways)
-                and wmod.fully_passed(world, self._passed, x, y, self.params.robot_radius)):
+                and wmod.fully_passed(world, self._passed, x, y, self._robot_radius)):
             poly = wmod.blocking_polygon(world, self._passed)
             self._base.add_polygon(poly)
             self._rays.add_polygon(poly)

@@ -215,6 +215,22 @@ def goal_face(world: World) -> Marker:
                   m.color_value)
 
 
+def route_left(world: World, x: float, y: float, passed: int) -> float:
+    """Length (m) of the route still ahead of a robot at (x, y) that has passed `passed`
+    doorways: straight legs through the centre of each doorway not yet passed, then to the
+    nearest point of the goal line. A progress measure (it ignores obstacles)."""
+    legs: list[Point] = [(x, y), *(d.at for d in world.doorways[passed:])]
+    total = sum(math.dist(a, b) for a, b in zip(legs, legs[1:], strict=False))
+    (ax, ay), (bx, by) = world.goal.line
+    ex, ey = legs[-1]
+    return total + float(geo.point_segment_distance(ex, ey, (ax, ay), (bx, by)))
+
+
+def route_length(world: World) -> float:
+    """route_left from the start pose: the whole route (m)."""
+    return route_left(world, world.start.x, world.start.y, 0)
+
+
 def blocking_polygon(world: World, index: int) -> tuple[geo.Point, ...]:
     """Rectangle closing doorway `index` once the robot has passed it."""
     a, b = doorway_geometry(world)[index].gap

@@ -110,4 +110,5 @@ class RunTopics:
             final_paratope=np.asarray(last.paratope, dtype=float).reshape(N_ANTIBODIES, N_ANTIGENS),
             final_concentrations=np.asarray(last.concentrations, dtype=float),
             final_idiotope=final_idiotope(last),
+            final_pose=self.poses[max(self.poses)] if self.poses else None,
         )

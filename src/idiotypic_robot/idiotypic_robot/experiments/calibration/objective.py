@@ -158,3 +158,35 @@ def distance(
         rows[t.name] = {"field": t.field, "stat": t.stat, "value": t.value, "reached": m,
                         "error": e, "weight": t.weight}
     return weighted / total, rows
+
+
+def run_progress(result: Mapping[str, Any], world: Any) -> float:
+    """How far a run got, 0 (at the start) to 1 (finished): the fraction of the world's route
+    (sim.world.route_length: doorway centres in order, then the goal line) it no longer has
+    ahead of it. A run that did not finish is credited at most its doorways' share."""
+    from idiotypic_robot.sim.world import route_left, route_length
+
+    if result.get("finished"):
+        return 1.0
+    pose = result.get("final_pose")
+    if not pose:
+        return 0.0
+    total = route_length(world)
+    left = route_left(world, float(pose[0]), float(pose[1]), int(result["doorways_passed"]))
+    return float(min(1.0, max(0.0, 1.0 - left / total))) if total > 0 else 0.0
+
+
+def trial_value(
+    targets: Sequence[Target], results: Sequence[Mapping[str, Any]], missing_error: float,
+    gate: Any, world: Any,
+) -> tuple[float, dict[str, dict[str, Any]], dict[str, float]]:
+    """The value the study minimises, the target rows, and the trial's finished fraction and
+    mean progress. Through the gate (finished fraction >= gate.finished) the value is D; short
+    of it, gate.offset + (1 - mean progress), worse than any D under the offset."""
+    value, rows = distance(targets, results, missing_error)
+    finished = float(np.mean([bool(r.get("finished")) for r in results])) if results else 0.0
+    progress = float(np.mean([run_progress(r, world) for r in results])) if results else 0.0
+    info = {"finished_fraction": finished, "progress": progress, "distance": value}
+    if finished < gate.finished:
+        value = gate.offset + (1.0 - progress)
+    return value, rows, info

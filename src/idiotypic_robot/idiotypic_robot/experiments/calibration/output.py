@@ -18,7 +18,8 @@ import yaml
 
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.calibration.parameters import Address, documents, resolve
-from idiotypic_robot.experiments.calibration.plan import CalibrationPlan, trial_id
+from idiotypic_robot.experiments.calibration.plan import WORLD_FILE, CalibrationPlan, trial_id
+from idiotypic_robot.experiments.protocol import resolve_world
 from idiotypic_robot.paths import config_path
 
 BEST_DIR = "best"
@@ -67,13 +68,28 @@ def best_files(plan: CalibrationPlan, trial: Any, header: str) -> dict[str, str]
     out = {}
     for file, expected in docs.items():
         edits = [(p.address, values[p.name]) for p in plan.parameters if p.address.file == file]
-        text = patch_text(config_path(*Path(file).parts).read_text(), edits)
+        source = base_path(plan, file)
+        text = patch_text(source.read_text(), edits)
         if yaml.safe_load(text) != expected:
-            raise InputError(f"config/{file}: changed since the study began (its values no "
+            raise InputError(f"{source}: changed since the study began (its values no "
                              "longer match the study's base file)")
         lines = "".join(f"# {line}\n" for line in header.splitlines())
-        out[file] = lines + text
+        out[best_name(plan, file)] = lines + text
     return out
+
+
+def base_path(plan: CalibrationPlan, file: str) -> Path:
+    """The file a parameter's `file` names: under config/, or the calibration's world."""
+    if file == WORLD_FILE:
+        return resolve_world(plan.world)
+    return config_path(*Path(file).parts)
+
+
+def best_name(plan: CalibrationPlan, file: str) -> str:
+    """Where the best trial's copy of `file` goes under OUT/best/ (config/..., worlds/...)."""
+    if file == WORLD_FILE:
+        return f"worlds/{resolve_world(plan.world).name}"
+    return f"config/{file}"
 
 
 def target_rows(trial: Any) -> list[dict[str, Any]]:
@@ -114,7 +130,7 @@ def write_best(plan: CalibrationPlan, study: Any, out: Path, command: str) -> st
               f"{out / 'study.db'} (plan {plan.hash}), distance {trial.value:.4f}.\n"
               "The base file follows with the calibrated values in place.")
     for file, text in best_files(plan, trial, header).items():
-        path = folder / "config" / file
+        path = folder / file
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
     table = targets_markdown(plan, trial)

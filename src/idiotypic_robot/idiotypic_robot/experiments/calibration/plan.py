@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +47,14 @@ TOP_KEYS = {
     "parameters", "targets", "objective", "search",
 }
 SEARCH_KEYS = {"sampler", "seed", "startup_trials", "multivariate", "trials", "batch"}
+OPTIONAL_SEARCH_KEYS = {"prune"}
+PRUNE_KEYS = {"pruner", "after_runs", "startup_trials"}
+PRUNERS = ("median", "none")  # Optuna's MedianPruner, or no pruning
+OBJECTIVE_KEYS = {"missing_error"}
+OPTIONAL_OBJECTIVE_KEYS = {"finish_gate", "gate_offset"}
+# `file: world` in a parameter: a key of the calibration's world file (its layout: scale,
+# obstacle_scale, doorway_width, ...); each trial's world is written content-addressed.
+WORLD_FILE = "world"
 SAMPLERS = ("tpe", "random")
 NOT_CALIBRATED = {"params/network.yaml": "the network (system, k1, b, k2, learning) is not "
                   "calibrated: S1 does not use it and S2/S3 are never run here"}
@@ -59,6 +68,20 @@ class SearchSettings:
     multivariate: bool
     trials: int  # default of --trials: trials the study should hold when done
     batch: int  # trials asked and run at once (their runs share the workers)
+    pruner: str = "none"  # "median": Optuna's MedianPruner after each rung of after_runs
+    after_runs: tuple[int, ...] = ()  # rungs: runs done when a trial's progress is judged
+    prune_startup_trials: int = 0  # trials run whole before any is pruned
+
+
+@dataclass(frozen=True)
+class Gate:
+    """Finishing as a gate: a trial whose finished fraction is below `finished` scores
+    offset + (1 - mean progress) instead of its distance D (progress: 1 for a finished run,
+    else the fraction of the route it covered), so every trial through the gate ranks above
+    every trial that is not, and among those the one that got further ranks higher."""
+
+    finished: float  # fraction of runs that must finish (0: no gate)
+    offset: float
 
 
 @dataclass
@@ -75,6 +98,7 @@ class CalibrationPlan:
     disabled: list[str]
     targets: list[Target]
     missing_error: float
+    gate: Gate
     search: SearchSettings
     bases: dict[str, Any]  # file under config/ -> its document, for every file parameters touch
     network: dict[str, float]  # k1, b, k2 of config/params/network.yaml (S1 ignores them)
@@ -93,19 +117,49 @@ class CalibrationPlan:
         blob = json.dumps({"plan": plan, "bases": self.bases}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
-    def run_specs(self, trial: int, values: Mapping[str, Any]) -> list[RunSpec]:
+    def trial_world(self, values: Mapping[str, Any]) -> str:
+        """The world a trial runs in: the calibration's, or (world parameters) its document
+        with the trial's values, written content-addressed to the cache (a path)."""
         files = documents(self.parameters, values, self.bases)
+        if WORLD_FILE not in files:
+            return self.world
+        return str(write_trial_world(files[WORLD_FILE]))
+
+    def run_specs(self, trial: int, values: Mapping[str, Any]) -> list[RunSpec]:
+        """The trial's runs, seed by seed (each seed's runs cover every paratope: a rung of
+        the pruner sees them all)."""
+        files = documents(self.parameters, values, self.bases)
+        world = self.world
+        if WORLD_FILE in files:
+            world = str(write_trial_world(files.pop(WORLD_FILE)))
         group = trial_id(trial)
         return [
             RunSpec(
                 run_id=f"{group}/{Path(self.world).stem}/{Path(paratope).stem}/s{seed}",
-                protocol=self.name, group=group, label=group, system=SYSTEM, world=self.world,
+                protocol=self.name, group=group, label=group, system=SYSTEM, world=world,
                 stage="first", paratope=paratope, seed=seed, weak=False, timeout=self.timeout,
-                phi=self.phi, config_files=files, **self.network,
+                phi=self.phi, config_files=files or None, **self.network,
             )
-            for paratope in self.paratopes
             for seed in self.seeds
+            for paratope in self.paratopes
         ]
+
+
+def write_trial_world(document: Any) -> Path:
+    """A trial's world document as a file named by its content in the cache's worlds/."""
+    import yaml
+
+    from idiotypic_robot.sim.solvability import cache_dir
+
+    text = yaml.safe_dump(document, sort_keys=False)
+    sha = hashlib.sha256(text.encode()).hexdigest()
+    path = cache_dir() / "worlds" / f"calibration-{sha[:16]}.yaml"
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    return path
 
 
 def trial_id(number: int) -> str:
@@ -140,13 +194,16 @@ def _refuse_protocol(source: str, doc: Any) -> None:
                      "(config/calibration/)")
 
 
-def _base_documents(source: str, entries: Mapping[str, Any]) -> dict[str, Any]:
+def _base_documents(source: str, entries: Mapping[str, Any], world: str) -> dict[str, Any]:
     from idiotypic_robot.params.files import read_yaml
 
     bases: dict[str, Any] = {}
     for name, entry in entries.items():
         file = entry.get("file") if isinstance(entry, Mapping) else None
         if not isinstance(file, str) or file in bases or not entry.get("enabled", True):
+            continue
+        if file == WORLD_FILE:
+            bases[file] = read_yaml(resolve_world(world))
             continue
         if file in NOT_CALIBRATED:
             raise InputError(f"{source}: parameters.{name}.file: {file!r}: "
@@ -173,9 +230,39 @@ def _check_seeds(source: str, seeds: Sequence[int], what: str = "calibration") -
                          "seeds must be disjoint from every evaluation seed")
 
 
-def _search(source: str, doc: Any) -> SearchSettings:
+def _prune(where: str, doc: Any, runs: int) -> dict[str, Any]:
+    doc = checks.entry(where, doc, PRUNE_KEYS, ", ".join(sorted(PRUNE_KEYS)))
+    for key in PRUNE_KEYS:
+        if key not in doc:
+            raise InputError(f"{where}: missing key {key!r}")
+    if doc["pruner"] not in PRUNERS:
+        raise InputError(f"{where}.pruner: {doc['pruner']!r} must be one of {', '.join(PRUNERS)}")
+    rungs = doc["after_runs"]
+    if (not isinstance(rungs, list) or not all(isinstance(r, int) and not isinstance(r, bool)
+                                                for r in rungs)
+            or rungs != sorted(set(rungs)) or (rungs and not 0 < rungs[0] <= rungs[-1] < runs)):
+        raise InputError(f"{where}.after_runs: {rungs!r} must be increasing run counts "
+                         f"between 1 and runs_per_trial - 1 ({runs - 1})")
+    start = doc["startup_trials"]
+    if isinstance(start, bool) or not isinstance(start, int) or start < 0:
+        raise InputError(f"{where}.startup_trials: {start!r} must be an integer >= 0")
+    return {"pruner": doc["pruner"], "after_runs": tuple(rungs), "prune_startup_trials": start}
+
+
+def _gate(where: str, doc: Mapping[str, Any]) -> Gate:
+    finished = _number(where, "finish_gate", doc.get("finish_gate", 0.0))
+    if not 0.0 <= finished <= 1.0:
+        raise InputError(f"{where}.finish_gate: {finished!r} must be a fraction in [0, 1]")
+    offset = _number(where, "gate_offset", doc.get("gate_offset", 10.0))
+    if offset <= 0:
+        raise InputError(f"{where}.gate_offset: {offset!r} must be > 0")
+    return Gate(finished, offset)
+
+
+def _search(source: str, doc: Any, runs: int) -> SearchSettings:
     where = f"{source}: search"
-    doc = checks.entry(where, doc, SEARCH_KEYS, ", ".join(sorted(SEARCH_KEYS)))
+    doc = checks.entry(where, doc, SEARCH_KEYS | OPTIONAL_SEARCH_KEYS,
+                       ", ".join(sorted(SEARCH_KEYS)))
     for key in SEARCH_KEYS:
         if key not in doc:
             raise InputError(f"{where}: missing key {key!r}")
@@ -190,7 +277,9 @@ def _search(source: str, doc: Any) -> SearchSettings:
         ints[key] = value
     if not isinstance(doc["multivariate"], bool):
         raise InputError(f"{where}.multivariate: {doc['multivariate']!r} must be true or false")
-    return SearchSettings(sampler=doc["sampler"], multivariate=doc["multivariate"], **ints)
+    prune = _prune(f"{where}.prune", doc["prune"], runs) if "prune" in doc else {}
+    return SearchSettings(sampler=doc["sampler"], multivariate=doc["multivariate"], **ints,
+                          **prune)
 
 
 def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> CalibrationPlan:
@@ -246,7 +335,7 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
     entries = doc["parameters"]
     if not isinstance(entries, Mapping) or not entries:
         raise InputError(f"{source}: parameters must be a non-empty mapping NAME -> entry")
-    bases = _base_documents(source, entries)
+    bases = _base_documents(source, entries, world)
     parsed = [parse_parameter(f"{source}: parameters.{n}", str(n), e, bases)
               for n, e in entries.items()]
     ordered = dependency_order(f"{source}: parameters", parsed)
@@ -261,8 +350,10 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
     if sum(t.weight for t in targets) <= 0:
         raise InputError(f"{source}: targets: the weights sum to 0")
     objective = doc["objective"]
-    if not isinstance(objective, Mapping) or set(objective) != {"missing_error"}:
-        raise InputError(f"{source}: objective {objective!r} must be {{missing_error: NUMBER}}")
+    if (not isinstance(objective, Mapping) or not OBJECTIVE_KEYS <= set(objective)
+            or set(objective) - OBJECTIVE_KEYS - OPTIONAL_OBJECTIVE_KEYS):
+        raise InputError(f"{source}: objective {objective!r} must be {{missing_error: NUMBER}} "
+                         "(optionally with finish_gate, gate_offset)")
     missing_error = _number(f"{source}: objective", "missing_error", objective["missing_error"])
     if missing_error < 0:
         raise InputError(f"{source}: objective.missing_error {missing_error!r} must be >= 0")
@@ -274,7 +365,8 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
         source=source, text=path.read_text(), document=dict(doc), name=name, world=world,
         paratopes=paratopes, seeds=seeds, timeout=timeout, parameters=ordered,
         disabled=[p.name for p in parsed if not p.enabled], targets=targets,
-        missing_error=missing_error, search=_search(source, doc["search"]), bases=bases,
+        missing_error=missing_error, gate=_gate(f"{source}: objective", objective),
+        search=_search(source, doc["search"], runs), bases=bases,
         network={"k1": net.k1, "b": net.b, "k2": net.k2}, phi=phi,
     )
 
@@ -305,18 +397,27 @@ def _check_ranges(
 
     run = (load_world(resolve_world(world)), str(resolve_paratope(paratope)))
     for what, values in cases:
-        problem = _load_problem(documents(params, values, bases), *run)
+        # A trial world out of the loader's reach (a doorway blocked, say) is a trial that
+        # cannot be run, not a malformed calibration file: those are recorded per trial.
+        problem = _load_problem(_config_files(params, values, bases), *run)
         if problem is None:
             continue
         # name the parameter whose extreme alone is refused (those of the file named first)
         suspects = sorted(params, key=lambda p: f"config/{p.address.file}" not in problem)
         for p in suspects:
             alone = {p.name: values[p.name]}
-            if _load_problem(documents(params, alone, bases), *run) is not None:
+            if _load_problem(_config_files(params, alone, bases), *run) is not None:
                 raise InputError(f"{source}: parameters.{p.name}: {what} value "
                                  f"{values[p.name]!r} is refused: {problem}")
         raise InputError(f"{source}: parameters: all at their {what} values are refused: "
                          f"{problem}")
+
+
+def _config_files(params: Sequence[FreeParameter], values: Mapping[str, Any],
+                  bases: Mapping[str, Any]) -> dict[str, Any]:
+    files = documents(params, values, bases)
+    files.pop(WORLD_FILE, None)
+    return files
 
 
 def _load_problem(files: Mapping[str, Any], world: Any, paratope: str) -> str | None:

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.experiments.calibration.objective import distance
+from idiotypic_robot.experiments.calibration.objective import trial_value
 from idiotypic_robot.experiments.calibration.parameters import FreeParameter, resolve
 from idiotypic_robot.experiments.calibration.plan import CalibrationPlan, trial_id
 from idiotypic_robot.experiments.executor import (
@@ -83,7 +83,8 @@ def open_study(plan: CalibrationPlan, out: Path, resume: bool) -> Any:
         if not resume:
             raise InputError(f"{path}: a study is already there; pass --resume or another --out")
         try:
-            study = optuna.load_study(study_name=plan.name, storage=study_url(out))
+            study = optuna.load_study(study_name=plan.name, storage=study_url(out),
+                                      pruner=make_pruner(plan))
         except KeyError:
             raise InputError(f"{path}: holds no study named {plan.name!r}; use another --out") \
                 from None
@@ -95,7 +96,8 @@ def open_study(plan: CalibrationPlan, out: Path, resume: bool) -> Any:
             )
         return study
     out.mkdir(parents=True, exist_ok=True)
-    study = optuna.create_study(study_name=plan.name, storage=study_url(out), direction="minimize")
+    study = optuna.create_study(study_name=plan.name, storage=study_url(out), direction="minimize",
+                                pruner=make_pruner(plan))
     study.set_user_attr("plan_hash", plan.hash)
     study.set_user_attr("calibration_file", plan.source)
     study.set_user_attr("objective", "normalised distance to the target table (see "
@@ -158,7 +160,8 @@ def calibrate(
         raise InputError(f"--trials {goal}: must be >= 1")
     settings = load_settings()
     study = open_study(plan, out, resume)
-    done_states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL)
+    done_states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL,
+                   optuna.trial.TrialState.PRUNED)
     all_trials = study.get_trials(deepcopy=False)
     finished = sum(t.state in done_states for t in all_trials)
     stale = [t for t in all_trials if t.state == optuna.trial.TrialState.RUNNING]
@@ -223,6 +226,27 @@ def trial_store(
     return ResultsStore(out / TRIALS_DIR / trial_id(number), meta, resume=True), specs
 
 
+def make_pruner(plan: CalibrationPlan) -> Any:
+    """search.prune's pruner: Optuna's MedianPruner (a trial whose value after a rung is worse
+    than the median of earlier trials' at that rung stops there), or none."""
+    optuna = _optuna()
+    if plan.search.pruner == "median":
+        return optuna.pruners.MedianPruner(n_startup_trials=plan.search.prune_startup_trials,
+                                           n_warmup_steps=0)
+    return optuna.pruners.NopPruner()
+
+
+def _world_problem(world: str) -> str | None:
+    """Why a trial's world cannot be run (the loader's message), or None."""
+    from idiotypic_robot.sim import load_world
+
+    try:
+        load_world(world)
+    except InputError as exc:
+        return str(exc)
+    return None
+
+
 def _evaluate(
     plan: CalibrationPlan,
     study: Any,
@@ -233,11 +257,16 @@ def _evaluate(
     backend: Any,
     on_record: Any,
 ) -> None:
-    """Run every run of the batch's trials together, then tell the study each trial's result."""
+    """Run the batch's trials together rung by rung (search.prune.after_runs, then all runs);
+    after each rung a trial reports its value and may be pruned; then tell the study."""
     import optuna
 
+    from idiotypic_robot.sim import load_world
+
     stores: dict[str, ResultsStore] = {}
-    runs = []
+    specs: dict[str, list[Any]] = {}
+    trials: dict[str, Any] = {}
+    worlds: dict[str, Any] = {}
     for trial, sampled in batch:
         missing = [p.name for p in plan.parameters if p.sampled and p.name not in sampled]
         if missing:  # cut off between ask() and its last suggestion: nothing was run
@@ -246,34 +275,66 @@ def _evaluate(
             continue
         values = resolve(plan.parameters, sampled)
         trial.set_user_attr("values", values)
-        store, specs = trial_store(plan, out, trial.number, values)
-        stores[trial_id(trial.number)] = store
-        runs.extend(specs)
+        world = plan.trial_world(values)
+        problem = _world_problem(world)
+        if problem is not None:  # the sampled layout cannot be run: the worst value there is
+            trial.set_user_attr("error", f"world refused: {problem}")
+            trial.set_user_attr("world", world)
+            study.tell(trial, plan.gate.offset + 1.0)
+            continue
+        name = trial_id(trial.number)
+        stores[name], specs[name] = trial_store(plan, out, trial.number, values)
+        trials[name] = trial
+        worlds[name] = load_world(world)
+        trial.set_user_attr("world", world)
     if not stores:
         return
     combined = TrialStores(stores)
     for record in combined.records.values():  # runs of an interrupted trial already recorded
         on_record(record)
+    alive = list(stores)
     try:
-        run_protocol(
-            Protocol(name=plan.name, source=plan.source, document={}, phi=plan.phi, runs=runs),
-            combined, settings=settings, runner=runner, progress=False, backend=backend,
-            on_record=on_record,
-        )
+        for upto in (*plan.search.after_runs, plan.runs_per_trial):
+            runs = [spec for name in alive for spec in specs[name][:upto]]
+            run_protocol(
+                Protocol(name=plan.name, source=plan.source, document={}, phi=plan.phi,
+                         runs=runs),
+                combined, settings=settings, runner=runner, progress=False, backend=backend,
+                on_record=on_record,
+            )
+            for name in list(alive):
+                if _judge(plan, study, trials[name], stores[name], specs[name][:upto],
+                          worlds[name], final=upto == plan.runs_per_trial):
+                    alive.remove(name)
     finally:
         combined.close()
-    for trial, _ in batch:
-        name = trial_id(trial.number)
-        if name not in stores:
-            continue
-        records = list(stores[name].records.values())
-        failed = [r for r in records if r["status"] != "ok"]
-        if failed or len(records) < plan.runs_per_trial:
-            error = failed[0]["error"] if failed else "runs missing"
-            trial.set_user_attr("error", f"{len(failed)} run(s) failed, e.g. {error}")
-            study.tell(trial, state=optuna.trial.TrialState.FAIL)
-            continue
-        value, rows = distance(plan.targets, [r["result"] for r in records], plan.missing_error)
-        trial.set_user_attr("targets", rows)
-        trial.set_user_attr("finished_runs", sum(bool(r["result"]["finished"]) for r in records))
+
+
+def _judge(plan: CalibrationPlan, study: Any, trial: Any, store: ResultsStore, specs: list[Any],
+           world: Any, final: bool) -> bool:
+    """Score a trial on its runs so far; tell the study if it is done (failed, pruned or
+    final). True when it is done."""
+    import optuna
+
+    records = [store.records[s.run_id] for s in specs if s.run_id in store.records]
+    failed = [r for r in records if r["status"] != "ok"]
+    if failed or len(records) < len(specs):
+        error = failed[0]["error"] if failed else "runs missing"
+        trial.set_user_attr("error", f"{len(failed)} run(s) failed, e.g. {error}")
+        study.tell(trial, state=optuna.trial.TrialState.FAIL)
+        return True
+    results = [r["result"] for r in records]
+    value, rows, info = trial_value(plan.targets, results, plan.missing_error, plan.gate, world)
+    trial.set_user_attr("targets", rows)
+    trial.set_user_attr("finished_runs", sum(bool(r["finished"]) for r in results))
+    trial.set_user_attr("runs", len(results))
+    for key, number in info.items():
+        trial.set_user_attr(key, number)
+    if final:
         study.tell(trial, value)
+        return True
+    trial.report(value, step=len(results))
+    if trial.should_prune():
+        study.tell(trial, state=optuna.trial.TrialState.PRUNED)
+        return True
+    return False
