@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from idiotypic_robot.core.sensing import Blob
-from idiotypic_robot.sim.geometry import RayGeometry
+from idiotypic_robot.sim.geometry import RayGeometry, kernels
 from idiotypic_robot.sim.params import SimParams
 
 FACE_EPS = 1e-3  # m: a face is seen when nearer than the solid hit plus this (its own board)
@@ -61,34 +61,9 @@ def column_hits(cam: tuple[float, float, float], params: SimParams, rays: RayGeo
     step = angles[0] - angles[1] if w > 1 else 0.0
     solid = rays.scan(cx, cy, yaw + angles[-1], step, w, rng_max)[::-1]
     solid = np.where(np.isfinite(solid), solid, np.inf)
-    face = np.full(w, -1)
-    dist = np.full(w, np.inf)
-    x1, y1 = faces[:, 0] - cx, faces[:, 1] - cy
-    x2, y2 = faces[:, 2] - cx, faces[:, 3] - cy
-    # In front of the face (the camera sees its coloured side), one end point within range
-    # or the face crossing the range circle, and not wholly behind the camera.
-    fx, fy = math.cos(yaw), math.sin(yaw)
-    live = np.flatnonzero((x1 * faces[:, 4] + y1 * faces[:, 5] < 0.0)
-                          & ((x1 * fx + y1 * fy > 0.0) | (x2 * fx + y2 * fy > 0.0)))
-    if len(live):
-        faces = faces[live]
-        x1, y1 = x1[live], y1[live]
-        ca, sa = np.cos(yaw + angles), np.sin(yaw + angles)
-        ex, ey = faces[:, 2] - faces[:, 0], faces[:, 3] - faces[:, 1]
-        front = True
-        c, s = ca[:, None], sa[:, None]
-        denom = c * ey - s * ex
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (x1 * ey - y1 * ex) / denom
-            u = (x1 * s - y1 * c) / denom
-        ok = front & (u >= 0.0) & (u <= 1.0) & (t > 0.0) & np.isfinite(t)
-        t = np.where(ok, t, np.inf)
-        best = np.argmin(t, axis=1)
-        near = t[np.arange(w), best]
-        seen = (near <= solid + FACE_EPS) & (near <= rng_max)
-        face[seen] = live[best[seen]]
-        dist[seen] = near[seen]
-    return face, dist
+    heading = yaw + angles
+    return kernels().face_columns(faces, cx, cy, math.cos(yaw), math.sin(yaw), np.cos(heading),
+                                  np.sin(heading), solid, rng_max, FACE_EPS)
 
 
 def blobs_from_columns(face: np.ndarray, dist: np.ndarray, colors: Sequence[int],

@@ -268,3 +268,52 @@ def cast_rays(g: RayGeometry, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray
     cast_rays_kernel(g.e, g.nx, g.ny, g.length, g.c, ox, oy, ca, sa, lim, cull, mx, my, spread,
                      best)
     return best
+
+
+@njit(**_JIT)
+def face_columns_kernel(faces: np.ndarray, cx: float, cy: float, fx: float, fy: float,
+                        ca: np.ndarray, sa: np.ndarray, solid: np.ndarray, range_max: float,
+                        eps: float, face: np.ndarray, dist: np.ndarray) -> None:
+    """ray_reference.face_columns, one face and column at a time."""
+    w = ca.shape[0]
+    for k in range(w):
+        face[k] = -1
+        dist[k] = np.inf
+    for j in range(faces.shape[0]):
+        x1 = faces[j, 0] - cx
+        y1 = faces[j, 1] - cy
+        x2 = faces[j, 2] - cx
+        y2 = faces[j, 3] - cy
+        if not x1 * faces[j, 4] + y1 * faces[j, 5] < 0.0:
+            continue
+        if not (x1 * fx + y1 * fy > 0.0 or x2 * fx + y2 * fy > 0.0):
+            continue
+        ex = faces[j, 2] - faces[j, 0]
+        ey = faces[j, 3] - faces[j, 1]
+        for k in range(w):
+            c = ca[k]
+            s = sa[k]
+            denom = c * ey - s * ex
+            t = (x1 * ey - y1 * ex) / denom
+            u = (x1 * s - y1 * c) / denom
+            if not (u >= 0.0 and u <= 1.0 and t > 0.0 and np.isfinite(t)):
+                continue
+            if t < dist[k]:
+                dist[k] = t
+                face[k] = j
+    for k in range(w):
+        if face[k] >= 0 and not (dist[k] <= solid[k] + eps and dist[k] <= range_max):
+            face[k] = -1
+            dist[k] = np.inf
+
+
+def face_columns(faces: np.ndarray, cx: float, cy: float, fx: float, fy: float,
+                 ca: np.ndarray, sa: np.ndarray, solid: np.ndarray, range_max: float,
+                 eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """ray_reference.face_columns through the kernel."""
+    face = np.empty(len(ca), dtype=np.int64)
+    dist = np.empty(len(ca))
+    face_columns_kernel(np.ascontiguousarray(faces, dtype=np.float64), float(cx), float(cy),
+                        float(fx), float(fy), ca, sa, np.ascontiguousarray(solid), float(range_max),
+                        float(eps), face, dist)
+    return face, dist

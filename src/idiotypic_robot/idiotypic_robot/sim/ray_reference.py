@@ -168,3 +168,40 @@ def pixel_columns(c0: int, c1: int, ua: float, span: float, wa: float, wb: float
     cols_h, r0h, r1h, nh = cols[has], r0[has], r1[has], counts[has]
     return (area, float((cols_h * nh).sum()), float((((r0h + r1h) / 2.0) * nh).sum()),
             int(cols_h[0]), int(cols_h[-1]), int(r0h.min()), int(r1h.max()))
+
+
+def face_columns(faces: np.ndarray, cx: float, cy: float, fx: float, fy: float,
+                 ca: np.ndarray, sa: np.ndarray, solid: np.ndarray, range_max: float,
+                 eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """The coloured face each blob-finder column sees (-1: none) and its distance.
+
+    `faces` rows (x1, y1, x2, y2, nx, ny): end points and front normal; a face is seen from
+    its front, not wholly behind the camera (heading fx, fy), where a column's ray meets it no
+    farther than the solid hit `solid` + eps and `range_max`; the nearest (first on ties)
+    wins. Column rays: unit vectors (ca, sa).
+    """
+    w = len(ca)
+    face = np.full(w, -1)
+    dist = np.full(w, np.inf)
+    x1, y1 = faces[:, 0] - cx, faces[:, 1] - cy
+    x2, y2 = faces[:, 2] - cx, faces[:, 3] - cy
+    live = np.flatnonzero((x1 * faces[:, 4] + y1 * faces[:, 5] < 0.0)
+                          & ((x1 * fx + y1 * fy > 0.0) | (x2 * fx + y2 * fy > 0.0)))
+    if not len(live):
+        return face, dist
+    x1, y1 = x1[live], y1[live]
+    ex = faces[live, 2] - faces[live, 0]
+    ey = faces[live, 3] - faces[live, 1]
+    c, s = ca[:, None], sa[:, None]
+    denom = c * ey - s * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (x1 * ey - y1 * ex) / denom
+        u = (x1 * s - y1 * c) / denom
+    ok = (u >= 0.0) & (u <= 1.0) & (t > 0.0) & np.isfinite(t)
+    t = np.where(ok, t, np.inf)
+    best = np.argmin(t, axis=1)
+    near = t[np.arange(w), best]
+    seen = (near <= solid + eps) & (near <= range_max)
+    face[seen] = live[best[seen]]
+    dist[seen] = near[seen]
+    return face, dist

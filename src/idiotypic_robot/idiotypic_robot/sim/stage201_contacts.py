@@ -21,7 +21,7 @@ import math
 from collections.abc import Sequence
 
 from idiotypic_robot.sim import world as wmod
-from idiotypic_robot.sim.geometry import Point, convex_overlap, point_in_polygon
+from idiotypic_robot.sim.geometry import Point, point_in_polygon
 from idiotypic_robot.sim.params import SimParams
 from idiotypic_robot.sim.stage_contacts import Obstacles
 from idiotypic_robot.sim.world import World
@@ -48,6 +48,7 @@ class Stage201Contacts:
         self._v = self._w = 0.0
         self._stall = False
         self._boxes: dict[int, tuple[float, float, float, float]] = {}
+        self._axes = _axes(self._foot)
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -107,9 +108,39 @@ class Stage201Contacts:
             if _box_distance(self._bounds(item), x, y) >= r:
                 continue
             body = body or self._body(x, y, c, s)
-            if convex_overlap(body, item.corners):
+            if self._overlaps(body, item, x, y, c, s):
                 return True
         return False
+
+    def _overlaps(self, body: tuple[Point, ...], item: object, x: float, y: float, c: float,
+                  s: float) -> bool:
+        """Separating-axis test of the body at (x, y, cos c, sin s) and a convex obstacle
+        (touching is no overlap): the obstacle's axes with their stored extents, then the
+        body's own axes with its extents along them, which turning does not change."""
+        for nx, ny, qmin, qmax in item.axes:  # type: ignore[attr-defined]
+            lo = hi = body[0][0] * nx + body[0][1] * ny
+            for px, py in body[1:]:
+                d = px * nx + py * ny
+                if d < lo:
+                    lo = d
+                elif d > hi:
+                    hi = d
+            if hi <= qmin or qmax <= lo:
+                return False
+        for ux, uy, bmin, bmax in self._axes:
+            ax, ay = c * ux - s * uy, s * ux + c * uy
+            centre = ax * x + ay * y
+            corners = item.corners  # type: ignore[attr-defined]
+            lo = hi = corners[0][0] * ax + corners[0][1] * ay
+            for qx, qy in corners[1:]:
+                d = qx * ax + qy * ay
+                if d < lo:
+                    lo = d
+                elif d > hi:
+                    hi = d
+            if centre + bmax <= lo or hi <= centre + bmin:
+                return False
+        return True
 
     def _bounds(self, item: object) -> tuple[float, float, float, float]:
         box = self._boxes.get(id(item))
@@ -119,6 +150,23 @@ class Stage201Contacts:
 
     def _body(self, x: float, y: float, c: float, s: float) -> tuple[Point, ...]:
         return tuple((x + c * px - s * py, y + s * px + c * py) for px, py in self._foot)
+
+
+def _axes(poly: Sequence[Point]) -> tuple[tuple[float, float, float, float], ...]:
+    """The polygon's distinct edge normals (unit) with its extent along each."""
+    out: list[tuple[float, float, float, float]] = []
+    n = len(poly)
+    for i in range(n):
+        (x1, y1), (x2, y2) = poly[i], poly[(i + 1) % n]
+        length = math.hypot(x2 - x1, y2 - y1)
+        if length == 0.0:
+            continue
+        ux, uy = (y2 - y1) / length, (x1 - x2) / length
+        if any(abs(ux * ay - uy * ax) < 1e-12 for ax, ay, _, _ in out):
+            continue
+        proj = [ux * px + uy * py for px, py in poly]
+        out.append((ux, uy, min(proj), max(proj)))
+    return tuple(out)
 
 
 def _euler(x: float, y: float, a: float, v: float, w: float, dt: float
