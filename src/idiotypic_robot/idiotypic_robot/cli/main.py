@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "bag",  # idiotypic bag info|play|report|recover
     "experiment",  # idiotypic experiment
     "report",  # idiotypic report
+    "anatomy",  # idiotypic anatomy (where a run's time went)
     "calibrate",  # idiotypic calibrate
     "evolve",  # idiotypic evolve
     "demo",  # idiotypic demo (the `make demo` job)

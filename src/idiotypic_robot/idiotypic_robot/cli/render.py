@@ -17,6 +17,7 @@ from typing import Any
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
 
+DPI = 120  # dots per inch of the PNGs drawn on the world map
 TYPE_COLOURS = {"forward": "tab:blue", "wander": "tab:green", "spin": "tab:orange",
                 "reverse": "tab:red", "track": "tab:purple"}
 
@@ -27,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--run", help="run JSON from `idiotypic run --json`")
     parser.add_argument("--out", required=True, help="PNG file to write")
     parser.add_argument("--antibodies", help="antibody table (default config/antibodies.yaml)")
-    parser.add_argument("--dpi", type=int, default=120, help="resolution (default 120)")
+    parser.add_argument("--dpi", type=int, default=DPI, help=f"resolution (default {DPI})")
     parser.set_defaults(func=run)
 
 
@@ -37,14 +38,20 @@ def run(args: argparse.Namespace) -> int:
     world = load_world(args.world)
     run_doc = read_run(args.run) if args.run else None
     types = antibody_types(args.antibodies) if run_doc else {}
-    out = Path(args.out)
-    if out.suffix.lower() != ".png":
-        raise InputError(f"--out: expected a .png file name, got {args.out!r}")
-    if not out.parent.exists():
-        raise InputError(f"--out: folder {str(out.parent)!r} does not exist")
+    out = png_path(args.out, "--out")
     render(world, out, run_doc, types, args.dpi)
     print(out)
     return 0
+
+
+def png_path(text: str, option: str) -> Path:
+    """A PNG file name to write, checked before any work is done."""
+    out = Path(text)
+    if out.suffix.lower() != ".png":
+        raise InputError(f"{option}: expected a .png file name, got {text!r}")
+    if not out.parent.exists():
+        raise InputError(f"{option}: folder {str(out.parent)!r} does not exist")
+    return out
 
 
 def antibody_types(path: str | None) -> dict[int, str]:
@@ -53,25 +60,26 @@ def antibody_types(path: str | None) -> dict[int, str]:
     return {a.id: a.type for a in read_antibodies(path).antibodies}
 
 
-def read_run(path: str) -> dict[str, Any]:
-    """Load and check the parts of a run JSON the picture uses."""
+def read_json(path: str) -> Any:
+    """A JSON file a user hands us (one-line errors)."""
     from idiotypic_robot.params.files import read_text
 
     text = read_text(Path(path), what="run JSON file")
     try:
-        doc = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON: {exc.msg} (line {exc.lineno})") from None
+
+
+def read_run(path: str) -> dict[str, Any]:
+    """Load and check the parts of a run JSON the picture uses."""
+    from idiotypic_robot.experiments.anatomy import check_trajectory
+
+    doc = read_json(path)
     if not isinstance(doc, dict):
         raise InputError(f"{path}: expected a JSON object, got {type(doc).__name__}")
-    traj = doc.get("trajectory")
-    if not isinstance(traj, list):
-        raise InputError(f"{path}: key 'trajectory' missing or not a list")
-    for i, row in enumerate(traj):
-        if (not isinstance(row, list) or len(row) != 5
-                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in row)):
-            raise InputError(f"{path}: key 'trajectory[{i}]' must be [t, x, y, yaw, antibody], "
-                             f"got {row!r}")
+
+    check_trajectory(doc, path)
     sels = doc.get("selections", [])
     if not isinstance(sels, list):
         raise InputError(f"{path}: key 'selections' must be a list, got {sels!r}")
@@ -84,7 +92,17 @@ def read_run(path: str) -> dict[str, Any]:
 
 
 def render(world, out: Path, run_doc: dict[str, Any] | None = None,
-           types: dict[int, str] | None = None, dpi: int = 120) -> None:
+           types: dict[int, str] | None = None, dpi: int = DPI) -> None:
+    fig, ax = world_figure(world)
+    title = f"{world.name}"
+    if run_doc is not None:
+        title += _draw_run(ax, run_doc, types or {})
+    save_figure(fig, ax, out, title, dpi)
+
+
+def world_figure(world) -> tuple[Any, Any]:
+    """A figure with the world drawn (walls, obstacles, rooms, doorways, markers, goal, start
+    pose), its axes limited to the world; draw a run on the axes, then `save_figure`."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -132,15 +150,18 @@ def render(world, out: Path, run_doc: dict[str, Any] | None = None,
     ax.annotate("", (s.x + 0.6 * math.cos(yaw), s.y + 0.6 * math.sin(yaw)), (s.x, s.y),
                 arrowprops={"arrowstyle": "->", "color": "black", "lw": 1.5})
     ax.plot([], [], color="black", label="start pose")
-    title = f"{world.name}"
-    if run_doc is not None:
-        title += _draw_run(ax, run_doc, types or {})
-    ax.set_title(title)
     ax.set_aspect("equal")
     ax.set_xlim(xmin - 0.3, xmax + 0.3)
     ax.set_ylim(ymin - 0.3, ymax + 0.3)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+    return fig, ax
+
+
+def save_figure(fig, ax, out: Path, title: str, dpi: int) -> None:
+    import matplotlib.pyplot as plt
+
+    ax.set_title(title)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     fig.tight_layout()
     fig.savefig(out, dpi=dpi)

@@ -28,6 +28,7 @@ IDIOTOPE_MODES = ("fixed", "variable")
 SIM_NODE, ANTIGEN_NODE, ARBITER_NODE, RECORDER_NODE, FOXGLOVE_NODE = (
     "sim_node", "antigen_node", "arbiter_node", "recorder_node", "foxglove_node")
 LAUNCH_SECTION = "idiotypic_launch"  # graph.yaml: the launcher's own settings (no node's)
+ANATOMY_SECTION = "idiotypic_anatomy"  # anatomy.yaml: `idiotypic anatomy`'s settings (no node's)
 MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID (Fast DDS ports stay below 65536)
 GRAPH_NODES = (SIM_NODE, ANTIGEN_NODE, ARBITER_NODE)
 N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim.yaml lists 8
@@ -186,6 +187,19 @@ LAUNCH = Group("graph.yaml", LAUNCH_SECTION, (), (
           (0, MAX_DOMAIN_ID)),
 ))
 
+# `idiotypic anatomy` (experiments/anatomy.py): what counts as stuck and as a repeated cycle.
+ANATOMY = Group("anatomy.yaml", ANATOMY_SECTION, (), (
+    _positive("stuck_distance", "m: a window of stuck_periods periods in which the robot never "
+              "got farther than this from where the window began is stuck"),
+    _i("stuck_periods", "arbitration periods in one stuck window", 1, 1_000_000),
+    _i("cycle_max_period", "longest pattern of winners (in periods) searched for repeats",
+       1, 100),
+    _i("cycle_min_repeats", "times in a row a pattern of winners must repeat to be a cycle",
+       2, 1_000_000),
+    _i("table_rows", "rows of each list in the text table (the JSON has every row)",
+       1, 1_000_000),
+))
+
 _SIM = "simulator parameter, sim.yaml"
 SIM = Group("sim.yaml", SIM_NODE, (SIM_NODE,), (
     _i("substeps", f"{_SIM}: motion substeps per control tick", 1),
@@ -288,7 +302,7 @@ FOXGLOVE = Group("foxglove.yaml", FOXGLOVE_NODE, (FOXGLOVE_NODE,), (
 ))
 
 GROUPS = (NETWORK, IDIOTOPE, LEARNING, THRESHOLDS, CONTROL, CLOCK, SIM_GRAPH, ANTIGEN_GRAPH,
-          ARBITER_GRAPH, LAUNCH, SIM, RECORDER, FOXGLOVE)
+          ARBITER_GRAPH, LAUNCH, ANATOMY, SIM, RECORDER, FOXGLOVE)
 
 NODE_GROUPS: dict[str, tuple[Group, ...]] = {
     SIM_NODE: (SIM_GRAPH, CONTROL, CLOCK, SIM),

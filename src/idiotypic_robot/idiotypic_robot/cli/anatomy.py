@@ -1,0 +1,145 @@
+"""`idiotypic anatomy INPUT [--png F] [--json]`: where a run's time went.
+
+INPUT is a run summary JSON (`idiotypic run --json`), a bag (`idiotypic launch --record`; its
+summary rebuilt as `idiotypic bag report` does) or a results dir of `idiotypic experiment`.
+The analysis is experiments/anatomy.py (one run) and experiments/anatomy_results.py (a results
+dir); this module reads the input, prints the text table or the JSON and draws the PNG.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from idiotypic_robot.cli.argtypes import param_help, param_type
+from idiotypic_robot.errors import InputError
+
+MCAP_MAGIC = b"\x89MCAP"
+SETTINGS = ("stuck_distance", "stuck_periods", "cycle_max_period", "cycle_min_repeats",
+            "table_rows")
+TIME_COLOURS = "viridis"  # trajectory colour map: early dark, late yellow
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "anatomy", help="where a run's time went: rooms, stuck windows, antibody cycles, rewards",
+        description="Per room time and doorway times, stuck windows (where, how long, under "
+        "which antigens and antibodies), repeated antibody cycles, reward statistics per "
+        "(antibody, antigen) and a one-line verdict, for a run summary JSON, a bag or a "
+        "results dir (aggregated). Settings: config/params/anatomy.yaml.")
+    p.add_argument("input", help="run JSON (`idiotypic run --json`), .mcap bag or results dir")
+    p.add_argument("--world", help="world file (default: found from the summary's world name)")
+    p.add_argument("--png", metavar="F", help="also draw the trajectory coloured by time with "
+                   "the stuck places marked (a results dir: every run's stuck places)")
+    p.add_argument("--json", action="store_true", help="print the analysis as one JSON line")
+    for name in SETTINGS:
+        p.add_argument("--" + name.replace("_", "-"), type=param_type(name), default=None,
+                       help=param_help(name) + " (default: config/params/anatomy.yaml)")
+    p.set_defaults(func=run)
+
+
+def input_kind(path: Path) -> str:
+    """'results', 'bag' or 'summary'."""
+    if path.is_dir():
+        return "results"
+    if not path.is_file():
+        raise InputError(f"{path}: no such file or directory")
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(MCAP_MAGIC))
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    return "bag" if head == MCAP_MAGIC or path.suffix == ".mcap" else "summary"
+
+
+def load_run(path: Path, kind: str) -> tuple[dict[str, Any], str | None]:
+    """The run summary and, for a bag, the world file its metadata names."""
+    from idiotypic_robot.cli.render import read_json
+    from idiotypic_robot.experiments.anatomy import check_summary
+
+    if kind == "bag":
+        from idiotypic_robot.bag.report import extract_run, summary
+
+        data = extract_run(path)
+        return check_summary(summary(data), str(path)), data.metadata.get("world_file")
+    return check_summary(read_json(str(path)), str(path)), None
+
+
+def run(args: argparse.Namespace) -> int:
+    from idiotypic_robot.cli import anatomy_text
+    from idiotypic_robot.cli.render import png_path
+    from idiotypic_robot.experiments.anatomy import AnatomySettings, Names, analyse_run
+    from idiotypic_robot.experiments.anatomy_results import analyse_results, find_world
+
+    path = Path(args.input)
+    kind = input_kind(path)
+    out = png_path(args.png, "--png") if args.png else None
+    settings = AnatomySettings.load(**{n: getattr(args, n) for n in SETTINGS})
+    names = Names.from_config()
+    if kind == "results":
+        doc = analyse_results(path, settings, names, args.world)
+        world = None
+        text = anatomy_text.results_table(doc, settings)
+    else:
+        summary, hint = load_run(path, kind)
+        world = find_world(summary.get("world"), str(path), hint, args.world)
+        doc = analyse_run(summary, world, settings, names)
+        doc["source"] = {"kind": kind, "path": str(path), "system": summary.get("system"),
+                         "seed": summary.get("seed")}
+        text = anatomy_text.run_table(doc, settings)
+    if out is not None:
+        if world is None:
+            world = _results_world(doc, args.world)
+        draw(world, doc, out, kind, summary if kind != "results" else None)
+        doc["png"] = str(out)
+    print(json.dumps(doc, separators=(",", ":")) if args.json else text)
+    return 0
+
+
+def _results_world(doc: dict[str, Any], explicit: str | None) -> Any:
+    from idiotypic_robot.experiments.anatomy_results import load_world_file
+
+    files = {w for w in doc.get("world_files", []) if w}
+    if explicit:
+        return load_world_file(explicit)
+    if len(files) != 1:
+        raise InputError(f"--png: the runs of {doc['results']} are in {len(files)} worlds; "
+                         "give --world FILE to draw one of them")
+    return load_world_file(files.pop())
+
+
+def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
+         summary: dict[str, Any] | None) -> None:
+    """The world (cli/render.py's drawing), the trajectory coloured by time, stuck places."""
+    import numpy as np
+    from matplotlib.collections import LineCollection
+
+    from idiotypic_robot.cli.render import DPI, save_figure, world_figure
+
+    fig, ax = world_figure(world)
+    places = doc["stuck"] if kind != "results" else doc["stuck_places"]
+    if summary is not None and len(summary["trajectory"]) >= 2:
+        traj = np.asarray(summary["trajectory"], dtype=float)
+        pts = traj[:, 1:3].reshape(-1, 1, 2)
+        lines = LineCollection(np.concatenate([pts[:-1], pts[1:]], axis=1), cmap=TIME_COLOURS,
+                               linewidths=1.6, zorder=3)
+        lines.set_array(traj[1:, 0])
+        ax.add_collection(lines)
+        fig.colorbar(lines, ax=ax, label="t (s)", shrink=0.7, pad=0.02)
+    if places:
+        longest = max(p["periods"] for p in places)
+        ax.scatter([p["x"] for p in places], [p["y"] for p in places],
+                   s=[30 + 300 * p["periods"] / longest for p in places], facecolors="none",
+                   edgecolors="crimson", linewidths=1.5, zorder=6,
+                   label=f"stuck ({len(places)}; size: periods)")
+        for p in sorted(places, key=lambda p: -p["periods"])[:doc["settings"]["table_rows"]]:
+            ax.annotate(f"{p['periods']}", (p["x"], p["y"]), xytext=(5, 5), fontsize=7,
+                        textcoords="offset points", color="crimson", zorder=7)
+    if kind == "results":
+        title = (f"{world.name}: {doc['runs']} runs of {doc['results']}, "
+                 f"{doc['finished']} finished")
+    else:
+        title = f"{world.name}: {doc['verdict'].split(':')[0]}, t = {doc['t']:.1f} s"
+    save_figure(fig, ax, out, title, DPI)

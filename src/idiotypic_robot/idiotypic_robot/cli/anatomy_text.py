@@ -1,0 +1,114 @@
+"""The text tables of `idiotypic anatomy` (one run, or a results dir)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from idiotypic_robot.experiments.anatomy import AnatomySettings
+
+
+def _num(v: Any, fmt: str = ".1f") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def _shares(items: Sequence[dict[str, Any]], k: int = 3) -> str:
+    """'1 62%, 2 38%' (ids with their share of the span's periods)."""
+    return ", ".join(f"{c['id']} {100 * c['share']:.0f}%" if c["share"] >= 0.01
+                     else f"{c['id']} <1%" for c in items[:k])
+
+
+def table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[str]:
+    """Columns as wide as their widest cell; the first left-aligned, the rest right."""
+    cells = [[str(h) for h in headers]] + [[str(c) for c in r] for r in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
+    return ["  ".join(c.ljust(w) if i == 0 else c.rjust(w)
+                      for i, (c, w) in enumerate(zip(r, widths, strict=True))).rstrip()
+            for r in cells]
+
+
+def _limited(title: str, rows: list, limit: int) -> str:
+    return title + (f" (the {limit} longest of {len(rows)}; --json has all)"
+                    if len(rows) > limit else "")
+
+
+def run_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
+    src = doc.get("source", {})
+    who = " ".join(str(v) for v in (src.get("system"), f"seed {src.get('seed')}")
+                   if v is not None)
+    out = [f"{doc['world']} ({who}): {doc['verdict']}", ""]
+    out += table(["room", "time (s)", "share", "visits", "first in (s)", "last out (s)"],
+                 [[r["room"], _num(r["time_s"]),
+                   f"{100 * r['time_s'] / doc['t']:.0f}%" if doc["t"] else "-", r["visits"],
+                   _num(r["first_in"]), _num(r["last_out"])] for r in doc["rooms"]])
+    out += ["", "doorways (first entry into the to-room): " + "; ".join(
+        f"{d['doorway']} {d['from']}->{d['to']} {_num(d['entered_at'])} s"
+        if d["entered_at"] is not None else f"{d['doorway']} {d['from']}->{d['to']} not passed"
+        for d in doc["doorways"]) + f" (the run counted {doc['doorways_passed']})", ""]
+    limit = settings.table_rows
+    stuck = sorted(doc["stuck"], key=lambda s: -s["periods"])
+    out.append(_limited(
+        f"stuck windows (never {settings.stuck_distance:g} m from where a window of "
+        f"{settings.stuck_periods} periods began): {len(stuck)}, {doc['stuck_periods']} of "
+        f"{doc['periods']} periods", stuck, limit))
+    if stuck:
+        out += table(["periods", "t (s)", "dur (s)", "room", "x", "y", "disp (m)", "stalls",
+                      "antigens", "antibodies"],
+                     [[f"{s['start_period']}-{s['end_period']}",
+                       f"{s['t_start']:.0f}-{s['t_end']:.0f}", _num(s["duration_s"]), s["room"],
+                       _num(s["x"], ".2f"), _num(s["y"], ".2f"), _num(s["displacement_m"], ".2f"),
+                       s["stall_periods"], _shares(s["antigens"]), _shares(s["antibodies"])]
+                      for s in stuck[:limit]])
+    out += ["", _limited(f"antibody cycles (patterns of 1-{settings.cycle_max_period} winners "
+                         f"repeated >= {settings.cycle_min_repeats} times): "
+                         f"{len(doc['cycles'])}", doc["cycles"], limit)]
+    if doc["cycles"]:
+        out += table(["pattern", "antibodies", "repeats", "periods", "t (s)", "room",
+                      "disp (m)", "path (m)", "antigens", "mean reward"],
+                     [["/".join(map(str, c["pattern"])), "/".join(c["names"]), c["repeats"],
+                       c["periods"], f"{c['t_start']:.0f}-{c['t_end']:.0f}", c["room"],
+                       _num(c["displacement_m"], ".2f"), _num(c["path_m"], ".2f"),
+                       _shares(c["antigens"]), _num(c["mean_reward"], "+.4f")]
+                      for c in doc["cycles"][:limit]])
+    rewards = doc["rewards"]
+    out += ["", _limited(f"rewards per (antibody, dominant antigen): {len(rewards)} pairs",
+                         rewards, limit).replace("longest", "most selected")]
+    out += table(["antibody", "antigen", "count", "scored", "mean", "min", "max", "> 0"],
+                 [[f"{r['antibody']} {r['antibody_name']}", f"{r['antigen']} {r['antigen_name']}",
+                   r["count"], r["scored"], _num(r["mean"], "+.4f"), _num(r["min"], "+.4f"),
+                   _num(r["max"], "+.4f"),
+                   "-" if r["positive"] is None else f"{100 * r['positive']:.0f}%"]
+                  for r in rewards[:limit]])
+    return "\n".join(out)
+
+
+def results_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
+    limit = settings.table_rows
+    out = [f"{doc['results']} ({doc['protocol']}): {doc['runs']} runs, {doc['finished']} "
+           f"finished, {doc['failed']} failed; {doc['detailed']} with trajectory and selections"]
+    if doc["note"]:
+        out.append(f"note: {doc['note']}")
+    out += ["", "verdicts:"] + [f"  {v['runs']:>4}  {v['verdict']}" for v in doc["verdicts"]]
+    rows = [[r["room"], _num(r["time_s"]), r["runs_entered"], r["ended_here"],
+             r["stuck_periods"]] if doc["detailed"] else [r["room"], "-", "-", r["ended_here"], "-"]
+            for r in doc["rooms"]]
+    out += ["", *table(["room", "time (s, all runs)", "runs entered", "ended here",
+                        "stuck periods"], rows)]
+
+    def counts(title: str, items: list[dict[str, Any]]) -> list[str]:
+        if not items:
+            return []
+        return ["", title, *table(["id", "name", "periods"],
+                                  [[c["id"], c["name"], c["periods"]] for c in items[:limit]])]
+
+    if doc["detailed"]:
+        out += counts("dominant antigens of the stuck periods:", doc["stuck_antigens"])
+        out += counts("antibodies of the stuck periods:", doc["stuck_antibodies"])
+        if doc["cycles"]:
+            out += ["", "antibody cycles (over all runs):", *table(
+                ["pattern", "antibodies", "runs", "cycles", "periods", "longest"],
+                [["/".join(map(str, c["pattern"])), "/".join(c["names"]), c["runs"],
+                  c["cycles"], c["periods"], c["longest"]] for c in doc["cycles"][:limit]])]
+    out += counts("antibodies of the stall periods (the n_s of the runs):",
+                  doc["stall_antibodies"])
+    return "\n".join(out)
