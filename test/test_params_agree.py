@@ -154,10 +154,12 @@ CLI = {  # parameter -> command lines that set it (OPTION, then the value)
     "seed": [["run", "--seed"], ["launch", "--seed"], ["demo", "--seed"]],
     "timeout": [["run", "--timeout"], ["launch", "--timeout"], ["demo", "--timeout"]],
     "real_time_factor": [["launch", "--real-time-factor"]],
+    **{name: [["anatomy", "--" + name.replace("_", "-")]] for name in table.ANATOMY.names},
 }
 REQUIRED = {"run": ["--world", "w.yaml", "--paratope", "p.csv"],
             "launch": ["--world", "w.yaml", "--paratope", "p.csv"],
-            "explain": ["--paratope", "p.csv", "--antigens", "1"], "demo": []}
+            "explain": ["--paratope", "p.csv", "--antigens", "1"], "demo": [],
+            "anatomy": ["run.json"]}
 
 
 def cli_verdicts(entry: table.Entry, value: Any) -> dict[str, bool]:

@@ -99,15 +99,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _results_world(doc: dict[str, Any], explicit: str | None) -> Any:
+    """The world a results dir's picture is drawn on: --world, else the one most runs used
+    (only the stuck places of runs in it are drawn)."""
     from idiotypic_robot.experiments.anatomy_results import load_world_file
 
-    files = {w for w in doc.get("world_files", []) if w}
-    if explicit:
-        return load_world_file(explicit)
-    if len(files) != 1:
-        raise InputError(f"--png: the runs of {doc['results']} are in {len(files)} worlds; "
-                         "give --world FILE to draw one of them")
-    return load_world_file(files.pop())
+    world = load_world_file(explicit or doc["world_files"][0]["file"])
+    if not explicit:
+        doc["stuck_places"] = [p for p in doc["stuck_places"] if p["world_file"] == world.source]
+    return world
 
 
 def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
@@ -127,7 +126,8 @@ def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
                                linewidths=1.6, zorder=3)
         lines.set_array(traj[1:, 0])
         ax.add_collection(lines)
-        fig.colorbar(lines, ax=ax, label="t (s)", shrink=0.7, pad=0.02)
+        fig.colorbar(lines, ax=ax, label="t (s)", orientation="horizontal", fraction=0.04,
+                     pad=0.08)
     if places:
         longest = max(p["periods"] for p in places)
         ax.scatter([p["x"] for p in places], [p["y"] for p in places],
@@ -138,8 +138,9 @@ def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
             ax.annotate(f"{p['periods']}", (p["x"], p["y"]), xytext=(5, 5), fontsize=7,
                         textcoords="offset points", color="crimson", zorder=7)
     if kind == "results":
-        title = (f"{world.name}: {doc['runs']} runs of {doc['results']}, "
-                 f"{doc['finished']} finished")
+        drawn = len({p["run_id"] for p in places})
+        title = (f"{world.name}: {doc['runs']} runs of {doc['results']} ({doc['finished']} "
+                 f"finished); stuck places of {drawn} runs in this world")
     else:
         title = f"{world.name}: {doc['verdict'].split(':')[0]}, t = {doc['t']:.1f} s"
     save_figure(fig, ax, out, title, DPI)

@@ -105,7 +105,7 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
     cycles: dict[str, dict[str, Any]] = {}
     order: list[str] = []
     places: list[dict[str, Any]] = []
-    files: set[str] = set()
+    files: Counter = Counter()
     for rec in records:
         result = rec.get("result")
         if rec.get("status") != "ok" or not isinstance(result, dict):
@@ -114,7 +114,7 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
         spec = rec.get("spec") or {}
         world = record_world({**spec, "run_id": rec["run_id"]}, worlds, world_file)
         order += [r for r in world.room_order if r not in order]
-        files.add(world.source)
+        files[world.source] += 1
         for pair in result.get("stall_selections") or []:
             stall_winners[int(pair[1])] += 1
         row = {"run_id": rec["run_id"], "finished": bool(result.get("finished")),
@@ -126,8 +126,8 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
             for r in one["rooms"]:
                 room_time[r["room"]] += r["time_s"]
                 room_runs[r["room"]] += r["visits"] > 0
-            places += [{"run_id": rec["run_id"], **{k: w[k] for k in PLACE_KEYS}}
-                       for w in one["stuck"]]
+            places += [{"run_id": rec["run_id"], "world_file": world.source,
+                        **{k: w[k] for k in PLACE_KEYS}} for w in one["stuck"]]
             for w in one["stuck"]:
                 stuck_room[w["room"]] += w["periods"]
                 _add(stuck_antigens, w["antigens"])
@@ -170,6 +170,6 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
         "stuck_antigens": _named(stuck_antigens, names.antigen),
         "stuck_antibodies": _named(stuck_antibodies, names.antibody),
         "stall_antibodies": _named(stall_winners, names.antibody),
-        "cycles": cycle_rows, "stuck_places": places, "world_files": sorted(files),
+        "cycles": cycle_rows, "stuck_places": places, "world_files": [{"file": f, "runs": n} for f, n in files.most_common()],
         "run_list": runs,
     }

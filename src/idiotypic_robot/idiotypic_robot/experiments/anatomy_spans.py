@@ -128,7 +128,8 @@ def stuck_windows(p: Periods, settings: AnatomySettings) -> list[dict[str, Any]]
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) index of each run of True."""
     edges = np.diff(np.concatenate(([0], mask.astype(int), [0])))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1, strict=True))
+    return [(int(a), int(b)) for a, b in
+            zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1, strict=True)]
 
 
 def _primitive(pattern: Sequence[int]) -> bool:
