@@ -83,7 +83,7 @@ def test_known_cycle_stuck_window_and_rooms(two_rooms) -> None:
     assert [(c["pattern"], c["repeats"], c["start_period"], c["end_period"], c["t_start"],
              c["t_end"], c["displacement_m"]) for c in doc["cycles"]] == \
         [([6, 7], 10, 20, 39, 20.0, 40.0, 0.0)]
-    assert doc["cycles"][0]["names"] == ["ab6", "ab7"]
+    assert doc["cycles"][0]["names"] == ["ab6", "ab7"] and doc["cycles"][0]["goes_nowhere"]
     rooms = {r["room"]: r for r in doc["rooms"]}
     assert rooms["A"]["time_s"] == pytest.approx(48.6) and rooms["B"]["time_s"] == \
         pytest.approx(11.4)
@@ -105,6 +105,22 @@ def test_shorter_windows_longer_distance_and_repeats_change_what_is_found(two_ro
     assert analyse_run(known_run(), two_rooms, strict, NAMES)["cycles"] == []
     single = dataclasses.replace(SETTINGS, cycle_max_period=1)
     assert analyse_run(known_run(), two_rooms, single, NAMES)["cycles"] == []
+
+
+def test_a_cycle_that_moves_is_not_a_loss(two_rooms) -> None:
+    run = known_run()
+    for s in run["selections"][40:]:
+        s["winner"] = 15  # one antibody for periods 40-59 while the robot drives 7 m
+    doc = analyse_run(run, two_rooms, SETTINGS, NAMES)
+    moving = [c for c in doc["cycles"] if c["pattern"] == [15]]
+    assert [(c["start_period"], c["end_period"], c["goes_nowhere"]) for c in moving] == \
+        [(40, 59, False)]
+    assert moving[0]["displacement_m"] == pytest.approx(7.0)
+    assert doc["verdict_key"] == "not finished in room B: stuck 6/7"
+    no_windows = dataclasses.replace(SETTINGS, stuck_periods=100)  # longer than the run
+    doc = analyse_run(run, two_rooms, no_windows, NAMES)
+    assert doc["stuck"] == [] and doc["verdict_key"] == "not finished in room B: cycle 6/7"
+    assert "20 of 60 periods in 1 cycle(s) going nowhere" in doc["verdict"]
 
 
 def test_reward_statistics_per_pair(two_rooms) -> None:
@@ -198,8 +214,9 @@ def test_a_bag(tmp_path, capsys) -> None:
 
 
 def test_a_real_short_run_end_to_end(tmp_path, capsys) -> None:
-    assert main(["run", "--world", str(MAZE), "--system", "S1", "--paratope",
-                 str(ROOT / "config" / "paratope" / "P5.csv"), "--seed", "10", "--timeout", "60", "--json"]) == 0
+    paratope = ROOT / "config" / "paratope" / "P5.csv"
+    assert main(["run", "--world", str(MAZE), "--system", "S1", "--paratope", str(paratope),
+                 "--seed", "10", "--timeout", "60", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     run = _write(tmp_path, summary)
     png = tmp_path / "anatomy.png"

@@ -60,15 +60,18 @@ def run_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
                        s["stall_periods"], _shares(s["antigens"]), _shares(s["antibodies"])]
                       for s in stuck[:limit]])
     out += ["", _limited(f"antibody cycles (patterns of 1-{settings.cycle_max_period} winners "
-                         f"repeated >= {settings.cycle_min_repeats} times): "
-                         f"{len(doc['cycles'])}", doc["cycles"], limit)]
+                         f"repeated >= {settings.cycle_min_repeats} times; nowhere: net "
+                         f"displacement < {settings.stuck_distance:g} m per "
+                         f"{settings.stuck_periods} periods): {len(doc['cycles'])}",
+                         doc["cycles"], limit)]
     if doc["cycles"]:
         out += table(["pattern", "antibodies", "repeats", "periods", "t (s)", "room",
-                      "disp (m)", "path (m)", "antigens", "mean reward"],
+                      "disp (m)", "path (m)", "nowhere", "antigens", "mean reward"],
                      [["/".join(map(str, c["pattern"])), "/".join(c["names"]), c["repeats"],
                        c["periods"], f"{c['t_start']:.0f}-{c['t_end']:.0f}", c["room"],
                        _num(c["displacement_m"], ".2f"), _num(c["path_m"], ".2f"),
-                       _shares(c["antigens"]), _num(c["mean_reward"], "+.4f")]
+                       "yes" if c["goes_nowhere"] else "no", _shares(c["antigens"]),
+                       _num(c["mean_reward"], "+.4f")]
                       for c in doc["cycles"][:limit]])
     rewards = doc["rewards"]
     out += ["", _limited(f"rewards per (antibody, dominant antigen): {len(rewards)} pairs",
@@ -106,9 +109,11 @@ def results_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
         out += counts("antibodies of the stuck periods:", doc["stuck_antibodies"])
         if doc["cycles"]:
             out += ["", "antibody cycles (over all runs):", *table(
-                ["pattern", "antibodies", "runs", "cycles", "periods", "longest"],
+                ["pattern", "antibodies", "runs", "cycles", "periods", "going nowhere",
+                 "longest"],
                 [["/".join(map(str, c["pattern"])), "/".join(c["names"]), c["runs"],
-                  c["cycles"], c["periods"], c["longest"]] for c in doc["cycles"][:limit]])]
+                  c["cycles"], c["periods"], c["nowhere_periods"], c["longest"]]
+                 for c in doc["cycles"][:limit]])]
     out += counts("antibodies of the stall periods (the n_s of the runs):",
                   doc["stall_antibodies"])
     return "\n".join(out)

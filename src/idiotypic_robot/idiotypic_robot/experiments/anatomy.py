@@ -220,10 +220,11 @@ def verdict(summary: Mapping[str, Any], world: World, end: Mapping[str, Any],
             total: int) -> tuple[str, str]:
     """One line saying how the run ended and why, and a short key grouping like verdicts.
 
-    Why: the longest stuck window, or the longest cycle if that is longer (a robot that keeps
-    moving without getting anywhere), with what it did there."""
+    Why: the longest stuck window, or the longest cycle going nowhere if that is longer (a
+    robot that keeps moving without getting anywhere), with what it did there."""
+    nowhere = [c for c in found if c["goes_nowhere"]]
     longest_stuck = max(stuck, key=lambda s: s["periods"], default=None)
-    longest_cycle = max(found, key=lambda c: c["periods"], default=None)
+    longest_cycle = max(nowhere, key=lambda c: c["periods"], default=None)
     why, kind = "", ""
     if longest_stuck is not None and (longest_cycle is None
                                       or longest_stuck["periods"] >= longest_cycle["periods"]):
@@ -233,8 +234,9 @@ def verdict(summary: Mapping[str, Any], world: World, end: Mapping[str, Any],
         main = main_pattern(longest_stuck, found)
         kind = "stuck" + (" " + "/".join(map(str, main[0]["pattern"])) if main else "")
     elif longest_cycle is not None:
-        why = f"{longest_cycle['periods']} of {total} periods in a cycle: " + describe_span(
-            longest_cycle, found)
+        n = sum(c["periods"] for c in nowhere)
+        why = (f"{n} of {total} periods in {len(nowhere)} cycle(s) going nowhere, the longest "
+               + describe_span(longest_cycle, found))
         kind = "cycle " + "/".join(map(str, longest_cycle["pattern"]))
     passed = summary.get("doorways_passed")
     doors = f"{passed} of {len(world.doorways)} doorways passed" if isinstance(passed, int) \

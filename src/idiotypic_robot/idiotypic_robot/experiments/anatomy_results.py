@@ -136,10 +136,11 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
                 key = "/".join(str(k) for k in c["pattern"])
                 entry = cycles.setdefault(key, {"pattern": c["pattern"], "names": c["names"],
                                                 "runs": set(), "cycles": 0, "periods": 0,
-                                                "longest": 0})
+                                                "nowhere_periods": 0, "longest": 0})
                 entry["runs"].add(rec["run_id"])
                 entry["cycles"] += 1
                 entry["periods"] += c["periods"]
+                entry["nowhere_periods"] += c["periods"] if c["goes_nowhere"] else 0
                 entry["longest"] = max(entry["longest"], c["periods"])
             row.update(detail=True, end_room=one["end"]["room"], verdict=one["verdict"],
                        verdict_key=one["verdict_key"], stuck_periods=one["stuck_periods"],
@@ -170,6 +171,7 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
         "stuck_antigens": _named(stuck_antigens, names.antigen),
         "stuck_antibodies": _named(stuck_antibodies, names.antibody),
         "stall_antibodies": _named(stall_winners, names.antibody),
-        "cycles": cycle_rows, "stuck_places": places, "world_files": [{"file": f, "runs": n} for f, n in files.most_common()],
+        "cycles": cycle_rows, "stuck_places": places,
+        "world_files": [{"file": f, "runs": n} for f, n in files.most_common()],
         "run_list": runs,
     }

@@ -163,9 +163,13 @@ def cycles(p: Periods, settings: AnatomySettings) -> list[dict[str, Any]]:
             continue
         covered, q = best
         pattern = w[i:i + q]
+        span = p.describe(i, i + covered - 1)
+        # Going nowhere: less net displacement than a stuck window allows over as many periods.
+        nowhere = span["displacement_m"] < (settings.stuck_distance * covered
+                                            / settings.stuck_periods)
         out.append({"pattern": list(canonical(pattern)), "first": pattern, "length": q,
                     "repeats": covered // q,
                     "names": [p.names.antibody(k) for k in canonical(pattern)],
-                    **p.describe(i, i + covered - 1)})
+                    "goes_nowhere": bool(nowhere), **span})
         i += covered
     return out
