@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -78,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
     out = png_path(args.png, "--png") if args.png else None
     settings = AnatomySettings.load(**{n: getattr(args, n) for n in SETTINGS})
     names = Names.from_config()
+    summary: dict[str, Any] | None = None
     if kind == "results":
         doc = analyse_results(path, settings, names, args.world)
         world = None
@@ -89,12 +91,16 @@ def run(args: argparse.Namespace) -> int:
         doc["source"] = {"kind": kind, "path": str(path), "system": summary.get("system"),
                          "seed": summary.get("seed")}
         text = anatomy_text.run_table(doc, settings)
+    print(json.dumps(doc, separators=(",", ":")) if args.json else text)
+    sys.stdout.flush()  # the analysis is out before the picture can fail
     if out is not None:
         if world is None:
             world = _results_world(doc, args.world)
-        draw(world, doc, out, kind, summary if kind != "results" else None)
-        doc["png"] = str(out)
-    print(json.dumps(doc, separators=(",", ":")) if args.json else text)
+        try:
+            draw(world, doc, out, kind, summary)
+        except OSError as exc:
+            raise InputError(f"--png {out}: cannot write ({exc.strerror})") from None
+        print(f"png: {out}", file=sys.stderr)
     return 0
 
 
@@ -142,5 +148,12 @@ def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
         title = (f"{world.name}: {doc['runs']} runs of {doc['results']} ({doc['finished']} "
                  f"finished); stuck places of {drawn} runs in this world")
     else:
-        title = f"{world.name}: {doc['verdict'].split(':')[0]}, t = {doc['t']:.1f} s"
+        nowhere = [c for c in doc["cycles"] if c["goes_nowhere"]]
+        if nowhere:
+            ax.scatter([c["x"] for c in nowhere], [c["y"] for c in nowhere], marker="D", s=40,
+                       facecolors="none", edgecolors="darkorange", linewidths=1.2, zorder=6,
+                       label=f"cycle going nowhere ({len(nowhere)})")
+        state = "finished" if doc["finished"] else "did not finish"
+        title = (f"{world.name}: {state} at t = {doc['t']:.1f} s, {doc['stuck_periods']} of "
+                 f"{doc['periods']} periods stuck")
     save_figure(fig, ax, out, title, DPI)
