@@ -93,7 +93,8 @@ def test_known_cycle_stuck_window_and_rooms(two_rooms) -> None:
     assert doc["verdict"].startswith(
         "did not finish: 20 of 60 periods stuck in 1 window(s), the longest 20 periods in room "
         "A from t = 20 s alternating 6/7 (ab6/ab7) in 100% of them under antigens 1/2 "
-        "(ag1/ag2) with 0.00 m displacement; ended in room B at (14.00, 5.00) m")
+        "(ag1/ag2) with 0.00 m displacement; ended in room B (11 s of the run there) at (14.00, "
+        "5.00) m")
     assert doc["verdict_key"] == "not finished in room B: stuck 6/7"
 
 
@@ -150,6 +151,8 @@ def test_settings_come_from_the_params_file_and_are_checked() -> None:
     ("{not json", "not valid JSON"),
     ('{"trajectory": [], "t": 1, "finished": false}', "'selections' missing"),
     ('{"trajectory": [[0, 1]], "selections": [], "t": 1, "finished": false}', "trajectory[0]"),
+    ('{"trajectory": [], "selections": [{"period": 0, "t": 0, "dominant": 3, "winner": 0}], '
+     '"t": 1, "finished": false}', "'trajectory' is empty"),
 ])
 def test_bad_input_is_one_line_and_status_2(tmp_path, capsys, content, expected) -> None:
     path = tmp_path / "run.json"

@@ -114,9 +114,11 @@ def check_summary(doc: Any, source: str) -> dict[str, Any]:
             raise InputError(f"{source}: key 'selections[{i}].t' missing or not a number")
         if s.get("reward") is not None and not _number(s["reward"]):
             raise InputError(f"{source}: key 'selections[{i}].reward' must be a number or null")
-    for key in ("t",):
-        if not _number(doc.get(key)):
-            raise InputError(f"{source}: key {key!r} missing or not a number: {doc.get(key)!r}")
+    if sels and not doc["trajectory"]:
+        raise InputError(f"{source}: key 'trajectory' is empty (the run kept no trajectory), "
+                         "so there is nothing to place its periods on")
+    if not _number(doc.get("t")):
+        raise InputError(f"{source}: key 't' missing or not a number: {doc.get('t')!r}")
     if not isinstance(doc.get("finished"), bool):
         raise InputError(f"{source}: key 'finished' missing or not true/false")
     return doc
@@ -244,8 +246,9 @@ def verdict(summary: Mapping[str, Any], world: World, end: Mapping[str, Any],
     if summary["finished"]:
         line = f"finished at t = {summary['t']:.1f} s in room {end['room']} ({doors})"
         return (line + (f"; lost most time: {why}" if why else "")), "finished"
-    where = (f"ended in room {end['room']} at ({end['x']:.2f}, {end['y']:.2f}) m, yaw "
-             f"{end['yaw_deg']:.0f} deg, t = {summary['t']:.1f} s ({doors})")
+    where = (f"ended in room {end['room']} ({end['room_time_s']:.0f} s of the run there) at "
+             f"({end['x']:.2f}, {end['y']:.2f}) m, yaw {end['yaw_deg']:.0f} deg, "
+             f"t = {summary['t']:.1f} s ({doors})")
     line = f"did not finish: {why}; {where}" if why else \
         f"did not finish: no stuck window or cycle found; {where}"
     return line, f"not finished in room {end['room']}" + (f": {kind}" if kind else "")
@@ -264,6 +267,7 @@ def analyse_run(summary: Mapping[str, Any], world: World, settings: AnatomySetti
                                   math.radians(world.start.yaw_deg), -1]
     end = {"room": world.rooms[int(track.room[-1])].name, "x": round(float(last[1]), ROUND),
            "y": round(float(last[2]), ROUND), "yaw_deg": round(math.degrees(last[3]), 1)}
+    end["room_time_s"] = next(r["time_s"] for r in place["rooms"] if r["room"] == end["room"])
     total = len(periods.sels)
     line, key = verdict(summary, world, end, stuck, found, total)
     return {

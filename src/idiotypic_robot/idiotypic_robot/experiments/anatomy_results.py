@@ -119,8 +119,7 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
             stall_winners[int(pair[1])] += 1
         row = {"run_id": rec["run_id"], "finished": bool(result.get("finished")),
                "t": result.get("t"), "doorways_passed": result.get("doorways_passed")}
-        if isinstance(result.get("trajectory"), list) and isinstance(result.get("selections"),
-                                                                     list):
+        if result.get("trajectory") and isinstance(result.get("selections"), list):
             source = f"{folder}: run {rec['run_id']}"
             one = analyse_run(check_summary(result, source), world, settings, names)
             for r in one["rooms"]:

@@ -117,7 +117,7 @@ def stuck_windows(p: Periods, settings: AnatomySettings) -> list[dict[str, Any]]
         sl = tr.span(float(p.t0[k]), float(p.t1[k + w - 1]))
         x0, y0 = tr.at(float(p.t0[k]))
         far = np.hypot(tr.x[sl] - x0, tr.y[sl] - y0)
-        if not len(far) or far.max() < settings.stuck_distance:
+        if len(far) and far.max() < settings.stuck_distance:
             stuck[k:k + w] = True
     out = []
     for a, b in _runs(stuck):
