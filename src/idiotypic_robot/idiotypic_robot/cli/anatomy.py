@@ -35,9 +35,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--png", metavar="F", help="also draw the trajectory coloured by time with "
                    "the stuck places marked (a results dir: every run's stuck places)")
     p.add_argument("--json", action="store_true", help="print the analysis as one JSON line")
+    from idiotypic_robot.params import table
+
     for name in SETTINGS:
         p.add_argument("--" + name.replace("_", "-"), type=param_type(name), default=None,
-                       help=param_help(name) + " (default: config/params/anatomy.yaml)")
+                       metavar="M" if table.entry(name).type == "double" else "N",
+                       help=f"{param_help(name)} (default {table.default(name)}, "
+                       f"config/params/{table.ANATOMY.file})")
     p.set_defaults(func=run)
 
 
