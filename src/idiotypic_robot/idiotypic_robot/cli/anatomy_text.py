@@ -116,4 +116,8 @@ def results_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
                  for c in doc["cycles"][:limit]])]
     out += counts("antibodies of the stall periods (the n_s of the runs):",
                   doc["stall_antibodies"])
+    unfinished = [r for r in doc["run_list"] if not r["finished"]]
+    if unfinished:
+        out += ["", _limited("runs that did not finish:", unfinished, limit).replace(
+            "longest", "first")] + [f"  {r['run_id']}: {r['verdict']}" for r in unfinished[:limit]]
     return "\n".join(out)

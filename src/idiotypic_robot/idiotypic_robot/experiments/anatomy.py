@@ -212,7 +212,7 @@ def describe_span(span: Mapping[str, Any], found: Sequence[Mapping[str, Any]]) -
         text += (f" {verb} {'/'.join(str(k) for k in cycle['pattern'])} "
                  f"({'/'.join(cycle['names'])}) in {100 * n / span['periods']:.0f}% of them")
     else:
-        text += f" under antibodies {_ids(span['antibodies'], VERDICT_ANTIGENS)}"
+        text += f" with antibodies {_ids(span['antibodies'], VERDICT_ANTIGENS)}"
     text += f" under antigens {_ids(span['antigens'], VERDICT_ANTIGENS)}"
     return text + f" with {span['displacement_m']:.2f} m displacement"
 
