@@ -80,6 +80,8 @@ def test_known_cycle_stuck_window_and_rooms(two_rooms) -> None:
     assert (stuck["room"], stuck["x"], stuck["y"], stuck["displacement_m"]) == ("A", 7.0, 5.0, 0)
     assert {a["id"]: a["periods"] for a in stuck["antigens"]} == {1: 10, 2: 10}
     assert {a["id"]: a["periods"] for a in stuck["antibodies"]} == {6: 10, 7: 10}
+    assert {(q["antibody"], q["antigen"]): q["periods"] for q in stuck["pairs"]} == \
+        {(6, 1): 10, (7, 2): 10}
     assert [(c["pattern"], c["repeats"], c["start_period"], c["end_period"], c["t_start"],
              c["t_end"], c["displacement_m"]) for c in doc["cycles"]] == \
         [([6, 7], 10, 20, 39, 20.0, 40.0, 0.0)]
@@ -201,6 +203,8 @@ def test_results_dir_aggregates_the_runs(tmp_path, maze) -> None:
     assert ended[maze.room_order[2]] == 1 and sum(ended.values()) == 2
     assert [(c["pattern"], c["runs"], c["periods"]) for c in doc["cycles"]] == [([6, 7], 1, 20)]
     assert {a["id"]: a["periods"] for a in doc["stuck_antigens"]} == {1: 10, 2: 10}
+    assert {(q["antibody"], q["antigen"]): q["periods"] for q in doc["stuck_pairs"]} == \
+        {(6, 1): 10, (7, 2): 10}
     assert doc["stall_antibodies"] == [{"id": 8, "name": "ab8", "periods": 2}]
     assert sum(v["runs"] for v in doc["verdicts"]) == 2
 

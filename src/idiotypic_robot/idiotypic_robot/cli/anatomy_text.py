@@ -107,6 +107,11 @@ def results_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
     if doc["detailed"]:
         out += counts("dominant antigens of the stuck periods:", doc["stuck_antigens"])
         out += counts("antibodies of the stuck periods:", doc["stuck_antibodies"])
+        if doc["stuck_pairs"]:
+            out += ["", "(antibody, dominant antigen) of the stuck periods:", *table(
+                ["antibody", "antigen", "periods"],
+                [[f"{r['antibody']} {r['antibody_name']}", f"{r['antigen']} {r['antigen_name']}",
+                  r["periods"]] for r in doc["stuck_pairs"][:limit]])]
         if doc["cycles"]:
             out += ["", "antibody cycles (over all runs):", *table(
                 ["pattern", "antibodies", "runs", "cycles", "periods", "going nowhere",

@@ -102,6 +102,7 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
     stuck_antigens: Counter = Counter()
     stuck_antibodies: Counter = Counter()
     stall_winners: Counter = Counter()
+    stuck_pairs: Counter = Counter()
     cycles: dict[str, dict[str, Any]] = {}
     order: list[str] = []
     places: list[dict[str, Any]] = []
@@ -131,6 +132,8 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
                 stuck_room[w["room"]] += w["periods"]
                 _add(stuck_antigens, w["antigens"])
                 _add(stuck_antibodies, w["antibodies"])
+                for pair in w["pairs"]:
+                    stuck_pairs[(pair["antibody"], pair["antigen"])] += pair["periods"]
             for c in one["cycles"]:
                 key = "/".join(str(k) for k in c["pattern"])
                 entry = cycles.setdefault(key, {"pattern": c["pattern"], "names": c["names"],
@@ -170,6 +173,9 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
         "stuck_antigens": _named(stuck_antigens, names.antigen),
         "stuck_antibodies": _named(stuck_antibodies, names.antibody),
         "stall_antibodies": _named(stall_winners, names.antibody),
+        "stuck_pairs": [{"antibody": ab, "antibody_name": names.antibody(ab), "antigen": ag,
+                         "antigen_name": names.antigen(ag), "periods": n}
+                        for (ab, ag), n in stuck_pairs.most_common()],
         "cycles": cycle_rows, "stuck_places": places,
         "world_files": [{"file": f, "runs": n} for f, n in files.most_common()],
         "run_list": runs,

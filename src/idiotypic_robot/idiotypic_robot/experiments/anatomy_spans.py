@@ -105,6 +105,9 @@ class Periods:
             "stall_periods": sum(d in STALL_ANTIGENS for d in self.dominant[a:b + 1]),
             "antigens": _counts(self.dominant[a:b + 1], self.names.antigen),
             "antibodies": _counts(self.winners[a:b + 1], self.names.antibody),
+            "pairs": [{"antibody": ab, "antigen": ag, "periods": c} for (ab, ag), c in
+                      Counter(zip(self.winners[a:b + 1], self.dominant[a:b + 1],
+                                  strict=True)).most_common()],
             "mean_reward": round(sum(rewards) / len(rewards), 6) if rewards else None,
         }
 
