@@ -44,6 +44,7 @@ def tiny_doc() -> dict:
     doc.update(name="tiny", paratopes=["P1"], seeds=[100, 101], runs_per_trial=2,
                timeout=SHORT_RUN_S)
     doc["search"].update(trials=2, startup_trials=5)  # random phase
+    doc["search"]["prune"] = {"pruner": "none", "after_runs": [1], "startup_trials": 0}
     return doc
 
 

@@ -122,7 +122,7 @@ class CalibrationPlan:
         with the trial's values, written content-addressed to the cache (a path)."""
         files = documents(self.parameters, values, self.bases)
         if WORLD_FILE not in files:
-            return self.world
+            return str(resolve_world(self.world))
         return str(write_trial_world(files[WORLD_FILE]))
 
     def run_specs(self, trial: int, values: Mapping[str, Any]) -> list[RunSpec]:
