@@ -24,9 +24,10 @@ name_format: "gen-s{seed}"     # the world's `name` (run ids use it: S1/gen-s7/P
 finish_area: 1000          # px, goal blob that ends a run
 blocking_thickness: 0.05   # m, the line closing a doorway once passed
 marker: {size: 0.25, height: 0.45, color: cyan}   # doorway markers: in the gap at camera height
-goal: {length: 1.8, thickness: 0.05, marker_size: 1.0, marker_height: 0.45}
-# The goal board stands at the last room's centre, parallel to the wall of the doorway the
-# robot enters by, its marker facing that doorway.
+goal: {inset: 0.1, thickness: 0.05, marker_size: 1.0, marker_height: 0.45}
+# The final line runs across the last room through its centre, parallel to the wall of the
+# doorway the robot enters by, from wall to wall (its ends `inset` m inside the room's edges,
+# at the inner face of an outer wall), its coloured face towards that doorway.
 
 # ---- start ----------------------------------------------------------------------------------
 start_margin: 1.2          # m, least distance from the start to the first room's walls
@@ -41,7 +42,7 @@ wall_gap: 0.1              # m, least gap between an obstacle and its room's wal
 obstacle_gap: 0.1          # m, least gap between two obstacles (bounding circles of boxes)
 door_clearance: 1.5        # m, obstacles keep this far from every doorway's gap centre
 start_clearance: 1.0       # m, ... from the start pose
-goal_clearance: 1.0        # m, ... from the goal board
+goal_clearance: 1.0        # m, ... from the goal line
 placement_tries: 200       # draws per obstacle before the room gets one obstacle fewer
 proof_attempts: 60         # worlds proven (loader's solvability proof) before giving up
 decimals: 2                # coordinates rounded to this many decimals (angles to one)

@@ -219,11 +219,11 @@ doorways:
     color: cyan
 goal:
   line:
-  - [22.5, 12.6]
-  - [22.5, 14.4]
+  - [22.5, 9.075]
+  - [22.5, 17.9]
   thickness: 0.05
   marker:
-    position: [22.465, 13.5]
+    position: [22.465, 13.487499999999999]
     facing_deg: 180.0
     size: 1.0
     height: 0.45

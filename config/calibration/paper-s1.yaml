@@ -134,7 +134,9 @@ parameters:
   # Six rooms A-F passed in order stay; Mirror World is regenerated from the result.
   world_scale:    {file: world, key: scale, low: 0.5, high: 1.0}
   obstacle_scale: {file: world, key: obstacle_scale, low: 0.5, high: 1.3}
-  doorway_width:  {file: world, key: doorway_width, low: 0.7, high: 1.5}
+  # Doorways: wider than the robot (0.33 m), narrower than its turning disc (2 x 0.266 m) plus
+  # 0.3 m each side: 1.13 m (test_sim_world holds every shipped world to it).
+  doorway_width:  {file: world, key: doorway_width, low: 0.7, high: 1.1}
 
   # What stands in for real-time running (config/params/sim.yaml; Stage adds no noise).
   realtime_standin:     {file: params/sim.yaml, node: sim_node, key: realtime_standin, choices: [jitter, actuation]}
@@ -168,12 +170,12 @@ objective:
 search:
   sampler: tpe                # tpe (Optuna's TPESampler) or random
   seed: 2                     # sampler seed: the same command gives the same trial sequence
-  startup_trials: 40          # random trials before TPE models the results
+  startup_trials: 30          # random trials before TPE models the results
   multivariate: true          # TPE models the parameters jointly
   trials: 600                 # default of --trials (finished trials the study holds)
   batch: 2                    # trials run at once, their runs sharing the workers (keeps 2
                               # workers busy across the rungs' boundaries)
   prune:
     pruner: median            # Optuna's MedianPruner, or none
-    after_runs: [10]          # judge a trial after its first two seeds (10 runs)
-    startup_trials: 20        # trials run whole before any is pruned
+    after_runs: [5, 10]       # judge a trial after its first seed (5 runs) and two (10)
+    startup_trials: 15        # trials run whole before any is pruned

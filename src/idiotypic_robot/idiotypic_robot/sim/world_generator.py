@@ -3,7 +3,7 @@
 `generate_world(options)` returns the text of a world file (format: worlds/README.md) that
 `load_world` accepts: square rooms of side `size` on a self-avoiding route over the cells of
 config/world_generator.yaml's grid (consecutive rooms share a wall, which holds their doorway),
-LO-HI boxes and cylinders per room kept clear of the doorways, the start and the goal board,
+LO-HI boxes and cylinders per room kept clear of the doorways, the start and the goal line,
 redrawn until the loader's own solvability proof (sim/solvability.py) passes. The same options
 give the same bytes. Every default, range and choice is in config/world_generator.yaml, read by
 `generator_config`; `check_options` validates user options with one-line errors naming them.
@@ -219,9 +219,10 @@ def _start(draw: lay.Draw, cfg: dict[str, Any], cell: lay.Cell, size: float) -> 
 
 def _goal_line(cfg: dict[str, Any], cell: lay.Cell, door_on_vertical_wall: bool, size: float
                ) -> list[list[float]]:
-    """The board at the last room's centre, parallel to the wall of its entry doorway."""
+    """The final line across the last room, through its centre and parallel to the wall of
+    its entry doorway, from wall to wall (its ends `goal.inset` inside the room's edges)."""
     cx, cy = (cell[0] + 0.5) * size, (cell[1] + 0.5) * size
-    h = cfg["goal"]["length"] / 2.0
+    h = size / 2.0 - cfg["goal"]["inset"]
     dec = cfg["decimals"]
     if door_on_vertical_wall:
         return [[round(cx, dec), round(cy - h, dec)], [round(cx, dec), round(cy + h, dec)]]
