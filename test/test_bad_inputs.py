@@ -25,7 +25,7 @@ def maze_doc() -> dict:
 
 
 def _narrow(d: dict) -> None:
-    d["doorway_width"] = 0.4
+    d["doorway_width"] = 0.3  # below the pioneer2dx width, 0.33 m
 
 
 def _blocked(d: dict) -> None:

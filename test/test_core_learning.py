@@ -20,7 +20,9 @@ from idiotypic_robot.paths import config_path
 TABLE = read_antibodies()
 AB = TABLE.antibodies
 M = TABLE.max_speed
-PARAMS = RewardParams.from_yaml()
+# The measured reading of "faster antibodies" (learning.yaml speed_reading: measured); the
+# antibody reading has its own tests below.
+PARAMS = dataclasses.replace(RewardParams.from_yaml(), speed_reading="measured")
 HALF_S = 0.5  # the scoring interval the tests use
 HALF_NS = 500_000_000
 FORWARD_FAST, CRAWL, SPIN, REVERSE_FAST, TRACK = AB[0], AB[8], AB[6], AB[13], AB[15]
@@ -231,11 +233,37 @@ def test_weak_scheme_applies_the_tracking_rule_to_every_antigen(dominant):
     before, after = pair({"min_range": 0.3, "average": 1.0},
                          {"min_range": 0.9, "average": 1.1}, dx=0.0)
     weak = r(dominant, CRAWL, before, after, weak=True)
-    expected = tracking_score(before, after, PARAMS, M) + PARAMS.global_gain * 0.1
+    expected = tracking_score(before, after, PARAMS, M, CRAWL) + PARAMS.global_gain * 0.1
     assert weak == pytest.approx(expected)
     # what the obstacle did plays no part (the strong scheme's obstacle rule would reward it)
     same_min = pair({"min_range": 0.3, "average": 1.0}, {"min_range": 0.3, "average": 1.1})
     assert r(dominant, CRAWL, *same_min, weak=True) == pytest.approx(weak)
+
+
+# ---- "faster antibodies" read as the antibody's own Table II speed -------------------------
+
+BY_ANTIBODY = dataclasses.replace(NO_GLOBAL, speed_reading="antibody")
+
+
+@pytest.mark.parametrize("dominant", [3, 7])
+def test_antibody_reading_rewards_the_antibodys_own_speed(dominant):
+    """Forward fast (speed 1.0 x M) is fast whatever the odometry showed, even pushing into a
+    wall; crawl (0.1) is slow even if it was carried along; reverse is reduced by its speed."""
+    blocked = r(dominant, FORWARD_FAST, *pair(dx=0.0), BY_ANTIBODY)
+    assert blocked == pytest.approx(BY_ANTIBODY.fast_reward * FORWARD_FAST.speed)
+    assert blocked > 0
+    carried = r(dominant, CRAWL, *pair(dx=M * HALF_S), BY_ANTIBODY)
+    slow = -BY_ANTIBODY.slow_penalty_fraction * BY_ANTIBODY.fast_reward * BY_ANTIBODY.fast_speed
+    assert CRAWL.speed < BY_ANTIBODY.fast_speed and carried == pytest.approx(slow)
+    assert carried < 0
+    back = r(dominant, REVERSE_FAST, *pair(dx=0.0), BY_ANTIBODY)
+    assert back == pytest.approx(slow - BY_ANTIBODY.negative_speed_gain * -REVERSE_FAST.speed)
+
+
+def test_speed_reading_is_a_declared_choice():
+    assert RewardParams.from_yaml().speed_reading in ("antibody", "measured")
+    with pytest.raises(InputError, match=r"speed_reading.*not one of measured, antibody"):
+        dataclasses.replace(PARAMS, speed_reading="nominal")
 
 
 # ---- the parameters file --------------------------------------------------------------------

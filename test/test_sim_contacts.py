@@ -1,4 +1,5 @@
-"""Stage-like contacts (sim.yaml contact_model: stage): a step that would overlap is refused.
+"""Stage-like contacts (contact_model: stage, the aria-p3dx profile's): a ramped substep that
+would overlap is refused.
 
 As Stage's position model: the pose stays, the stall flag is set, nothing slides. The robot
 may close the last gap with smaller (accepted) steps as its wheels ramp up from rest again.
@@ -8,7 +9,7 @@ import math
 
 import pytest
 from test_sim_physics import HALF_L, sim_at
-from test_sim_world import PARAMS
+from test_sim_world import ARIA as PARAMS
 
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.sim import SimParams, simulator
@@ -154,7 +155,9 @@ def test_a_commanded_stop_against_a_wall_is_not_a_stall():
 
 
 def test_contact_model_is_a_declared_choice(tmp_path):
-    assert SimParams.from_yaml().contact_model == "stage"  # the default in sim.yaml
+    assert SimParams.from_yaml().contact_model == "stage-2.0.1"  # the default in sim.yaml
+    assert SimParams.profile("aria-p3dx").contact_model == "stage"
     assert set(simulator.CONTACTS) == set(CONTACT_MODELS)
-    with pytest.raises(InputError, match=r"contact_model' = 'bullet' is not one of stage, physics"):
+    with pytest.raises(InputError, match=r"contact_model' = 'bullet' is not one of "
+                                         r"stage-2.0.1, stage, physics"):
         SimParams.from_yaml(contact_model="bullet")

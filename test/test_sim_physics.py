@@ -1,5 +1,6 @@
-"""Robot motion under both contact models (sim.yaml contact_model): no tunnelling at 2 m/s,
-the stall flag, doorway closing, determinism. Stage-only behaviour: test_sim_contacts.py."""
+"""Robot motion under every contact model (sim.yaml contact_model): no tunnelling at 2 m/s,
+the stall flag, doorway closing, determinism, on the aria-p3dx profile's body and commands.
+Ramped stage-only behaviour: test_sim_contacts.py; Stage 2.0.1's: test_sim_stage201.py."""
 
 import hashlib
 import math
@@ -8,7 +9,8 @@ import sys
 
 import numpy as np
 import pytest
-from test_sim_world import PARAMS, small_world_doc
+from test_sim_world import ARIA as PARAMS
+from test_sim_world import small_world_doc
 
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import Simulator, load_world
@@ -22,12 +24,19 @@ def sim_at(x, y, yaw_deg, obstacles=(), seed=0, **param_changes):
     doc = small_world_doc()
     doc["start"] = {"x": x, "y": y, "yaw_deg": yaw_deg}
     doc["obstacles"] = list(obstacles)
-    params = type(PARAMS).from_yaml(**{**EXACT, **param_changes})
+    params = type(PARAMS).profile("aria-p3dx", **{**EXACT, **param_changes})
     return Simulator(parse_world(doc, "t.yaml", params), params, seed)
 
 
 @pytest.fixture(params=CONTACT_MODELS)
 def model(request):
+    return request.param
+
+
+# The ramped models (wheel speeds ramp; a zero command clears stall once the wheels stop).
+# Stage 2.0.1's unramped model keeps stall under a zero command: test_sim_stage201.py.
+@pytest.fixture(params=[m for m in CONTACT_MODELS if m != "stage-2.0.1"])
+def ramped_model(request):
     return request.param
 
 
@@ -84,8 +93,8 @@ def test_no_tunnelling_through_a_closed_doorway(model):
     assert sim.closed_lines == (((5.0, 1.5), (5.0, 2.5)),)
 
 
-def test_stall_flag(model):
-    sim = sim_at(2.0, 0.8, 0.0, contact_model=model)
+def test_stall_flag(ramped_model):
+    sim = sim_at(2.0, 0.8, 0.0, contact_model=ramped_model)
     drive(sim, 0.6, 0.0, 5)
     assert not sim.stalled  # moving freely
     v, _ = sim.velocity
@@ -101,12 +110,12 @@ def test_stall_flag(model):
     assert sim.pose[0] < 4.925 - HALF_L - 0.05
 
 
-def test_acceleration_limit_and_turning(model):
-    sim = sim_at(2.5, 2.0, 0.0, contact_model=model)
+def test_acceleration_limit_and_turning(ramped_model):
+    sim = sim_at(2.5, 2.0, 0.0, contact_model=ramped_model)
     sim.step(2.0, 0.0)
     v, _ = sim.velocity
     assert v == pytest.approx(PARAMS.max_linear_accel * PARAMS.control_dt, rel=1e-6)
-    sim = sim_at(2.5, 2.0, 0.0, contact_model=model)
+    sim = sim_at(2.5, 2.0, 0.0, contact_model=ramped_model)
     drive(sim, 0.0, 1.0, 20)  # 2 s at 1 rad/s after a 0.125 s ramp
     ramp = 1.0 / PARAMS.max_angular_accel
     # (pymunk moves bodies before solving joints: the robot lags the drive by one substep;
@@ -130,7 +139,7 @@ def test_finish_after_all_doorways(model):
 
 
 def run_trace(world_file, seed, model, ticks=300):
-    params = type(PARAMS).from_yaml(contact_model=model)
+    params = type(PARAMS).profile("aria-p3dx", contact_model=model)
     world = load_world(world_file, params)
     sim = Simulator(world, params, seed)
     cmd = np.random.default_rng(7)

@@ -7,7 +7,7 @@ import numpy as np
 import pymunk
 import pytest
 from test_sim_physics import drive, sim_at
-from test_sim_world import PARAMS
+from test_sim_world import ARIA as PARAMS
 
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import Simulator, load_world

@@ -10,18 +10,20 @@ import yaml
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import SimParams, load_world, mirror_world
-from idiotypic_robot.sim.camera import project_marker
+from idiotypic_robot.sim import blobfinder
 from idiotypic_robot.sim.planning import plan_route
 from idiotypic_robot.sim.world import (
     blocking_polygon,
     build_ray_geometry,
     clearance,
     doorway_geometry,
+    goal_face,
     wall_pieces,
 )
 from idiotypic_robot.sim.world_file import parse_world
 
 PARAMS = SimParams.from_yaml()
+ARIA = SimParams.profile("aria-p3dx")
 
 
 def small_world_doc() -> dict:
@@ -104,7 +106,7 @@ def test_not_a_number():
 def test_start_inside_obstacle_or_wall():
     bad(lambda d: d["obstacles"].append({"type": "box", "center": [2.6, 2.1], "size": [0.4, 0.4],
                                          "yaw_deg": 10}), "'start'", "overlaps")
-    bad(lambda d: d["obstacles"].append({"type": "cylinder", "center": [2.9, 2.0],
+    bad(lambda d: d["obstacles"].append({"type": "cylinder", "center": [2.8, 2.0],
                                          "radius": 0.2}), "'start'", "cylinder")
     bad(lambda d: d["start"].update(x=0.2), "'start'", "overlaps")
     bad(lambda d: d["start"].update(x=7.0), "'start'", "not inside room 'A'")
@@ -131,9 +133,18 @@ def test_goal_that_cannot_be_seen():
         d["goal"]["line"] = [[9.7, 1.5], [9.7, 2.5]]
         d["goal"]["marker"].update(position=[9.735, 2.0], facing_deg=0.0)
     bad(away, "'goal.marker'", "1000")
-    # A marker too small to ever reach 1000 px from a pose the robot can take.
-    bad(lambda d: d["goal"]["marker"].update(size=0.1), "'goal.marker'", "never exceed")
+    # Stage's blob finder: no blob has more than 79 x 59 = 4661 px.
+    bad(lambda d: d.update(finish_area=4700), "'goal.marker'", "never exceed")
     bad(lambda d: d["goal"].update(line=[[3, 1], [3, 2]]), "'goal.line[0]'", "room 'B'")
+
+
+def test_goal_marker_too_small_for_the_pinhole_camera():
+    """The aria-p3dx profile's pinhole camera sees the goal marker square, not the line: one
+    too small never reaches 1000 px from a pose the robot can take."""
+    doc = small_world_doc()
+    doc["goal"]["marker"].update(size=0.1)
+    with pytest.raises(InputError, match=r"'goal.marker'.*never exceed"):
+        parse_world(doc, "bad.yaml", ARIA)
 
 
 def test_file_errors(tmp_path):
@@ -154,8 +165,7 @@ def test_maze_and_mirror_load():
     assert len(maze.doorways) == 5
     xmin, ymin, xmax, ymax = maze.bounds
     assert 24 <= xmax - xmin <= 30 and 16 <= ymax - ymin <= 20
-    for d in maze.doorways:
-        assert 1.0 <= d.width <= 1.3
+    for d in maze.doorways:  # "wide enough for the robot ... very refined movements"
         assert d.width > PARAMS.robot_width  # passable, but only just
         assert d.width < 2.0 * PARAMS.robot_radius + 0.6
 
@@ -206,8 +216,10 @@ def _check_route(world):
     yaw = route.finish_yaw
     rays = build_ray_geometry(world, len(world.doorways))
     cam = (x + PARAMS.camera_x * math.cos(yaw), y + PARAMS.camera_x * math.sin(yaw), yaw)
-    blob = project_marker(world.goal.marker, *cam, PARAMS, rays)
-    assert blob is not None and blob.area > world.finish_area
+    faces = blobfinder.face_segments([goal_face(world)])
+    hit, dist = blobfinder.column_hits(cam, PARAMS, rays, faces)
+    blobs = blobfinder.blobs_from_columns(hit, dist, [world.goal.marker.color_value], PARAMS)
+    assert max(b.area for b, _ in blobs) > world.finish_area
 
 
 def test_maze_and_mirror_are_solvable():

@@ -113,7 +113,8 @@ def test_the_file_is_the_maze_format_with_every_value_from_the_config(worlds):
     assert doc["finish_area"] == cfg["finish_area"]
     assert doc["marker_defaults"] == cfg["marker"]
     assert doc["doorway_width"] == cfg["options"]["door_width"]["default"]
-    assert math.dist(*doc["goal"]["line"]) == pytest.approx(cfg["goal"]["length"])
+    size = cfg["options"]["size"]["default"]  # the line crosses the last room wall to wall
+    assert math.dist(*doc["goal"]["line"]) == pytest.approx(size - 2 * cfg["goal"]["inset"])
     assert {w["thickness"] for w in doc["walls"]} == {cfg["outer_wall_thickness"],
                                                       cfg["partition_thickness"]}
 
@@ -170,11 +171,13 @@ def test_a_layout_the_proof_rejects_is_redrawn(tmp_path, monkeypatch):
         return legs[-1]
 
     monkeypatch.setattr(solvability, "unsolved_leg_cached", counted)
+    # The aria-p3dx robot (0.511 x 0.425 m): Stage's smaller pioneer2dx passes this layout.
+    aria = SimParams.profile("aria-p3dx")
     opts = _options(seed=1, rooms=3, size=6.0, obstacles=[5, 6], door_width=0.8)
-    text = generate_world(opts)
+    text = generate_world(opts, aria)
     assert legs == [1, None]
     (tmp_path / "w.yaml").write_text(text)
-    assert len(load_world(tmp_path / "w.yaml").doorways) == 2
+    assert len(load_world(tmp_path / "w.yaml", aria).doorways) == 2
     monkeypatch.setattr(solvability, "unsolved_leg_cached", lambda *a: 0)
     cfg = {**generator_config(), "proof_attempts": 3}
     with pytest.raises(InputError, match=r"--obstacles 5-6: no layout of seed 1 passed the "

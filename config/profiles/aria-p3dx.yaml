@@ -12,8 +12,8 @@ sim_node:
     contact_model: stage
     robot_length: 0.511
     robot_width: 0.425
-    footprint_x: []
-    footprint_y: []
+    footprint_x: [0.2555, -0.2555, -0.2555, 0.2555]
+    footprint_y: [0.2125, 0.2125, -0.2125, -0.2125]
     robot_mass: 9.0
     realtime_standin: actuation
     command_jitter_ticks: 0

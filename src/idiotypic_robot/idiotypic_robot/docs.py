@@ -67,13 +67,16 @@ def node_parameters(node: str) -> Callable[[], str]:
         lines = []
         for group in table.NODE_GROUPS[node]:
             if group in SUMMARISED:
-                specs = group.specs()
+                # numbers summarised; the few choices (strings) listed in full
+                specs = [s for s in group.specs() if not s.choices]
+                others = [s for s in group.specs() if s.choices]
                 counts = Counter(interval(s) for s in specs)
                 usual = counts.most_common(1)[0][0]
                 ranges = "; ".join([usual] + [f"`{s.name}` {interval(s)}" for s in specs
                                               if interval(s) != usual])
                 names = ", ".join(f"`{s.name}`" for s in specs[:2])
                 lines.append(f"- {SUMMARISED[group].format(names=names, interval=ranges)}")
+                lines += [f"- {s.doc()}" for s in others]
             else:
                 lines += [f"- {s.doc()}" for s in group.specs()]
         return "\n".join(lines)

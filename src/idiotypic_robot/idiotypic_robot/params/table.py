@@ -222,7 +222,7 @@ SIM = Group("sim.yaml", SIM_NODE, (SIM_NODE,), (
     _positive("robot_length", f"{_SIM}: m, footprint length (bounding box)"),
     _positive("robot_width", f"{_SIM}: m, footprint width (bounding box)"),
     Entry("footprint_x", "double[]", f"{_SIM}: m, body polygon x (forward) about the rotation "
-          "centre; [] = the robot_length x robot_width rectangle"),
+          "centre (a convex polygon, at least 3 points)"),
     Entry("footprint_y", "double[]", f"{_SIM}: m, body polygon y (left), as footprint_x"),
     _positive("robot_mass", f"{_SIM}: kg"),
     _positive("max_linear_speed", f"{_SIM}: m/s, commands are clipped to this"),

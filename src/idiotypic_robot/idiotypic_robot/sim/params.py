@@ -87,10 +87,7 @@ class SimParams:
     @property
     def footprint(self) -> tuple[tuple[float, float], ...]:
         """The body polygon about the rotation centre (x forward, y left)."""
-        if self.footprint_x:
-            return tuple(zip(self.footprint_x, self.footprint_y, strict=True))
-        hl, hw = self.robot_length / 2.0, self.robot_width / 2.0
-        return ((hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw))
+        return tuple(zip(self.footprint_x, self.footprint_y, strict=True))
 
     @property
     def robot_radius(self) -> float:
@@ -145,9 +142,9 @@ class SimParams:
             raise InputError(f"{where}: keys sonar_x, sonar_y, sonar_heading_deg must be "
                              f"non-empty lists of one length, got {n}, {len(self.sonar_y)}, "
                              f"{len(self.sonar_heading_deg)}")
-        if len(self.footprint_x) != len(self.footprint_y) or len(self.footprint_x) in (1, 2):
+        if len(self.footprint_x) != len(self.footprint_y) or len(self.footprint_x) < 3:
             raise InputError(f"{where}: keys footprint_x, footprint_y must be lists of one "
-                             f"length, empty or at least 3 points, got {len(self.footprint_x)}, "
+                             f"length, at least 3 points, got {len(self.footprint_x)}, "
                              f"{len(self.footprint_y)}")
 
 

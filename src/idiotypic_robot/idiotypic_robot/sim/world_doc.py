@@ -35,7 +35,10 @@ def room_at(world: World, x: float, y: float) -> str:
 
 def finish_distance(world: World, params: SimParams) -> float:
     """Largest robot-centre distance, head-on and at the marker's height, from which the goal
-    marker's blob exceeds the world's finish area (FINISH_STEP resolution, no occlusion)."""
+    marker's blob exceeds the world's finish area (FINISH_STEP resolution, no occlusion); for
+    Stage's blob finder, head-on to the middle of the goal line."""
+    if params.camera_model == "stage":
+        return _stage_finish_distance(world, params)
     m = world.goal.marker
     phi = math.radians(m.facing_deg)
     d = math.floor(max_finish_distance(m, params, world.finish_area) / FINISH_STEP) * FINISH_STEP
@@ -45,6 +48,28 @@ def finish_distance(world: World, params: SimParams) -> float:
         cx, cy = x + params.camera_x * math.cos(yaw), y + params.camera_x * math.sin(yaw)
         blob = project_marker(m, cx, cy, yaw, params, None)
         if blob is not None and blob.area > world.finish_area:
+            return d
+        d = round(d - FINISH_STEP, 6)
+    return 0.0
+
+
+def _stage_finish_distance(world: World, params: SimParams) -> float:
+    from idiotypic_robot.sim import blobfinder
+    from idiotypic_robot.sim.geometry import RayGeometry
+    from idiotypic_robot.sim.world import goal_face
+
+    face = goal_face(world)
+    faces = blobfinder.face_segments([face])
+    phi = math.radians(face.facing_deg)
+    d = math.floor(blobfinder.max_finish_range(params, world.finish_area) / FINISH_STEP
+                   ) * FINISH_STEP
+    while d > 0:
+        x, y = face.position[0] + d * math.cos(phi), face.position[1] + d * math.sin(phi)
+        cam = (x - params.camera_x * math.cos(phi), y - params.camera_x * math.sin(phi),
+               phi + math.pi)
+        hit, dist = blobfinder.column_hits(cam, params, RayGeometry(), faces)
+        if any(b.area > world.finish_area for b, _ in blobfinder.blobs_from_columns(
+                hit, dist, (face.color_value,), params)):
             return d
         d = round(d - FINISH_STEP, 6)
     return 0.0
@@ -76,9 +101,9 @@ def facts(world: World, params: SimParams) -> dict[str, str]:
         "doorway markers": f"{_one([d.marker.size for d in world.doorways])} "
                            f"{door_marker.color} squares, centre "
                            f"{_one([d.marker.height for d in world.doorways])} above the floor",
-        "goal marker": f"{goal.marker.size:g} m {goal.marker.color} square, centre "
-                       f"{goal.marker.height:g} m up, on a {board:g} m board in room "
-                       f"{room_at(world, *goal.marker.position)}",
+        "goal": f"a {board:g} m {goal.marker.color} line across room "
+                f"{room_at(world, *goal.marker.position)} (pinhole camera: a "
+                f"{goal.marker.size:g} m square on it, centre {goal.marker.height:g} m up)",
         "end of run": f"goal blob > {world.finish_area:g} px of the {params.camera_width} x "
                       f"{params.camera_height_px} image (head-on from "
                       f"{finish_distance(world, params):.2f} m)",
@@ -86,8 +111,8 @@ def facts(world: World, params: SimParams) -> dict[str, str]:
                      f"({min(per_room)}-{max(per_room)} per room)",
         "start": f"room {room_at(world, start.x, start.y)}, ({start.x:g}, {start.y:g}), "
                  f"yaw {start.yaw_deg:g} deg",
-        "robot (P3DX)": f"{params.robot_length:g} x {params.robot_width:g} m, circumscribed "
-                        f"diameter {2 * params.robot_radius:.3f} m",
+        "robot": f"{params.robot_length:g} x {params.robot_width:g} m ({params.contact_model}), "
+                 f"circumscribed diameter {2 * params.robot_radius:.3f} m",
     }
 
 
