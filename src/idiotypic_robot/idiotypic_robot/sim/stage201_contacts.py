@@ -27,6 +27,8 @@ from idiotypic_robot.sim.stage_contacts import Obstacles
 from idiotypic_robot.sim.world import World
 
 CREEP_STEPS = 5  # Stage redoes a colliding move in sub-steps of interval / 5
+CELL = 0.5  # m, cells of the candidate cache
+CELL_REACH = 1.0  # m, reach the cache's candidate lists cover (a tick's reach is ~0.5 m)
 
 
 class Stage201Contacts:
@@ -49,6 +51,7 @@ class Stage201Contacts:
         self._stall = False
         self._boxes: dict[int, tuple[float, float, float, float]] = {}
         self._axes = _axes(self._foot)
+        self._cells: dict[tuple[int, int], list] = {}
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -62,6 +65,21 @@ class Stage201Contacts:
 
     def add_polygon(self, poly: Sequence[Point]) -> None:
         self._obstacles.add_polygon(poly)
+        self._cells.clear()
+
+    def _near(self, x: float, y: float, reach: float) -> list:
+        """The obstacles whose boxes come within `reach` of (x, y): at most CELL_REACH from a
+        cached list per CELL square (a superset: every one is tested exactly), else the grid.
+        A point of the square is at most CELL / 2 from its centre along each axis, so the
+        centre's list within CELL_REACH holds every box within CELL_REACH - CELL / 2 of it."""
+        if reach > CELL_REACH - CELL / 2.0:
+            return self._obstacles.near(x, y, reach)
+        i, j = math.floor(x / CELL), math.floor(y / CELL)
+        found = self._cells.get((i, j))
+        if found is None:
+            cx, cy = (i + 0.5) * CELL, (j + 0.5) * CELL
+            found = self._cells[(i, j)] = self._obstacles.near(cx, cy, CELL_REACH)
+        return found
 
     def step(self, v: float, w: float, dv: float = 0.0, dw: float = 0.0) -> bool:
         """One control tick at velocity (v, w) (dv, dw unused: no ramp); the stall flag."""
@@ -90,7 +108,7 @@ class Stage201Contacts:
 
     def _collides(self, x: float, y: float, a: float, reach: float) -> bool:
         """Whether the body at (x, y, a) overlaps any obstacle (touching is no overlap)."""
-        near = self._obstacles.near(x, y, reach)
+        near = self._near(x, y, reach)
         if not near:
             return False
         c, s = math.cos(a), math.sin(a)
