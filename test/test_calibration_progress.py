@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import statistics
@@ -33,11 +34,11 @@ def test_route_is_doorway_centres_then_the_goal_line():
     start = (MAZE.start.x, MAZE.start.y)
     legs = [start, *doors]
     (ax, _), _ = MAZE.goal.line  # the line across room F is vertical at x = ax
-    expected = sum(math.dist(a, b) for a, b in zip(legs, legs[1:])) + abs(doors[-1][0] - ax)
+    expected = sum(math.dist(a, b) for a, b in itertools.pairwise(legs)) + abs(doors[-1][0] - ax)
     assert route_length(MAZE) == pytest.approx(expected)
     # at doorway 2's centre having passed two: the legs from doorway 2 on are left
     assert route_left(MAZE, *doors[2], 2) == pytest.approx(expected - sum(
-        math.dist(a, b) for a, b in zip(legs[:3], legs[1:4])))
+        math.dist(a, b) for a, b in itertools.pairwise(legs[:4])))
 
 
 def test_progress_of_finished_unfinished_and_started_runs():

@@ -9,8 +9,7 @@ import yaml
 
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.paths import world_path
-from idiotypic_robot.sim import SimParams, load_world, mirror_world
-from idiotypic_robot.sim import blobfinder
+from idiotypic_robot.sim import SimParams, blobfinder, load_world, mirror_world
 from idiotypic_robot.sim.planning import plan_route
 from idiotypic_robot.sim.world import (
     blocking_polygon,

@@ -2,11 +2,10 @@
 
 Every term is one sentence of the paper's section V-E; config/params/learning.yaml quotes it
 next to the scale it uses. The action is judged "by re-reading the sensor values": what the
-robot did is measured from the two readings (odometry, laser, camera), never taken from the
-antibody's nominal speed. The only property of the antibody itself the text uses is whether it
-is a reverse antibody (dominant 0-2 and 4), and, where learning.yaml's speed_reading says so,
-its own signed speed for "rewards faster antibodies" (dominant 3/7). The score r_f is added to P[winner, dominant] by
-network.reinforce (eq. 15).
+robot did is measured from the two readings (odometry, laser, camera). Two properties of the
+antibody itself are used: whether it is a reverse antibody (dominant 0-2 and 4), and, where
+learning.yaml's speed_reading says so, its own signed speed for "rewards faster antibodies"
+(dominant 3/7). The score r_f is added to P[winner, dominant] by network.reinforce (eq. 15).
 """
 
 import math

@@ -10,6 +10,7 @@ world files is sim/world_file.py (format in worlds/README.md); mirroring is sim/
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from functools import cache
@@ -220,7 +221,7 @@ def route_left(world: World, x: float, y: float, passed: int) -> float:
     doorways: straight legs through the centre of each doorway not yet passed, then to the
     nearest point of the goal line. A progress measure (it ignores obstacles)."""
     legs: list[Point] = [(x, y), *(d.at for d in world.doorways[passed:])]
-    total = sum(math.dist(a, b) for a, b in zip(legs, legs[1:], strict=False))
+    total = sum(math.dist(a, b) for a, b in itertools.pairwise(legs))
     (ax, ay), (bx, by) = world.goal.line
     ex, ey = legs[-1]
     return total + float(geo.point_segment_distance(ex, ey, (ax, ay), (bx, by)))

@@ -350,7 +350,7 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
     if sum(t.weight for t in targets) <= 0:
         raise InputError(f"{source}: targets: the weights sum to 0")
     objective = doc["objective"]
-    if (not isinstance(objective, Mapping) or not OBJECTIVE_KEYS <= set(objective)
+    if (not isinstance(objective, Mapping) or not set(objective) >= OBJECTIVE_KEYS
             or set(objective) - OBJECTIVE_KEYS - OPTIONAL_OBJECTIVE_KEYS):
         raise InputError(f"{source}: objective {objective!r} must be {{missing_error: NUMBER}} "
                          "(optionally with finish_gate, gate_offset)")
