@@ -2,6 +2,7 @@
 
 import copy
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -280,13 +281,52 @@ def test_the_proof_is_cached_per_file_content(tmp_path, monkeypatch):
     solvability.clear_memory()  # as a new process would start: only the disk cache is left
     assert load_world(path, PARAMS).name == "small"
     assert calls == ["small"]
-    assert len(list((tmp_path / "cache" / "solvability").glob("*.json"))) == 1
+    assert len(list((tmp_path / "cache" / "solvability").glob("*.pickle"))) == 1
     # Other bytes (even a comment) or other simulator parameters: proven again.
     with open(path, "a") as fh:
         fh.write("# edited\n")
     load_world(path, PARAMS)
     load_world(path, SimParams.from_yaml(plan_resolution=0.1))
     assert calls == ["small"] * 3
+
+
+def test_the_validated_world_is_cached_per_file_content(tmp_path, monkeypatch):
+    """The goal's finish poses (the costly part of validation) are found once per content:
+    a new process, or a copy of the file elsewhere, gets the stored World (with its own
+    source); a damaged cache file is derived again; a bad file is never stored."""
+    from idiotypic_robot.sim import derived
+    from idiotypic_robot.sim import world_file as wmod
+
+    monkeypatch.setenv("IDIOTYPIC_CACHE_DIR", str(tmp_path / "cache"))
+    calls = []
+    real = wmod.goal_finish_points
+    monkeypatch.setattr(wmod, "goal_finish_points",
+                        lambda w, p, **kw: calls.append(w.name) or real(w, p, **kw))
+
+    def fresh_load(path):  # as a new process would: only the disk cache is left
+        wmod._LOADED.clear()
+        derived.clear_memory()
+        return load_world(path, PARAMS)
+
+    path = _write(tmp_path / "small.yaml", small_world_doc())
+    first = fresh_load(path)
+    assert calls == ["small"]
+    copy = tmp_path / "copy.yaml"
+    copy.write_bytes(Path(path).read_bytes())
+    again = fresh_load(copy)
+    assert calls == ["small"] and again == first and again.source == str(copy)
+    assert first.source == path
+    stored = list((tmp_path / "cache" / wmod.WORLD_KIND).glob("*.pickle"))
+    assert len(stored) == 1
+    stored[0].write_bytes(b"not a pickle")
+    assert fresh_load(path) == first and calls == ["small"] * 2
+    doc = small_world_doc()
+    doc["start"]["x"] = -50.0
+    bad_path = _write(tmp_path / "bad.yaml", doc)
+    for _ in range(2):
+        with pytest.raises(InputError, match=r"key 'start'"):
+            fresh_load(bad_path)
+    assert len(list((tmp_path / "cache" / wmod.WORLD_KIND).glob("*.pickle"))) == 1
 
 
 def test_world_file_limits_and_duplicate_keys(tmp_path):

@@ -17,8 +17,8 @@ import yaml
 from idiotypic_robot.core.files import limits
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.files import decode_text, parse_yaml
+from idiotypic_robot.sim import derived, solvability
 from idiotypic_robot.sim import geometry as geo
-from idiotypic_robot.sim import solvability
 from idiotypic_robot.sim.params import SimParams
 from idiotypic_robot.sim.world import (
     MARKER_GAP,
@@ -47,11 +47,13 @@ OPTIONAL_TOP = {"obstacles"}
 
 _LOADED: dict[tuple[str, str], World] = {}  # (path, proof key) -> World, this process
 _LOADED_MAX = 32
+WORLD_KIND, WORLD_VERSION = "world", 1  # the validated World in sim/derived.py's cache
 
 
 def load_world(path: str | Path, params: SimParams | None = None) -> World:
-    """Read and validate a world file, and prove it solvable (sim/solvability.py: cached per
-    file content). Every problem is an InputError naming file, key and value."""
+    """Read and validate a world file, and prove it solvable (sim/solvability.py). Both are
+    cached per file content (sim/derived.py). Every problem is an InputError naming file, key
+    and value."""
     path = Path(path)
     params = params if params is not None else SimParams.from_yaml()
     limit = limits()["world_file_bytes"]
@@ -68,7 +70,7 @@ def load_world(path: str | Path, params: SimParams | None = None) -> World:
     key = (str(path), solvability.proof_key(data, params))
     if key in _LOADED:
         return _LOADED[key]
-    world = parse_world(parse_yaml(decode_text(data, str(path)), str(path)), str(path), params)
+    world = _validated(data, str(path), params)
     leg = solvability.unsolved_leg_cached(world, data, params)
     if leg is not None:
         raise _unsolvable(world, leg, params)
@@ -76,6 +78,17 @@ def load_world(path: str | Path, params: SimParams | None = None) -> World:
         _LOADED.pop(next(iter(_LOADED)))
     _LOADED[key] = world
     return world
+
+
+def _validated(data: bytes, source: str, params: SimParams) -> World:
+    """`parse_world` of the file's text; the World stored for the same bytes, parameters and
+    code when they were validated before (equal, `source` aside, which is set to this file)."""
+    def parse() -> World:
+        return parse_world(parse_yaml(decode_text(data, source), source), source, params)
+
+    key = derived.content_key(WORLD_KIND, WORLD_VERSION, data, params)
+    world = derived.derived(WORLD_KIND, key, parse)
+    return world if world.source == source else replace(world, source=source)
 
 
 def _unsolvable(world: World, leg: int, params: SimParams) -> InputError:
