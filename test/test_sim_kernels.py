@@ -20,7 +20,14 @@ import numpy as np
 import pytest
 
 from idiotypic_robot.paths import world_path
-from idiotypic_robot.sim import SimParams, Simulator, geometry, load_world, ray_reference
+from idiotypic_robot.sim import (
+    SimParams,
+    Simulator,
+    geometry,
+    kernel_loading,
+    load_world,
+    ray_reference,
+)
 from idiotypic_robot.sim.world import build_ray_geometry, clearance
 
 numba_kernels = pytest.importorskip("idiotypic_robot.sim.ray_kernels")
@@ -141,7 +148,7 @@ def _cli_run(env: dict[str, str], prelude: str = "") -> tuple[dict, str]:
 
 
 def test_without_numba_the_run_falls_back_to_numpy_with_a_note(tmp_path: Path) -> None:
-    env = {k: v for k, v in os.environ.items() if k != geometry.KERNELS_ENV}
+    env = dict(os.environ, **{geometry.KERNELS_ENV: "numba"})  # asked for (a short run would not)
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")  # a cold cache: compiles, then stores
     with_numba, err = _cli_run(env)
     assert "numba" not in err
@@ -150,6 +157,77 @@ def test_without_numba_the_run_falls_back_to_numpy_with_a_note(tmp_path: Path) -
     notes = [line for line in err.splitlines() if "numba" in line]
     assert len(notes) == 1 and notes[0].startswith("note: numba unavailable"), err
     assert without == with_numba
+
+
+def _auto_env() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if k != geometry.KERNELS_ENV}
+
+
+def _python(code: str, *args: str) -> subprocess.CompletedProcess:
+    out = subprocess.run([sys.executable, "-c", code, *args], env=_auto_env(), capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out
+
+
+def test_a_short_run_never_imports_numba() -> None:
+    """Below numba_min_ticks (config/kernels.yaml) the numba load cannot pay off."""
+    ticks = kernel_loading.settings()["numba_min_ticks"]
+    assert ticks > 600  # the run below is shorter
+    out = _python("import sys\nfrom idiotypic_robot.sim import kernel_loading\n"
+                  "print(kernel_loading.prepare(600), 'numba' in sys.modules)")
+    assert out.stdout.split() == ["numpy", "False"]
+    prelude = "sys.modules['numba'] = None  # any import of numba fails loudly"
+    short, err = _cli_run(_auto_env(), prelude)
+    assert "numba" not in err and short["t"] == 60.0
+
+
+def test_a_long_run_loads_numba_in_the_background_with_the_same_results() -> None:
+    """numpy from the first tick, numba once the thread has loaded it: the same run."""
+    code = ("import sys, json\nfrom idiotypic_robot.sim import kernel_loading\n"
+            "from idiotypic_robot.headless.runner import run_headless\n"
+            "kernel_loading.settings = lambda: {'numba_min_ticks': 0}\n"
+            "config = dict(world=sys.argv[1], system='S3', paratope=sys.argv[2], seed=10,"
+            " timeout=60.0)\n"
+            "first = run_headless(config)\n"
+            "second = run_headless(config)\n"
+            "print(kernel_loading.wait(), json.dumps(first), json.dumps(second), sep='\\n')")
+    out = _python(code, str(ROOT / "worlds" / "maze.yaml"),
+                  str(ROOT / "config" / "paratope" / "P2.csv"))
+    kernels, during, after = out.stdout.splitlines()
+    assert kernels == "numba"
+    assert json.loads(during) == json.loads(after)
+    numpy_run, _ = _cli_run(dict(_auto_env(), **{geometry.KERNELS_ENV: "numpy"}))
+    assert numpy_run == json.loads(during)
+
+
+def test_switching_kernels_mid_run_keeps_the_run() -> None:
+    from idiotypic_robot.headless.runner import HeadlessRun, RunConfig
+
+    config = RunConfig(world=str(world_path("maze.yaml")), system="S3",
+                       paratope=str(ROOT / "config" / "paratope" / "P1.csv"), seed=4,
+                       timeout=30.0)
+
+    def run(switch_at: int | None) -> dict:
+        geometry.use_ray_kernels("numpy")
+        try:
+            r = HeadlessRun(config)
+            for k in range(round(config.timeout * r.timing.control_rate)):
+                if k == switch_at:
+                    geometry.use_ray_kernels("numba")
+                r.tick()
+            return r.summary()
+        finally:
+            geometry.use_ray_kernels()
+
+    assert run(151) == run(None)
+
+
+def test_the_process_exits_at_once_while_numba_loads() -> None:
+    """The loading thread stops between steps when the main thread has ended."""
+    out = _python("from idiotypic_robot.sim import kernel_loading\n"
+                  "print(kernel_loading.prepare(None))")
+    assert out.stdout.split() == ["loading"] and out.stderr == ""
 
 
 def test_unknown_kernel_choice_is_one_line_exit_2() -> None:

@@ -1,4 +1,9 @@
-"""Entry point of `idiotypic`. Sub-commands live in sibling modules exposing `register()`."""
+"""Entry point of `idiotypic`. Sub-commands live in sibling modules exposing `register()`.
+
+`main` imports only the module of the sub-command named on the command line (the others get
+an empty parser of their name, so the choice stays checked); `idiotypic --help`, a bad or a
+missing sub-command build them all.
+"""
 
 import argparse
 import importlib
@@ -34,13 +39,17 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The whole parser; with `only`, that sub-command's in full and the others' names."""
     parser = OneLineParser(
         prog="idiotypic",
         description="Idiotypic immune-network robot: core, simulator, graph, bags, experiments.",
     )
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
+        if only is not None and name != only:
+            subparsers.add_parser(name)
+            continue
         try:
             module = importlib.import_module(f"idiotypic_robot.cli.{name}")
         except ModuleNotFoundError as exc:
@@ -51,8 +60,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def command_named(argv: Sequence[str]) -> str | None:
+    """The sub-command the arguments name (the first one not an option), if it is one."""
+    first = next((a for a in argv if not a.startswith("-")), None)
+    return first if first in COMMAND_MODULES else None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(command_named(argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # bad options (one line, status 2) or --help (status 0)

@@ -28,7 +28,7 @@ from idiotypic_robot.headless.metrics import TRAJECTORY_DECIMALS, run_summary
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_fields, check_timing
 from idiotypic_robot.paths import config_overlay
-from idiotypic_robot.sim import SimParams, Simulator, World, load_world
+from idiotypic_robot.sim import SimParams, Simulator, World, kernel_loading, load_world
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,6 +103,7 @@ class HeadlessRun:
         if config.timeout is not None:
             self.timing = replace(self.timing, timeout=config.timeout)  # checked again
         self.timeout = self.timing.timeout
+        kernel_loading.prepare(round(self.timeout * self.timing.control_rate))
         self.world = world if world is not None else load_world(config.world)
         self.sim = Simulator(self.world, SimParams.from_yaml(), int(config.seed))
         params = network_params(

@@ -140,8 +140,9 @@ class SimNode(ManagedNode):
     # ---- set-up ----------------------------------------------------------------------------
 
     def _make_sim(self) -> Any:
-        from idiotypic_robot.sim import Simulator, load_world
+        from idiotypic_robot.sim import Simulator, kernel_loading, load_world
 
+        kernel_loading.prepare(round(self.params["timeout"] * self.params["control_rate"]))
         params, world_file = simulator_inputs(
             self.params, set(getattr(self, "_parameter_overrides", {})))
         return Simulator(load_world(world_file, params), params, self.params["seed"])

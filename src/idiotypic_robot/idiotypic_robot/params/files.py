@@ -9,6 +9,8 @@ one line naming the file, never a traceback:
 - YAML: a key given twice in one mapping is an error (plain PyYAML keeps the later silently),
   and numbers in exponent form such as `1e308` or `2E-3` are floats (YAML 1.2), where
   PyYAML's YAML 1.1 rules read them as strings.
+- the text is parsed by libyaml where PyYAML has it (several times faster, same data); a text
+  it refuses is parsed again by PyYAML's own parser, whose error message is the one reported.
 
 Every YAML file of the project (worlds, params files, protocols, tables) is read by `read_yaml`
 or, for YAML held in a string (e.g. bag metadata), `parse_yaml`. Params files
@@ -51,8 +53,8 @@ class _DuplicateKey(yaml.YAMLError):
         self.problem_mark = mark
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader with duplicate-key errors and YAML 1.2 exponent floats."""
+class _Rules:
+    """Duplicate-key errors (the YAML 1.2 exponent floats are the resolvers set below)."""
 
     def construct_mapping(self, node: yaml.Node, deep: bool = False) -> dict[Any, Any]:
         if isinstance(node, yaml.MappingNode):
@@ -68,7 +70,11 @@ class _Loader(yaml.SafeLoader):
                 if first is not None:
                     raise _DuplicateKey(key, key_node.start_mark, first)
                 seen[key] = key_node.start_mark
-        return super().construct_mapping(node, deep=deep)
+        return super().construct_mapping(node, deep=deep)  # type: ignore[misc]
+
+
+class _Loader(_Rules, yaml.SafeLoader):
+    """SafeLoader with the project's rules (pure Python: its errors are the ones reported)."""
 
 
 _Loader.yaml_implicit_resolvers = {
@@ -76,6 +82,13 @@ _Loader.yaml_implicit_resolvers = {
     for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 _Loader.add_implicit_resolver(_FLOAT_TAG, _FLOAT, list("-+0123456789."))
+_LOADERS: tuple[type, ...] = (_Loader,)
+if getattr(yaml, "__with_libyaml__", False):
+    class _CLoader(_Rules, yaml.CSafeLoader):  # type: ignore[misc]
+        """The same rules on libyaml's parser."""
+
+    _CLoader.yaml_implicit_resolvers = _Loader.yaml_implicit_resolvers
+    _LOADERS = (_CLoader, _Loader)
 
 
 def decode_text(data: bytes, where: str) -> str:
@@ -112,8 +125,13 @@ def read_text(path: str | Path, max_bytes: int | None = None, what: str = "file"
 
 def parse_yaml(text: str, where: str) -> Any:
     """YAML text -> Python data with the project's rules; InputError naming `where` and line."""
+    for loader in _LOADERS[:-1]:
+        try:
+            return yaml.load(text, Loader=loader)  # a SafeLoader-rules subclass
+        except yaml.YAMLError:
+            pass  # parsed again below, for PyYAML's message
     try:
-        return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
+        return yaml.load(text, Loader=_LOADERS[-1])
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]

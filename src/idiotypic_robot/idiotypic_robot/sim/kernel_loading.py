@@ -1,0 +1,126 @@
+"""Which ray kernels a simulation runs: numba's loading is paid only where it can pay off.
+
+The numba kernels (sim/ray_kernels.py) cast rays about twice as fast as the numpy reference
+(sim/ray_reference.py), with bit-identical results, but loading them costs a process about a
+second (importing numba, then the compiled code from its cache). `prepare(ticks)`, called by
+whatever is about to simulate `ticks` ticks (None: an unknown number), picks:
+
+- `$IDIOTYPIC_RAY_KERNELS` set: that set, as sim/geometry.py does (numba loaded up front);
+- numba already loaded in this process (an experiment worker's later runs): nothing to do;
+- a simulation shorter than `numba_min_ticks` (config/kernels.yaml): numpy, numba never
+  imported (`idiotypic run --timeout 30`, a check, most tests);
+- a longer one: numpy from the first tick while a thread loads the numba kernels (running each
+  once on a small geometry, with the argument types the simulator passes), then numba from the
+  next ray cast on. The thread is not a daemon, so the process never exits in the middle of
+  loading native code: when the main thread ends first, the thread stops after its current step.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from collections.abc import Iterator
+from functools import cache
+
+import numpy as np
+
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.params.files import read_yaml
+from idiotypic_robot.paths import config_path
+from idiotypic_robot.sim import geometry
+
+KERNELS_FILE = "kernels.yaml"
+KEYS = ("numba_min_ticks",)
+KERNELS_MODULE = "idiotypic_robot.sim.ray_kernels"
+_loader: list[threading.Thread] = []  # the background load, once per process
+
+
+@cache
+def settings() -> dict[str, int]:
+    """config/kernels.yaml, checked (one-line InputError naming file, key and value)."""
+    path = config_path(KERNELS_FILE)
+    data = read_yaml(path)
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a mapping, got {data!r}")
+    unknown = sorted(set(data) - set(KEYS))
+    if unknown:
+        raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(KEYS)})")
+    out = {}
+    for key in KEYS:
+        value = data.get(key)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise InputError(f"{path}: {key}: {value!r} must be an integer >= 0")
+        out[key] = value
+    return out
+
+
+def prepare(ticks: int | None) -> str:
+    """Choose the kernels for a simulation of `ticks` ticks; 'numba', 'numpy' or 'loading'."""
+    chosen = os.environ.get(geometry.KERNELS_ENV)
+    if chosen:
+        return geometry.use_ray_kernels(chosen)
+    if _numba_selected():
+        return "numba"
+    loading = bool(_loader) and _loader[0].is_alive()
+    if not loading and KERNELS_MODULE in sys.modules:  # loaded already: nothing more to pay
+        return geometry.use_ray_kernels("numba")
+    if loading:
+        return "loading"
+    if _loader or (ticks is not None and ticks < settings()["numba_min_ticks"]):
+        return geometry.use_ray_kernels("numpy")  # short, or numba failed to load before
+    geometry.use_ray_kernels("numpy")
+    thread = threading.Thread(target=_load_numba, name="numba-kernels", daemon=False)
+    _loader.append(thread)
+    thread.start()
+    return "loading"
+
+
+def wait() -> str:
+    """Let a background load finish (tests, benchmarks); the kernels then in use."""
+    if _loader:
+        _loader[0].join()
+    return "numba" if _numba_selected() else "numpy"
+
+
+def _numba_selected() -> bool:
+    """Whether the numba kernels are the selected set (without selecting any: asking
+    geometry.kernels() would load the default, numba, right away)."""
+    module = sys.modules.get(KERNELS_MODULE)
+    return module is not None and geometry._selected[:1] == [module]
+
+
+def _load_numba() -> None:
+    """Import and run each numba kernel once, then select them; stop early if the main thread
+    has ended (the process is exiting) or numba cannot be imported (numpy stays)."""
+    steps = iter(_warm_steps())
+    while threading.main_thread().is_alive():
+        try:
+            if next(steps, None) is None:
+                break
+        except ImportError as exc:
+            print(f"note: numba unavailable ({exc}); ray casting uses numpy", file=sys.stderr)
+            return
+    else:
+        return
+    geometry.use_ray_kernels("numba")
+
+
+def _warm_steps() -> Iterator[None]:
+    """The loading in steps; the thread may stop between two."""
+    import numba  # noqa: F401 - the costly import, one step of its own
+
+    yield
+    from idiotypic_robot.sim import ray_kernels
+
+    yield
+    rays = geometry.RayGeometry()
+    rays.add_polygon(((1.0, -1.0), (2.0, -1.0), (2.0, 1.0), (1.0, 1.0)))
+    rays.add_circle((0.0, 3.0), 0.5)
+    ray_kernels.scan(rays, 0.0, 0.0, -1.5, 0.1, 31, 5.0)
+    yield
+    zeros = np.zeros(3)
+    ray_kernels.cast_rays(rays, zeros, zeros, np.linspace(-1.0, 1.0, 3), 5.0)
+    yield
+    ray_kernels.pixel_columns(0, 3, 0.0, 3.0, 1.0, 1.0, 5.0, 0.1, -0.1, 10)
+    yield
