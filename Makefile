@@ -11,7 +11,10 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: setup demo test bench lint clean
 
+# Byte-compiled once here, so no process compiles the package's sources on start-up (an
+# editable install is not compiled by pip, and PYTHONDONTWRITEBYTECODE stops Python doing it).
 setup: $(STAMP) $(IFACE_STAMP)
+	@$(PY) -m compileall -q src/idiotypic_robot/idiotypic_robot
 
 $(STAMP): requirements.lock requirements.in src/idiotypic_robot/setup.py src/idiotypic_robot/package.xml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)

@@ -274,3 +274,52 @@ def test_real_ros_nodes_under_the_manager(ros_env: dict[str, str], tmp_path: Pat
     assert "[one] on_stop ran" in out.getvalue().splitlines()
     assert any(line.startswith("[two] [INFO]") and "node up" in line
                for line in err.getvalue().splitlines())
+
+
+# A gated child: says it is up, waits at its start gate, then says whether it may go.
+GATED = "\n".join([
+    "from idiotypic_robot.lifetime import wait_for_start",
+    "print('up', flush=True)",
+    "print('go' if wait_for_start() else 'called off', flush=True)",
+])
+
+
+def test_gated_children_wait_for_release() -> None:
+    out = io.StringIO()
+    spec = ProcessSpec("gated", [sys.executable, "-c", GATED], ends_run=True)
+    group = ProcessGroup([spec], stdout=out, stderr=io.StringIO(), gated=True)
+    with group:
+        assert _wait_for(lambda: "[gated] up" in out.getvalue(), 60)
+        time.sleep(0.3)
+        assert group.returncodes() == {"gated": None}, "it went before the release"
+        assert "go" not in out.getvalue()
+        group.release()
+        outcome = group.wait(timeout=30)
+    assert outcome.reason == "finished"
+    assert out.getvalue().splitlines() == ["[gated] up", "[gated] go"]
+
+
+def test_called_off_children_end_without_going() -> None:
+    out = io.StringIO()
+    specs = [ProcessSpec(name, [sys.executable, "-c", GATED]) for name in ("a", "b")]
+    group = ProcessGroup(specs, stdout=out, stderr=io.StringIO(), gated=True)
+    group.start()
+    assert _wait_for(lambda: "[a] up" in out.getvalue(), 60)
+    group.call_off()
+    assert all(code is not None for code in group.returncodes().values())
+    assert "go" not in out.getvalue().replace("called off", "")
+
+
+def test_an_ungated_child_goes_at_once_and_the_gate_is_not_inherited(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from idiotypic_robot.lifetime import START_GATE_ENV
+
+    monkeypatch.delenv(START_GATE_ENV, raising=False)
+    quick = subprocess.run([sys.executable, "-c", GATED], capture_output=True, text=True,
+                           timeout=60, stdin=subprocess.DEVNULL)
+    assert quick.stdout.split() == ["up", "go"]
+    code = ("import os\nfrom idiotypic_robot.lifetime import START_GATE_ENV, wait_for_start\n"
+            "print(wait_for_start(), START_GATE_ENV in os.environ)")
+    gated = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           timeout=60, input="go\n", env={**os.environ, START_GATE_ENV: "stdin"})
+    assert gated.stdout.split() == ["True", "False"]

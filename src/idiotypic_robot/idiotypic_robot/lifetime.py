@@ -5,6 +5,11 @@ process pool): on Linux the kernel sends it `signum` when its parent dies
 (prctl PR_SET_PDEATHSIG); elsewhere a daemon thread checks the parent pid every
 `PARENT_POLL_S` and exits the process when it changes. Either way a parent killed with SIGKILL
 leaves no orphan behind.
+
+A child may also be started gated (`START_GATE_ENV`=stdin): it does what needs no ROS graph
+(imports, reading files) and then `wait_for_start()` blocks on its stdin until the parent
+writes a line (go) or closes it (the start is called off). `idiotypic launch` starts its nodes
+so while it checks their ROS domain: none joins the domain before the check has passed.
 """
 
 from __future__ import annotations
@@ -19,6 +24,20 @@ import time
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 PARENT_POLL_S = 1.0
+START_GATE_ENV = "IDIOTYPIC_START_GATE"
+GATE_STDIN = "stdin"  # the gate's one kind: a line on stdin
+
+
+def wait_for_start() -> bool:
+    """In a gated child: block until the parent says go (True) or calls the start off (False:
+    stdin closed without a line). Not gated: True at once. The gate is not inherited."""
+    if os.environ.pop(START_GATE_ENV, None) != GATE_STDIN:
+        return True
+    try:
+        line = sys.stdin.readline()
+    except (OSError, ValueError):
+        return False
+    return bool(line.strip())
 
 
 def die_with_parent(parent: int | None = None, signum: int = signal.SIGTERM,

@@ -278,24 +278,41 @@ def launch(args: argparse.Namespace) -> int:
     # Extra processes check their own inputs (a Foxglove port in use) before the domain check.
     extra = foxglove_options.launch_specs(args)
     default_discovery_range()
-    lock = guard.use_domain(args.domain_id)
-    try:
-        return run_graph(args, extra)
-    finally:
-        if lock is not None:
+    if args.domain_id == "auto":  # the nodes are told their domain once it is chosen
+        lock = guard.use_domain(args.domain_id)
+        try:
+            return run_graph(args, start_group(args, extra))
+        finally:
             lock.close()
+    guard.set_domain(args.domain_id)
+    # The nodes start (imports, files) while the domain is looked at; none joins it before
+    # the look has found it free (they wait at their start gate, lifetime.wait_for_start).
+    group = start_group(args, extra, gated=True)
+    try:
+        guard.use_domain(None)
+    except BaseException:
+        group.call_off()
+        raise
+    group.release()
+    return run_graph(args, group)
 
 
-def run_graph(args: argparse.Namespace, extra: list[ProcessSpec] | None = None) -> int:
-    """Start the nodes, wait for the end of the run, stop them, say how it went."""
+def start_group(args: argparse.Namespace, extra: list[ProcessSpec] | None,
+                gated: bool = False) -> ProcessGroup:
+    """The node processes of this launch, started (all together)."""
+    specs = graph_process_specs(args) + recorder_specs(args) + list(extra or [])
+    group = ProcessGroup(specs, gated=gated)
+    # Children are forked before any ROS thread exists in this process (see ProcessGroup).
+    group.start()
+    return group
+
+
+def run_graph(args: argparse.Namespace, group: ProcessGroup) -> int:
+    """With the nodes started: wait for the end of the run, stop them, say how it went."""
     from idiotypic_robot.cli.launch_guard import check_recording, current_domain
     from idiotypic_robot.cli.run import report
     from idiotypic_robot.nodes.graph_monitor import GraphMonitor
 
-    specs = graph_process_specs(args) + recorder_specs(args) + list(extra or [])
-    group = ProcessGroup(specs)
-    # Children are forked before any ROS thread exists in this process (see ProcessGroup).
-    group.start()
     monitor: GraphMonitor | None = None
     outcome = Outcome("signal", signum=signal.SIGINT)
     try:

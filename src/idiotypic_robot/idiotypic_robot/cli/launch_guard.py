@@ -27,6 +27,12 @@ def check_node_parameters(files: Sequence[str], nodes: Mapping[str, Mapping[str,
         check("recorder_node", [], recorder)
 
 
+def set_domain(choice: int | None) -> None:
+    """--domain-id N: ROS_DOMAIN_ID for this launch and its nodes (None: the environment's)."""
+    if choice is not None:
+        os.environ["ROS_DOMAIN_ID"] = str(choice)
+
+
 def use_domain(choice: int | str | None) -> Any:
     """Set ROS_DOMAIN_ID for this launch (--domain-id N | auto | None = the environment's) and
     refuse a domain another graph uses (nodes/isolation.py). Returns the lock of an
@@ -40,8 +46,7 @@ def use_domain(choice: int | str | None) -> Any:
         os.environ["ROS_DOMAIN_ID"] = str(lock.domain)
         print(f"launch: using ROS_DOMAIN_ID {lock.domain} (--domain-id auto)", file=sys.stderr)
         return lock
-    if choice is not None:
-        os.environ["ROS_DOMAIN_ID"] = str(choice)
+    set_domain(choice)  # type: ignore[arg-type]
     isolation.check_domain(current_domain(), os.environ, cfg.window)
     return lock
 

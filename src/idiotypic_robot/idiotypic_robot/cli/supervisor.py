@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from idiotypic_robot.discovery import default_discovery_range
-from idiotypic_robot.lifetime import die_with_parent
+from idiotypic_robot.lifetime import GATE_STDIN, START_GATE_ENV, die_with_parent
 
 BOOTSTRAP_FLAG = "_ROS_WHEELS_BOOTSTRAP_COMPLETE"
 
@@ -162,7 +162,10 @@ class ProcessGroup:
         stderr: IO[str] | None = None,
         stop_timeout: float = 5.0,
         poll_interval: float = 0.02,
+        gated: bool = False,
     ) -> None:
+        """`gated`: the children wait at their start gate (lifetime.wait_for_start) until
+        `release()` (or `call_off()`)."""
         names = [s.name for s in specs]
         if len(set(names)) != len(names):
             raise ValueError(f"process names must be unique: {names}")
@@ -177,6 +180,7 @@ class ProcessGroup:
         self._write_lock = threading.Lock()
         self._signal: int | None = None
         self._escalate = False
+        self.gated = gated
 
     # -- output ---------------------------------------------------------------------------
 
@@ -207,10 +211,12 @@ class ProcessGroup:
         try:
             for spec in self.specs:
                 env = child_environment(spec.argv, self.base_env, spec.env)
+                if self.gated:
+                    env[START_GATE_ENV] = GATE_STDIN
                 try:
                     self.procs[spec.name] = subprocess.Popen(
                         list(spec.argv),
-                        stdin=subprocess.DEVNULL,
+                        stdin=subprocess.PIPE if self.gated else subprocess.DEVNULL,
                         stdout=subprocess.PIPE,
                         stderr=subprocess.PIPE,
                         env=env,
@@ -234,6 +240,31 @@ class ProcessGroup:
                 )
                 thread.start()
                 self._readers.append(thread)
+
+    def release(self) -> None:
+        """Gated children: go (each may now initialise ROS and join its domain)."""
+        self._close_gates(b"go\n")
+
+    def call_off(self) -> None:
+        """Gated children: the start is called off. None has joined a ROS domain (none was
+        released), so each is simply killed: nothing of ROS to clean up, nothing printed."""
+        self._close_gates(b"")
+        for proc in self.procs.values():
+            with contextlib.suppress(ProcessLookupError):
+                proc.kill()
+        for proc in self.procs.values():
+            proc.wait()
+        for thread in self._readers:
+            thread.join(timeout=2.0)
+
+    def _close_gates(self, line: bytes) -> None:
+        for proc in self.procs.values():
+            if proc.stdin is None:
+                continue
+            with contextlib.suppress(OSError):  # a child that already ended
+                if line:
+                    proc.stdin.write(line)
+                proc.stdin.close()
 
     def returncodes(self) -> dict[str, int | None]:
         return {name: proc.poll() for name, proc in self.procs.items()}
@@ -283,7 +314,9 @@ class ProcessGroup:
         """SIGINT every live child; SIGTERM, then SIGKILL, those that outlast stop_timeout.
 
         A second Ctrl-C/SIGTERM to the launcher while stopping goes straight to SIGKILL.
+        Gated children not released yet are called off first (they end at their gate).
         """
+        self._close_gates(b"")
         handlers: dict[int, Any] = {}
         if threading.current_thread() is threading.main_thread():
             for s in (signal.SIGINT, signal.SIGTERM):

@@ -30,6 +30,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from idiotypic_robot.discovery import DISCOVERY_ENV, default_discovery_range  # noqa: F401
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.lifetime import wait_for_start
 from idiotypic_robot.params.spec import ParameterError, ParamSpec, check_value, interval
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_FRAME, SONAR_TOPIC
 
@@ -311,6 +312,7 @@ def run_node(
     - SIGINT / SIGTERM: the node's `on_stop` runs, then a clean shutdown, status 0; a second
       signal during shutdown falls back to the default action.
     - Arguments other than `--ros-args ...` are an error (status 2).
+    - Started gated (lifetime.wait_for_start), ROS is initialised only once the parent says go.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -330,6 +332,8 @@ def run_node(
     if leftover:
         return _fail(prog, f"unexpected argument '{leftover[0]}' (use --ros-args -p NAME:=VALUE)")
 
+    if not wait_for_start():  # started gated and called off: never joined a ROS domain
+        return 0
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # malformed --ros-args, unreadable params file, ...

@@ -386,6 +386,8 @@ class SimNode(ManagedNode):
 
 
 def main(argv: list[str] | None = None) -> int:
+    import idiotypic_robot.sim  # noqa: F401 - imported at once, not after a start gate opens
+
     return run_node(SimNode, argv, prog=NODE, executor_factory=SimExecutor)
 
 
