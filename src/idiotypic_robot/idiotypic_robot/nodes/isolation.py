@@ -4,9 +4,11 @@ a run.
 Two graphs on one domain silently mix (each arbiter steers both robots, each monitor counts
 both runs' stalls). So:
 
-- Before starting, `idiotypic launch` looks at its domain for `isolation_window` wall seconds
-  and refuses to start (one line naming the domain and the foreign nodes) if a node there has
-  one of the graph's names or publishes on one of the graph's topics. Subscribers - `topic
+- Before its nodes join the domain, `idiotypic launch` looks at it for `isolation_window` wall
+  seconds and refuses to start (one line naming the domain and the foreign nodes) if a node
+  there has one of the graph's names or publishes on one of the graph's topics. The node
+  processes start meanwhile and wait at their start gate (lifetime.wait_for_start) before
+  initialising ROS; they are killed, never having joined, when the look refuses the domain. Subscribers - `topic
   echo`, a recorder, a Foxglove bridge - are welcome. The look runs in a child process
   (`python -m idiotypic_robot.nodes.isolation`): the launcher forks its nodes before any ROS
   thread may exist in it.

@@ -1,0 +1,161 @@
+"""Whole-process speed: the commands a user types, timed from exec to exit.
+
+The other benchmarks time the work inside a warm process (the in-process figures); these time
+what a user waits for, start-up included, with warm caches (the world's derived data and
+numba's compiled kernels, as after the first use of a checkout):
+
+- `idiotypic run` of a full 1200 s S3 Maze World run (issue target >= 1000x real time), and
+  its start-up: exec to the first tick (target <= 0.5 s), from the kernel's process start time;
+- `idiotypic launch --lockstep --sensor-rate decision --real-time-factor 0` of the same run
+  (target >= 80x), on a ROS domain of its own (a lock of nodes/isolation.py);
+- `idiotypic experiment` of the 24-run protocol of bench_experiments.py, 2 workers.
+
+Medians of BENCH_WHOLE_REPEAT (default 3) runs of each; the load average is printed with each.
+Run: .venv/bin/python -m benchmarks whole
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+from benchmarks.bench_experiments import SEEDS, TIMEOUT_S
+from idiotypic_robot.paths import config_path, world_path
+
+REPEAT = int(os.environ.get("BENCH_WHOLE_REPEAT", "3"))
+RUN_S = 1200.0
+TARGET_RUN_RATIO = 1000.0
+TARGET_START_S = 0.5
+TARGET_LAUNCH_RATIO = 80.0
+WORKERS = 2
+RUN_ARGS = ["--world", str(world_path("maze.yaml")), "--system", "S3", "--paratope",
+            str(config_path("paratope", "P1.csv")), "--seed", "1", "--timeout", repr(RUN_S),
+            "--json"]
+IDIOTYPIC = [sys.executable, "-m", "idiotypic_robot.cli.main"]
+
+# `idiotypic run` in a process of its own, which notes the moment of its first tick.
+FIRST_TICK = r"""
+import os, sys
+def since_exec():
+    with open("/proc/self/stat") as f:
+        start = int(f.read().rsplit(")", 1)[1].split()[19]) / os.sysconf("SC_CLK_TCK")
+    with open("/proc/uptime") as f:
+        return float(f.read().split()[0]) - start
+import idiotypic_robot.headless.runner as runner
+tick, first = runner.HeadlessRun.tick, []
+def noted(self):
+    if not first:
+        first.append(since_exec())
+    tick(self)
+runner.HeadlessRun.tick = noted
+from idiotypic_robot.cli.main import main
+code = main(sys.argv[1:])
+print(f"first-tick {first[0] if first else -1.0!r}", file=sys.stderr)
+sys.exit(code)
+"""
+
+
+def load() -> str:
+    return " ".join(f"{v:.1f}" for v in os.getloadavg())
+
+
+def timed(argv: list[str], env: dict[str, str] | None = None) -> tuple[float, str, str]:
+    start = time.perf_counter()
+    out = subprocess.run(argv, capture_output=True, text=True, env=env, check=False,
+                         timeout=3600)
+    wall = time.perf_counter() - start
+    if out.returncode != 0:
+        raise RuntimeError(f"{' '.join(argv[:4])}...: exit {out.returncode}: "
+                           f"{out.stderr.strip().splitlines()[-1:]}")
+    return wall, out.stdout, out.stderr
+
+
+def simulated(stdout: str) -> float:
+    return float(json.loads(stdout.strip().splitlines()[-1])["t"])
+
+
+def bench_run() -> dict[str, float]:
+    timed([*IDIOTYPIC, "run", *RUN_ARGS])  # warms the caches (world, numba) if they are cold
+    walls, starts, plain = [], [], []
+    for _ in range(REPEAT):
+        wall, out, _err = timed([*IDIOTYPIC, "run", *RUN_ARGS])
+        walls.append(wall)
+        plain.append(simulated(out) / wall)
+        _wall, _out, err = timed([sys.executable, "-c", FIRST_TICK, "run", *RUN_ARGS])
+        starts.append(float(err.rsplit("first-tick ", 1)[1].split()[0]))
+    ratio, start, wall = statistics.median(plain), statistics.median(starts), \
+        statistics.median(walls)
+    print(f"idiotypic run, {RUN_S:g} s S3 Maze World, whole process (median of {REPEAT}, load "
+          f"{load()}): {wall:.2f} s wall = {ratio:.0f}x real time (target >= "
+          f"{TARGET_RUN_RATIO:.0f}x: {'met' if ratio >= TARGET_RUN_RATIO else 'MISSED'}); exec "
+          f"to first tick {start:.2f} s (target <= {TARGET_START_S} s: "
+          f"{'met' if start <= TARGET_START_S else 'MISSED'}; all: "
+          f"{', '.join(f'{s:.2f}' for s in starts)})")
+    return {"whole-process run real-time factor": round(ratio),
+            "whole-process run start-up s": round(start, 2)}
+
+
+def bench_launch() -> dict[str, float]:
+    from idiotypic_robot.nodes.isolation import DomainLock
+
+    lock = next((lk for d in range(1, 101) if (lk := DomainLock.take(d)) is not None), None)
+    if lock is None:
+        raise RuntimeError("no free ROS domain id")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(lock.domain))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    args = [*IDIOTYPIC, "launch", *RUN_ARGS, "--lockstep", "--sensor-rate", "decision",
+            "--real-time-factor", "0"]
+    ratios, walls = [], []
+    try:
+        for _ in range(REPEAT):
+            wall, out, _err = timed(args, env)
+            walls.append(wall)
+            ratios.append(simulated(out) / wall)
+    finally:
+        lock.close()
+    ratio, wall = statistics.median(ratios), statistics.median(walls)
+    print(f"idiotypic launch --lockstep --sensor-rate decision --real-time-factor 0, "
+          f"{RUN_S:g} s, whole process (median of {REPEAT}, load {load()}): {wall:.1f} s wall "
+          f"= {ratio:.1f}x (target >= {TARGET_LAUNCH_RATIO:.0f}x: "
+          f"{'met' if ratio >= TARGET_LAUNCH_RATIO else 'MISSED'})")
+    return {"whole-process lockstep launch real-time factor": round(ratio, 1)}
+
+
+def bench_experiment() -> dict[str, float]:
+    doc = {"name": "bench", "phi": 9.08,
+           "defaults": {"world": "maze.yaml", "paratopes": ["P1"], "seeds": SEEDS,
+                        "timeout": TIMEOUT_S},
+           "groups": [{"id": s, "system": s} for s in ("S1", "S2", "S3")]}
+    per_min = []
+    with tempfile.TemporaryDirectory() as tmp:
+        protocol = Path(tmp) / "bench.yaml"
+        protocol.write_text(yaml.safe_dump(doc))
+        runs = 3 * SEEDS
+        for i in range(REPEAT):
+            wall, _out, _err = timed([*IDIOTYPIC, "experiment", str(protocol), "--out",
+                                      str(Path(tmp) / f"out{i}"), "--workers", str(WORKERS),
+                                      "--no-progress"])
+            per_min.append(60.0 * runs / wall)
+    rate = statistics.median(per_min)
+    print(f"idiotypic experiment, {runs} runs of {TIMEOUT_S:g} s, {WORKERS} workers, whole "
+          f"process (median of {REPEAT}, load {load()}): {rate:.1f} runs/min")
+    return {f"whole-process experiment runs/min, {WORKERS} workers": round(rate, 1)}
+
+
+def main() -> dict[str, float]:
+    figures = {}
+    for part in (bench_run, bench_launch, bench_experiment):
+        figures.update(part())
+    return figures
+
+
+if __name__ == "__main__":
+    main()
