@@ -1,5 +1,6 @@
-"""load_world with its solvability proof: cold (proof computed), from the disk cache (a new
-process), and a second load in the same process. Medians of 5, side by side in one run.
+"""load_world with its validation and solvability proof: cold (both computed), from the disk
+cache of sim/derived.py (a new process), and a second load in the same process. Medians of 5,
+side by side in one run.
 
 Run: .venv/bin/python -m benchmarks world
 """
@@ -44,7 +45,7 @@ def main() -> None:
         else:
             os.environ[solvability.CACHE_ENV] = saved
     c, d, w = (statistics.median(x) for x in (cold, disk, warm))
-    print(f"load_world maze.yaml (median of {REPEAT}): cold {c * 1e3:.1f} ms (proof computed), "
+    print(f"load_world maze.yaml (median of {REPEAT}): cold {c * 1e3:.1f} ms (validated and proven), "
           f"disk cache {d * 1e3:.1f} ms ({c / d:.1f}x faster), same process {w * 1e3:.3f} ms "
           f"({c / w:.0f}x faster)")
 
