@@ -269,32 +269,56 @@ def launch(args: argparse.Namespace) -> int:
 
     if not os.environ.get(KERNELS_ENV):  # the launcher only checks worlds: skip the numba load
         use_ray_kernels("numpy")
-    _check_inputs(args)
-    prepare_record(args)
-    files = params_files(args)
-    nodes = node_overrides(args)
-    recorder = recorder_overrides(args)
-    guard.check_node_parameters(files, nodes, recorder)
-    # Extra processes check their own inputs (a Foxglove port in use) before the domain check.
-    extra = foxglove_options.launch_specs(args)
-    default_discovery_range()
     if args.domain_id == "auto":  # the nodes are told their domain once it is chosen
+        extra = checked_extra(args)
         lock = guard.use_domain(args.domain_id)
         try:
             return run_graph(args, start_group(args, extra))
         finally:
             lock.close()
     guard.set_domain(args.domain_id)
-    # The nodes start (imports, files) while the domain is looked at; none joins it before
-    # the look has found it free (they wait at their start gate, lifetime.wait_for_start).
-    group = start_group(args, extra, gated=True)
+    extra = checked_extra(args)  # bad input: one line, exit 2, nothing started
+    # The look at the domain runs (in a child) while the nodes start (imports, files) and the
+    # launcher imports its monitor; the nodes wait at their start gate
+    # (lifetime.wait_for_start): none joins the domain before the look has found it free.
+    look = guard.start_look()
+    group = None
     try:
-        guard.use_domain(None)
+        group = start_group(args, extra, gated=True)
+        _import_monitor()
+        guard.finish_look(look)
     except BaseException:
-        group.call_off()
+        look.cancel()
+        if group is not None:
+            group.call_off()
         raise
     group.release()
     return run_graph(args, group)
+
+
+def checked_extra(args: argparse.Namespace) -> list[ProcessSpec]:
+    """Every input checked (one line, exit 2, before any node could start); the extra
+    processes of this launch (Foxglove)."""
+    from idiotypic_robot.cli import launch_guard as guard
+
+    _check_inputs(args)
+    prepare_record(args)
+    guard.check_node_parameters(params_files(args), node_overrides(args),
+                                recorder_overrides(args))
+    # Extra processes check their own inputs (a Foxglove port in use) before the domain check.
+    extra = foxglove_options.launch_specs(args)
+    default_discovery_range()
+    return extra
+
+
+def _import_monitor() -> None:
+    """The launcher's own ROS modules, imported while the look runs (importing starts no ROS
+    thread; the monitor is created once the nodes are released)."""
+    import rclpy  # noqa: F401
+    from nav_msgs.msg import Odometry  # noqa: F401
+
+    import idiotypic_robot.nodes.graph_monitor  # noqa: F401
+    from idiotypic_interfaces.msg import ArbiterState, RunStatus  # noqa: F401
 
 
 def start_group(args: argparse.Namespace, extra: list[ProcessSpec] | None,

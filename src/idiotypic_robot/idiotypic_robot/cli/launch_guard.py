@@ -33,6 +33,23 @@ def set_domain(choice: int | None) -> None:
         os.environ["ROS_DOMAIN_ID"] = str(choice)
 
 
+def start_look() -> Any:
+    """The look at this launch's domain (ROS_DOMAIN_ID, set already), started in a child;
+    `finish_look` waits for it. Meanwhile the launcher may check inputs and start its nodes
+    gated (none joins the domain before the look has passed)."""
+    from idiotypic_robot.nodes import isolation
+
+    return isolation.Look([current_domain()], isolation.settings().window, os.environ)
+
+
+def finish_look(look: Any) -> None:
+    """InputError naming the domain and the foreign nodes if the look found another graph."""
+    from idiotypic_robot.nodes import isolation
+
+    domain = current_domain()
+    isolation.refuse_conflicts(domain, look.result()[domain])
+
+
 def use_domain(choice: int | str | None) -> Any:
     """Set ROS_DOMAIN_ID for this launch (--domain-id N | auto | None = the environment's) and
     refuse a domain another graph uses (nodes/isolation.py). Returns the lock of an

@@ -8,10 +8,10 @@ both runs' stalls). So:
   seconds and refuses to start (one line naming the domain and the foreign nodes) if a node
   there has one of the graph's names or publishes on one of the graph's topics. The node
   processes start meanwhile and wait at their start gate (lifetime.wait_for_start) before
-  initialising ROS; they are killed, never having joined, when the look refuses the domain. Subscribers - `topic
-  echo`, a recorder, a Foxglove bridge - are welcome. The look runs in a child process
-  (`python -m idiotypic_robot.nodes.isolation`): the launcher forks its nodes before any ROS
-  thread may exist in it.
+  initialising ROS; they are killed, never having joined, when the look refuses the domain.
+  Subscribers - `topic echo`, a recorder, a Foxglove bridge - are welcome. The look runs in a
+  child process (`python -m idiotypic_robot.nodes.isolation`, once the inputs are checked):
+  the launcher forks its nodes before any ROS thread may exist in it.
 - `--domain-id auto` takes the first id of `auto_domains` whose lock file it can hold (the
   same files the test suite's domain leases take) and where no node at all is seen, and keeps
   the lock for the whole run.
@@ -28,6 +28,7 @@ import argparse
 import contextlib
 import fcntl
 import json
+import signal
 import subprocess
 import sys
 import tempfile
@@ -160,22 +161,48 @@ def probe(domains: Sequence[int], window: float, stop_when: str = "conflict"
             ctx.try_shutdown()
 
 
+class Look:
+    """`probe` running in a child process (no ROS thread in the caller), started at once; the
+    caller may do other work (not joining the domain) before it asks for `result()`."""
+
+    def __init__(self, domains: Sequence[int], window: float, env: Mapping[str, str],
+                 stop_when: str = "conflict") -> None:
+        cmd = [sys.executable, "-m", "idiotypic_robot.nodes.isolation", "--window",
+               repr(window), "--stop-when", stop_when, *(str(d) for d in domains)]
+        env = {k: v for k, v in env.items() if k != "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
+        self.limit = window + 60.0
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     stdin=subprocess.DEVNULL, text=True, env=env)
+
+    def result(self) -> dict[int, dict[str, Any]]:
+        """What each domain holds (JSON from the child); InputError if the look failed."""
+        try:
+            out, err = self.proc.communicate(timeout=self.limit)
+        except subprocess.TimeoutExpired:
+            self.cancel()
+            raise InputError("launch: the ROS domain check did not answer within "
+                             f"{self.limit:.0f} s") from None
+        if self.proc.returncode != 0:
+            last = (err.strip().splitlines() or ["no output"])[-1]
+            raise InputError(f"launch: the ROS domain check failed ({last})")
+        return {int(k): v for k, v in json.loads(out.strip().splitlines()[-1]).items()}
+
+    def cancel(self) -> None:
+        """Stop the look (the launch ends for another reason): SIGINT, so the child leaves
+        the domain cleanly (its `finally`), then SIGKILL if it outlasts the window."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            self.proc.communicate(timeout=self.limit)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.communicate()
+
+
 def probe_in_child(domains: Sequence[int], window: float, env: Mapping[str, str],
                    stop_when: str = "conflict") -> dict[int, dict[str, Any]]:
     """`probe` in a child process (no ROS thread in the caller), JSON back on stdout."""
-    cmd = [sys.executable, "-m", "idiotypic_robot.nodes.isolation", "--window", repr(window),
-           "--stop-when", stop_when, *(str(d) for d in domains)]
-    env = {k: v for k, v in env.items() if k != "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, env=env,
-                              timeout=window + 60.0, check=False)
-    except subprocess.TimeoutExpired:
-        raise InputError("launch: the ROS domain check did not answer within "
-                         f"{window + 60.0:.0f} s") from None
-    if proc.returncode != 0:
-        last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
-        raise InputError(f"launch: the ROS domain check failed ({last})")
-    return {int(k): v for k, v in json.loads(proc.stdout.strip().splitlines()[-1]).items()}
+    return Look(domains, window, env, stop_when).result()
 
 
 # ---- choosing the domain ----------------------------------------------------------------------
@@ -203,7 +230,11 @@ class DomainLock:
 
 def check_domain(domain: int, env: Mapping[str, str], window: float) -> None:
     """InputError naming the domain and the foreign nodes if a graph would mix with them."""
-    seen = probe_in_child([domain], window, env)[domain]
+    refuse_conflicts(domain, probe_in_child([domain], window, env)[domain])
+
+
+def refuse_conflicts(domain: int, seen: Mapping[str, Any]) -> None:
+    """InputError naming the domain and the foreign nodes in what a look at it `seen`."""
     found = conflicts(seen)
     if found:
         raise InputError(f"ROS_DOMAIN_ID {domain} is in use by another graph: "
