@@ -2,6 +2,9 @@
 # The venv is rebuilt only when the lock file, the package metadata or the interfaces change.
 PYTHON ?= python3.11
 PIP_VERSION := 26.3
+# `make test` workers (pytest-xdist; each test's ROS graph leases its own domain, test/conftest.py);
+# auto = one per core, 0 = none.
+TEST_WORKERS ?= auto
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
@@ -34,7 +37,7 @@ demo: setup
 test: setup
 	$(PY) -m ruff check src test benchmarks
 	$(VENV)/bin/lint-imports --config .importlinter
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 bench: setup
 	$(PY) -m benchmarks
