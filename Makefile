@@ -2,6 +2,9 @@
 # The venv is rebuilt only when the lock file, the package metadata or the interfaces change.
 PYTHON ?= python3.11
 PIP_VERSION := 26.3
+# `make test` workers (pytest-xdist; each test's ROS graph leases its own domain, test/conftest.py);
+# auto = one per core, 0 = none.
+TEST_WORKERS ?= auto
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
@@ -11,7 +14,10 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: setup demo test bench lint clean
 
+# Byte-compiled once here, so no process compiles the package's sources on start-up (an
+# editable install is not compiled by pip, and PYTHONDONTWRITEBYTECODE stops Python doing it).
 setup: $(STAMP) $(IFACE_STAMP)
+	@$(PY) -m compileall -q src/idiotypic_robot/idiotypic_robot
 
 $(STAMP): requirements.lock requirements.in src/idiotypic_robot/setup.py src/idiotypic_robot/package.xml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -31,7 +37,7 @@ demo: setup
 test: setup
 	$(PY) -m ruff check src test benchmarks
 	$(VENV)/bin/lint-imports --config .importlinter
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 bench: setup
 	$(PY) -m benchmarks

@@ -269,33 +269,74 @@ def launch(args: argparse.Namespace) -> int:
 
     if not os.environ.get(KERNELS_ENV):  # the launcher only checks worlds: skip the numba load
         use_ray_kernels("numpy")
+    if args.domain_id == "auto":  # the nodes are told their domain once it is chosen
+        extra = checked_extra(args)
+        lock = guard.use_domain(args.domain_id)
+        try:
+            return run_graph(args, start_group(args, extra))
+        finally:
+            lock.close()
+    guard.set_domain(args.domain_id)
+    extra = checked_extra(args)  # bad input: one line, exit 2, nothing started
+    # The look at the domain runs (in a child) while the nodes start (imports, files) and the
+    # launcher imports its monitor; the nodes wait at their start gate
+    # (lifetime.wait_for_start): none joins the domain before the look has found it free.
+    look = guard.start_look()
+    group = None
+    try:
+        group = start_group(args, extra, gated=True)
+        _import_monitor()
+        guard.finish_look(look)
+    except BaseException:
+        look.cancel()
+        if group is not None:
+            group.call_off()
+        raise
+    group.release()
+    return run_graph(args, group)
+
+
+def checked_extra(args: argparse.Namespace) -> list[ProcessSpec]:
+    """Every input checked (one line, exit 2, before any node could start); the extra
+    processes of this launch (Foxglove)."""
+    from idiotypic_robot.cli import launch_guard as guard
+
     _check_inputs(args)
     prepare_record(args)
-    files = params_files(args)
-    nodes = node_overrides(args)
-    recorder = recorder_overrides(args)
-    guard.check_node_parameters(files, nodes, recorder)
+    guard.check_node_parameters(params_files(args), node_overrides(args),
+                                recorder_overrides(args))
     # Extra processes check their own inputs (a Foxglove port in use) before the domain check.
     extra = foxglove_options.launch_specs(args)
     default_discovery_range()
-    lock = guard.use_domain(args.domain_id)
-    try:
-        return run_graph(args, extra)
-    finally:
-        if lock is not None:
-            lock.close()
+    return extra
 
 
-def run_graph(args: argparse.Namespace, extra: list[ProcessSpec] | None = None) -> int:
-    """Start the nodes, wait for the end of the run, stop them, say how it went."""
+def _import_monitor() -> None:
+    """The launcher's own ROS modules, imported while the look runs (importing starts no ROS
+    thread; the monitor is created once the nodes are released)."""
+    import rclpy  # noqa: F401
+    from nav_msgs.msg import Odometry  # noqa: F401
+
+    import idiotypic_robot.nodes.graph_monitor  # noqa: F401
+    from idiotypic_interfaces.msg import ArbiterState, RunStatus  # noqa: F401
+
+
+def start_group(args: argparse.Namespace, extra: list[ProcessSpec] | None,
+                gated: bool = False) -> ProcessGroup:
+    """The node processes of this launch, started (all together)."""
+    specs = graph_process_specs(args) + recorder_specs(args) + list(extra or [])
+    group = ProcessGroup(specs, gated=gated)
+    # Children are forked before any ROS thread exists in this process (see ProcessGroup).
+    group.start()
+    return group
+
+
+def run_graph(args: argparse.Namespace, group: ProcessGroup) -> int:
+    """With the nodes started: wait for the end of the run, stop them, say how it went."""
     from idiotypic_robot.cli.launch_guard import check_recording, current_domain
     from idiotypic_robot.cli.run import report
     from idiotypic_robot.nodes.graph_monitor import GraphMonitor
 
-    specs = graph_process_specs(args) + recorder_specs(args) + list(extra or [])
-    group = ProcessGroup(specs)
-    # Children are forked before any ROS thread exists in this process (see ProcessGroup).
-    group.start()
     monitor: GraphMonitor | None = None
     outcome = Outcome("signal", signum=signal.SIGINT)
     try:

@@ -27,6 +27,29 @@ def check_node_parameters(files: Sequence[str], nodes: Mapping[str, Mapping[str,
         check("recorder_node", [], recorder)
 
 
+def set_domain(choice: int | None) -> None:
+    """--domain-id N: ROS_DOMAIN_ID for this launch and its nodes (None: the environment's)."""
+    if choice is not None:
+        os.environ["ROS_DOMAIN_ID"] = str(choice)
+
+
+def start_look() -> Any:
+    """The look at this launch's domain (ROS_DOMAIN_ID, set already), started in a child;
+    `finish_look` waits for it. Meanwhile the launcher may check inputs and start its nodes
+    gated (none joins the domain before the look has passed)."""
+    from idiotypic_robot.nodes import isolation
+
+    return isolation.Look([current_domain()], isolation.settings().window, os.environ)
+
+
+def finish_look(look: Any) -> None:
+    """InputError naming the domain and the foreign nodes if the look found another graph."""
+    from idiotypic_robot.nodes import isolation
+
+    domain = current_domain()
+    isolation.refuse_conflicts(domain, look.result()[domain])
+
+
 def use_domain(choice: int | str | None) -> Any:
     """Set ROS_DOMAIN_ID for this launch (--domain-id N | auto | None = the environment's) and
     refuse a domain another graph uses (nodes/isolation.py). Returns the lock of an
@@ -40,8 +63,7 @@ def use_domain(choice: int | str | None) -> Any:
         os.environ["ROS_DOMAIN_ID"] = str(lock.domain)
         print(f"launch: using ROS_DOMAIN_ID {lock.domain} (--domain-id auto)", file=sys.stderr)
         return lock
-    if choice is not None:
-        os.environ["ROS_DOMAIN_ID"] = str(choice)
+    set_domain(choice)  # type: ignore[arg-type]
     isolation.check_domain(current_domain(), os.environ, cfg.window)
     return lock
 
