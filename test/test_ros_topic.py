@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import os
 import subprocess
 import sys
 import textwrap
@@ -10,8 +12,14 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import DomainLease, _start_slot
+from graph_helpers import PARATOPE
 
 from idiotypic_robot.cli.main import main
+from idiotypic_robot.discovery import default_discovery_range
+from idiotypic_robot.nodes.common import TOPICS
+from idiotypic_robot.params import table
+from idiotypic_robot.paths import world_path
 
 pytestmark = pytest.mark.ros
 
@@ -69,13 +77,12 @@ def documents(text: str) -> list[object]:
 
 
 def test_list_with_types(publisher: object, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run_cli(capsys, "list", "-t", "--spin-time", "5")
-    assert code == 0
-    lines = out.splitlines()
-    assert "/chatter [std_msgs/msg/String]" in lines
-    assert "/arbiter/state [idiotypic_interfaces/msg/ArbiterState]" in lines
-    code, out, _ = run_cli(capsys, "list", "--spin-time", "5")
-    assert "/chatter" in out.splitlines()
+    code, out, err = run_cli(capsys, "list", "-t")
+    assert code == 0 and not err
+    assert out.splitlines() == ["/arbiter/state [idiotypic_interfaces/msg/ArbiterState]",
+                                "/chatter [std_msgs/msg/String]",
+                                "/parameter_events [rcl_interfaces/msg/ParameterEvent]",
+                                "/rosout [rcl_interfaces/msg/Log]"]
 
 
 def test_echo_stream_yaml(publisher: object, capsys: pytest.CaptureFixture[str]) -> None:
@@ -105,6 +112,15 @@ def test_echo_latched_custom_type(publisher: object, capsys: pytest.CaptureFixtu
 def test_echo_errors(publisher: object, capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = run_cli(capsys, "echo", "/nothing_here", "--timeout", "0.5")
     assert code == 1 and "no publisher on /nothing_here" in err
+    # Given the settle time to show a publisher and none came: says so, then waits on.
+    settle = table.TOPIC_TOOLS.load()["settle_time"]
+    code, out, err = run_cli(capsys, "echo", "/nothing_here", "std_msgs/msg/String",
+                             "--timeout", str(settle + 0.5))
+    assert code == 1 and not out
+    assert err.splitlines() == [
+        "idiotypic topic echo: topic /nothing_here does not appear to be published yet; "
+        "waiting for a publisher",
+        f"idiotypic topic echo: no publisher on /nothing_here within {settle + 0.5} s"]
     code, _, err = run_cli(capsys, "echo", "/arbiter/state", "--once", "--field", "bogus")
     assert code == 2 and "no field 'bogus'" in err and len(err.strip().splitlines()) == 1
     code, _, err = run_cli(capsys, "echo", "/chatter", "nosuchpkg/msg/X", "--once")
@@ -122,17 +138,16 @@ def test_hz(publisher: object, capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_info_verbose(publisher: object, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run_cli(capsys, "info", "/arbiter/state", "-v", "--spin-time", "5")
+    code, out, _ = run_cli(capsys, "info", "/arbiter/state", "-v")
     assert code == 0
     assert "Type: idiotypic_interfaces/msg/ArbiterState" in out
     assert "Publisher count: 1" in out and "Subscription count: 0" in out
     assert "Node name: test_pub" in out
     assert "Durability: TRANSIENT_LOCAL" in out and "Reliability: RELIABLE" in out
     assert "Topic type hash: RIHS01_" in out
-    code, out, _ = run_cli(capsys, "info", "/chatter", "--spin-time", "5")
-    assert "Durability" not in out and "Publisher count: 1" in out
     code, _, err = run_cli(capsys, "info", "/nope", "--spin-time", "0.5")
     assert code == 2 and "/nope: not in the graph" in err
+    assert "discovery had not settled within --spin-time 0.5 s" in err
 
 
 def test_entry_point_subprocess(publisher: object, ros_env: dict[str, str]) -> None:
@@ -142,3 +157,88 @@ def test_entry_point_subprocess(publisher: object, ros_env: dict[str, str]) -> N
                          env=ros_env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert documents(out.stdout)[0]["data"].startswith("hello ")  # type: ignore[index]
+
+
+# ---- a running graph: the answers are the same on every call --------------------------------
+
+LIVE_CALLS = 20
+
+
+@pytest.fixture(scope="module")
+def live_graph() -> Iterator[dict[str, str]]:
+    """A real-time `idiotypic launch` (sim, antigen, arbiter, the launcher's monitor) on a
+    private domain, running once the sim has published its first /run/status."""
+    lease = DomainLease(_start_slot())
+    env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), PYTHONUNBUFFERED="1")
+    default_discovery_range(env)
+    env.pop("_ROS_WHEELS_BOOTSTRAP_COMPLETE", None)
+    launch = subprocess.Popen(
+        [str(Path(sys.executable).with_name("idiotypic")), "launch", "--world",
+         str(world_path("maze.yaml")), "--paratope", PARATOPE, "--real-time-factor", "1",
+         "--timeout", "600"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        text=True)
+    try:
+        started = idiotypic(env, "topic", "echo", "/run/status", "--once", "--timeout", "120")
+        if started.returncode != 0:
+            launch.terminate()
+            pytest.fail(f"the graph did not start: {started.stderr}\n"
+                        f"{launch.communicate(timeout=30)[1][-3000:]}")
+        yield env
+    finally:
+        launch.terminate()
+        try:
+            launch.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            launch.kill()
+            launch.communicate()
+        lease.close()
+
+
+def idiotypic(env: dict[str, str], *argv: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(Path(sys.executable).with_name("idiotypic")), *argv], env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_a_running_graph_gives_one_answer(live_graph: dict[str, str],
+                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """LIVE_CALLS `list -t` and `info /scan` calls at once while the graph runs, each with
+    its own node and DDS participant (threads of this process, and two `idiotypic`
+    processes): every answer the same and right (the topics of nodes.common.TOPICS, the
+    launcher's ready signal and the ROS ones; /scan has the sim as its publisher and the
+    antigen node as its subscriber)."""
+    import threading
+
+    from idiotypic_robot.cli import topic
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", live_graph["ROS_DOMAIN_ID"])
+    spin = table.TOPIC_TOOLS.load()["spin_time"]
+    list_args = argparse.Namespace(spin_time=spin, show_types=True, include_hidden=False)
+    info_args = argparse.Namespace(spin_time=spin, topic="/scan", verbose=False)
+    exe = str(Path(sys.executable).with_name("idiotypic"))
+    procs = [subprocess.Popen([exe, "topic", *argv], env=live_graph, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
+             for argv in (["list", "-t"], ["info", "/scan"])]
+    answers: dict[int, list[str]] = {}
+
+    def call(i: int) -> None:
+        answers[i] = (topic.info_lines(info_args) if i % 4 == 0
+                      else topic.list_lines(list_args))
+
+    threads = [threading.Thread(target=call, args=(i,)) for i in range(LIVE_CALLS)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)
+    outputs = [p.communicate(timeout=120) for p in procs]
+    expected_list = sorted([f"{t.name} [{t.type_name}]" for t in TOPICS.values()] + [
+        "/launch/ready [std_msgs/msg/Bool]",
+        "/parameter_events [rcl_interfaces/msg/ParameterEvent]",
+        "/rosout [rcl_interfaces/msg/Log]"])
+    expected_info = ["Type: sensor_msgs/msg/LaserScan", "Publisher count: 1",
+                     "Subscription count: 1"]
+    assert sorted(answers) == list(range(LIVE_CALLS))
+    for i, lines in answers.items():
+        assert lines == (expected_info if i % 4 == 0 else expected_list), i
+    for p, (out, err) in zip(procs, outputs, strict=True):
+        assert p.returncode == 0 and not err, err
+        assert out.splitlines() in (expected_list, expected_info)

@@ -38,3 +38,12 @@ idiotypic_launch:
     isolation_window: 3.5      # wall s of discovery before deciding the domain is free
     guard_period: 0.5          # wall s between looks for foreign publishers during a run
     auto_domains: [1, 100]     # --domain-id auto: first free id in this range (inclusive)
+    progress_every: 30.0       # simulated s between progress lines when stderr is not a terminal
+idiotypic_topic:
+  ros__parameters:
+    # `idiotypic topic list|info|hz` answer once the graph they see stayed unchanged for
+    # settle_time (a node already running can take up to Fast DDS's 3 s announcement period
+    # to be seen, so a shorter quiet spell is not proof that discovery is complete), waiting
+    # at most --spin-time (default spin_time).
+    settle_time: 3.5           # wall s without a change in nodes, topics or endpoints
+    spin_time: 10.0            # wall s: default --spin-time

@@ -1,8 +1,11 @@
 """`idiotypic topic list|echo|hz|info`: look at the running graph (ros2cli is not installed).
 
-Each sub-command starts one hidden node (name starting with '_') in its own context, waits
-for discovery, and adopts the publishers' QoS (reliability and durability) when it
-subscribes, so latched topics such as /run/status and /world echo their last value.
+Each sub-command starts one hidden node (name starting with '_') in its own context and
+adopts the publishers' QoS (reliability and durability) when it subscribes, so latched topics
+such as /run/status and /world echo their last value. There is no daemon holding the graph,
+so `list`, `info` and `hz` first wait until discovery has settled: the nodes, topics and
+endpoints they see stayed unchanged for `settle_time` (config/params/graph.yaml, section
+idiotypic_topic), at most `--spin-time`. Two calls on the same graph then give one answer.
 """
 
 from __future__ import annotations
@@ -14,14 +17,22 @@ import statistics
 import sys
 import time
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
 from idiotypic_robot.cli.argtypes import positive_float, positive_int
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.params import table
 
-DEFAULT_SPIN_TIME = 2.0  # s, how long `list`/`info` wait for discovery at most (they stop early)
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports before the node's name is discovered
+POLL = 0.05  # wall s between looks at the graph while it settles
+PROBE_PREFIX = "_idiotypic_topic_"  # the hidden node of each call (+ its pid)
+
+
+def settings() -> dict[str, float]:
+    """settle_time and spin_time of graph.yaml's idiotypic_topic section."""
+    return table.TOPIC_TOOLS.load()
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -55,11 +66,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--window", "-w", type=positive_int, default=10000,
                    help="number of intervals the statistics use (default 10000)")
     p.add_argument("--duration", type=positive_float,
-                   help="stop after S seconds (default: until Ctrl-C)")
+                   help="stop after measuring S seconds (default: until Ctrl-C)")
     p.add_argument("--use-sim-time", action="store_true",
                    help="measure in simulated time (/clock) instead of wall time")
     p.add_argument("--timeout", type=positive_float,
                    help="exit with status 1 if the topic has no publisher within S seconds")
+    _spin_time_option(p)
     p.set_defaults(func=cmd_hz)
 
     p = sub.add_parser("info", help="type and endpoint counts; -v: each endpoint's QoS")
@@ -70,8 +82,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _spin_time_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--spin-time", type=positive_float, default=DEFAULT_SPIN_TIME,
-                   help=f"wait up to S seconds for discovery (default {DEFAULT_SPIN_TIME})")
+    values = settings()
+    p.add_argument("--spin-time", type=positive_float, default=values["spin_time"],
+                   metavar="S", help="wait at most S seconds for discovery to settle (the graph "
+                   f"unchanged for {values['settle_time']:g} s; default {values['spin_time']:g})")
 
 
 # --------------------------------------------------------------------------------------------
@@ -96,7 +110,7 @@ def _graph_node(use_sim_time: bool = False) -> Iterator[Any]:
 
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = Node(
-        f"_idiotypic_topic_{os.getpid()}",
+        f"{PROBE_PREFIX}{os.getpid()}",
         context=context,
         enable_rosout=False,
         start_parameter_services=False,
@@ -113,31 +127,53 @@ def _graph_node(use_sim_time: bool = False) -> Iterator[Any]:
         context.try_shutdown()
 
 
-def _spin_for(node: Any, seconds: float, done: Callable[[], bool] = lambda: False) -> None:
-    deadline = time.monotonic() + seconds
-    while not done():
-        left = deadline - time.monotonic()
-        if left <= 0:
-            return
-        node.executor_for_cli.spin_once(timeout_sec=min(left, 0.05))
+def graph_view(node: Any) -> tuple[Any, ...]:
+    """What the node sees of the graph, the topic tools' own nodes (this one and any other
+    call's, which come and go) left out: the other nodes, and each topic with its types and
+    endpoints (kind, node, reliability, durability)."""
+    nodes = tuple(sorted(n for n in node.get_node_names_and_namespaces()
+                         if not n[0].startswith(PROBE_PREFIX)))
+    topics = []
+    for name, types in sorted(node.get_topic_names_and_types()):
+        ends = tuple(sorted(
+            (i.endpoint_type.name, i.node_name, i.node_namespace,
+             i.qos_profile.reliability.name, i.qos_profile.durability.name)
+            for i in (*node.get_publishers_info_by_topic(name),
+                      *node.get_subscriptions_info_by_topic(name))
+            if not i.node_name.startswith(PROBE_PREFIX)))
+        topics.append((name, tuple(types), ends))
+    return nodes, tuple(topics)
 
 
-def _discover(node: Any, spin_time: float, want: Callable[[], bool] | None = None) -> None:
-    """Spin until `want()` holds or the graph stays unchanged for a while (<= spin_time)."""
-    deadline = time.monotonic() + spin_time
+def _named(view: tuple[Any, ...]) -> bool:
+    """Every endpoint's node is known by name (rmw learns names after the endpoints)."""
+    return not any(end[1] == UNKNOWN_NODE for _n, _t, ends in view[1] for end in ends)
+
+
+def settle(node: Any, spin_time: float, settle_time: float | None = None) -> bool:
+    """Spin until the graph view stayed unchanged (and fully named) for `settle_time`, at
+    most `spin_time`; whether it settled."""
+    quiet = settings()["settle_time"] if settle_time is None else settle_time
+    start = time.monotonic()
     last: Any = None
-    stable_since = time.monotonic()
-    while time.monotonic() < deadline:
-        if want is not None and want():
-            return
-        snapshot = (sorted(node.get_node_names_and_namespaces()),
-                    sorted((n, tuple(t)) for n, t in node.get_topic_names_and_types()))
+    since = start
+    while True:
+        view = graph_view(node)
         now = time.monotonic()
-        if snapshot != last:
-            last, stable_since = snapshot, now
-        elif want is None and len(snapshot[0]) > 1 and now - stable_since > 0.3:
-            return  # found someone else and nothing new for a while
-        node.executor_for_cli.spin_once(timeout_sec=0.05)
+        if view != last or not _named(view):
+            last, since = view, now
+        if now - since >= quiet:
+            return True
+        if now - start >= spin_time:
+            return False
+        node.executor_for_cli.spin_once(timeout_sec=POLL)
+
+
+def _settled(node: Any, spin_time: float, command: str) -> None:
+    """settle(), with a note on stderr if --spin-time ran out first."""
+    if not settle(node, spin_time):
+        print(f"idiotypic topic {command}: note: discovery had not settled within "
+              f"--spin-time {spin_time:g} s; this answer may be incomplete", file=sys.stderr)
 
 
 def _is_hidden(topic: str) -> bool:
@@ -150,34 +186,48 @@ def _is_hidden(topic: str) -> bool:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    with _graph_node() as node:
-        _discover(node, args.spin_time)
-        topics = sorted(node.get_topic_names_and_types())
-    for name, types in topics:
-        if _is_hidden(name) and not args.include_hidden:
-            continue
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    for line in list_lines(args):
+        print(line)
     return 0
 
 
-def _wait_for_type(node: Any, topic: str, timeout: float | None) -> str | None:
-    """The type published on `topic`, waiting for a publisher up to `timeout` (None: forever)."""
+def list_lines(args: argparse.Namespace) -> list[str]:
+    """What `topic list` prints, one line per topic (callable from any thread)."""
+    with _graph_node() as node:
+        _settled(node, args.spin_time, "list")
+        topics = [(name, types) for name, types, _ends in graph_view(node)[1]]
+    return [f"{name} [{', '.join(types)}]" if args.show_types else name
+            for name, types in topics if args.include_hidden or not _is_hidden(name)]
+
+
+def _wait_for_type(node: Any, topic: str, timeout: float | None, command: str,
+                   ) -> str | None:
+    """The type published on `topic`, waiting for a publisher up to `timeout` (None: forever).
+
+    Once the graph has had `settle_time` to show a publisher and none came, stderr says so
+    (as `ros2 topic echo` does), and the wait goes on."""
     from idiotypic_robot.nodes.introspection import topic_types
 
-    deadline = None if timeout is None else time.monotonic() + timeout
+    start = time.monotonic()
+    notice_at = start + settings()["settle_time"]
+    deadline = None if timeout is None else start + timeout
     while deadline is None or time.monotonic() < deadline:
         types = topic_types(node.get_topic_names_and_types(), topic)
         if types and node.get_publishers_info_by_topic(topic):
             if len(types) > 1:
                 raise InputError(f"topic {topic}: several types advertised ({', '.join(types)})")
             return types[0]
-        node.executor_for_cli.spin_once(timeout_sec=0.05)
+        if notice_at is not None and time.monotonic() >= notice_at:
+            notice_at = None
+            print(f"idiotypic topic {command}: topic {topic} does not appear to be published "
+                  "yet; waiting for a publisher", file=sys.stderr, flush=True)
+        node.executor_for_cli.spin_once(timeout_sec=POLL)
     return None
 
 
 def _published_type(node: Any, topic: str, timeout: float | None, command: str) -> str | None:
     """The topic's type once a publisher appears, or None after saying there was none."""
-    type_name = _wait_for_type(node, topic, timeout)
+    type_name = _wait_for_type(node, topic, timeout, command)
     if type_name is None:
         print(f"idiotypic topic {command}: no publisher on {topic} within {timeout} s",
               file=sys.stderr)
@@ -211,16 +261,13 @@ def cmd_echo(args: argparse.Namespace) -> int:
     topic = _full_name(args.topic)
     limit = 1 if args.once else args.count
     start = time.monotonic()
+    given = resolve_message_type(args.type) if args.type else None
     with _graph_node(args.use_sim_time) as node:
-        if args.type:
-            msg_type = resolve_message_type(args.type)
-            _discover(node, DEFAULT_SPIN_TIME,
-                      lambda: bool(node.get_publishers_info_by_topic(topic)))
-        else:
-            type_name = _published_type(node, topic, args.timeout, "echo")
-            if type_name is None:
-                return 1
-            msg_type = resolve_message_type(type_name)
+        # Given a type, the wait for a publisher is for its QoS (latched topics need it).
+        type_name = _published_type(node, topic, args.timeout, "echo")
+        if type_name is None:
+            return 1
+        msg_type = given or resolve_message_type(type_name)
         qos = _subscription_qos(node, topic)
         received = 0
         errors: list[InputError] = []
@@ -291,13 +338,13 @@ class RateStats:
 
 def cmd_hz(args: argparse.Namespace) -> int:
     topic = _full_name(args.topic)
-    start = time.monotonic()
     with _graph_node(args.use_sim_time) as node:
         from idiotypic_robot.bag.msgdefs import resolve_message_type
 
         type_name = _published_type(node, topic, args.timeout, "hz")
         if type_name is None:
             return 1
+        _settled(node, args.spin_time, "hz")  # every publisher's QoS, not the first one's
         msg_type = resolve_message_type(type_name)
         stats = RateStats(args.window)
         clock = node.get_clock()
@@ -309,7 +356,8 @@ def cmd_hz(args: argparse.Namespace) -> int:
         # raw=True: no deserialisation, so the tool keeps up with fast publishers.
         node.create_subscription(msg_type, topic, on_message, _subscription_qos(node, topic),
                                  raw=True)
-        next_report = time.monotonic() + 1.0
+        start = time.monotonic()  # --duration counts from the subscription on
+        next_report = start + 1.0
         printed = False
         while args.duration is None or time.monotonic() - start < args.duration:
             node.executor_for_cli.spin_once(timeout_sec=0.05)
@@ -328,23 +376,19 @@ def cmd_hz(args: argparse.Namespace) -> int:
     return 0
 
 
-UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports before the node's name is discovered
-
-
 def cmd_info(args: argparse.Namespace) -> int:
+    for line in info_lines(args):
+        print(line)
+    return 0
+
+
+def info_lines(args: argparse.Namespace) -> list[str]:
+    """What `topic info` prints (callable from any thread)."""
     from idiotypic_robot.nodes.introspection import format_endpoint, topic_types
 
     topic = _full_name(args.topic)
     with _graph_node() as node:
-        _discover(node, args.spin_time,
-                  lambda: bool(topic_types(node.get_topic_names_and_types(), topic)))
-        # Discovery of the endpoints trails the topic name a little: settle briefly, then
-        # wait (within --spin-time) until every endpoint's node is known by name.
-        _spin_for(node, min(0.3, args.spin_time))
-        _discover(node, args.spin_time, lambda: not any(
-            info.node_name == UNKNOWN_NODE
-            for info in (*node.get_publishers_info_by_topic(topic),
-                         *node.get_subscriptions_info_by_topic(topic))))
+        _settled(node, args.spin_time, "info")
         types = topic_types(node.get_topic_names_and_types(), topic)
         if not types:
             raise InputError(f"topic {topic}: not in the graph (no publisher or subscriber)")
@@ -353,17 +397,11 @@ def cmd_info(args: argparse.Namespace) -> int:
             s for s in node.get_subscriptions_info_by_topic(topic)
             if s.node_name != node.get_name()
         ]
-    print(f"Type: {', '.join(types)}")
-    if args.verbose:
-        print()
-    print(f"Publisher count: {len(publishers)}")
-    if args.verbose:
-        print()
-        for info in publishers:
-            print("\n".join(format_endpoint(info)), end="\n\n")
-    print(f"Subscription count: {len(subscribers)}")
-    if args.verbose:
-        print()
-        for info in subscribers:
-            print("\n".join(format_endpoint(info)), end="\n\n")
-    return 0
+    lines = [f"Type: {', '.join(types)}"] + ([""] if args.verbose else [])
+    for kind, endpoints in (("Publisher", publishers), ("Subscription", subscribers)):
+        lines.append(f"{kind} count: {len(endpoints)}")  # verbose: after a blank line
+        if args.verbose:
+            lines.append("")
+            for info in endpoints:
+                lines += [*format_endpoint(info), ""]
+    return lines

@@ -28,6 +28,7 @@ IDIOTOPE_MODES = ("fixed", "variable")
 SIM_NODE, ANTIGEN_NODE, ARBITER_NODE, RECORDER_NODE, FOXGLOVE_NODE = (
     "sim_node", "antigen_node", "arbiter_node", "recorder_node", "foxglove_node")
 LAUNCH_SECTION = "idiotypic_launch"  # graph.yaml: the launcher's own settings (no node's)
+TOPIC_SECTION = "idiotypic_topic"  # graph.yaml: the topic tools' discovery settings
 MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID (Fast DDS ports stay below 65536)
 GRAPH_NODES = (SIM_NODE, ANTIGEN_NODE, ARBITER_NODE)
 N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim.yaml lists 8
@@ -184,6 +185,17 @@ LAUNCH = Group("graph.yaml", LAUNCH_SECTION, (), (
     _positive("guard_period", "wall s between looks for foreign publishers during a run"),
     Entry("auto_domains", "int[]", "--domain-id auto: [low, high], the first free id in it",
           (0, MAX_DOMAIN_ID)),
+    _positive("progress_every", "simulated s between the launcher's progress lines when "
+              "stderr is not a terminal (on a terminal one line is updated in place)"),
+))
+
+# `idiotypic topic list|info|hz`: discovery has settled once the graph stayed unchanged this
+# long (more than Fast DDS's 3 s announcement period), waiting at most --spin-time.
+TOPIC_TOOLS = Group("graph.yaml", TOPIC_SECTION, (), (
+    _positive("settle_time", "wall s the graph must stay unchanged before the topic tools "
+              "answer"),
+    _positive("spin_time", "default --spin-time: wall s the topic tools wait at most for "
+              "discovery to settle"),
 ))
 
 _SIM = "simulator parameter, sim.yaml"
@@ -288,7 +300,7 @@ FOXGLOVE = Group("foxglove.yaml", FOXGLOVE_NODE, (FOXGLOVE_NODE,), (
 ))
 
 GROUPS = (NETWORK, IDIOTOPE, LEARNING, THRESHOLDS, CONTROL, CLOCK, SIM_GRAPH, ANTIGEN_GRAPH,
-          ARBITER_GRAPH, LAUNCH, SIM, RECORDER, FOXGLOVE)
+          ARBITER_GRAPH, LAUNCH, TOPIC_TOOLS, SIM, RECORDER, FOXGLOVE)
 
 NODE_GROUPS: dict[str, tuple[Group, ...]] = {
     SIM_NODE: (SIM_GRAPH, CONTROL, CLOCK, SIM),
