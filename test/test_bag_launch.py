@@ -8,6 +8,7 @@ arbitration and learning ticks, which the run metadata says) is shared by the mo
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -123,6 +124,23 @@ def test_every_published_message_is_in_the_bag(recorded: Recorded) -> None:
     assert counts["/tf"] == counts["/odom"] and counts["/tf_static"] == 1
 
 
+def test_launch_shows_its_progress(recorded: Recorded) -> None:
+    """stderr is not a terminal here: a line every progress_every simulated seconds."""
+    import re
+
+    from idiotypic_robot.params.table import LAUNCH
+
+    every = LAUNCH.load()["progress_every"]
+    pattern = re.compile(r"\[launch\] t = (\d+\.\d) s \| x(\d+\.\d\d|-) real time \| "
+                         r"room [A-F] \| doorways \d+ \| stalls \d+")
+    lines = [x for x in recorded.stderr.splitlines() if x.startswith("[launch] t = ")]
+    assert all(pattern.fullmatch(x) for x in lines), lines
+    times = [float(pattern.fullmatch(x)[1]) for x in lines]  # type: ignore[index]
+    assert len(times) == int(recorded.summary["t"] // every)
+    # the monitor looks every poll interval: a fast run may have moved on a little
+    assert all(n * every <= t < (n + 0.5) * every for n, t in enumerate(times, 1)), times
+
+
 def test_bag_report_equals_the_launch_summary(recorded: Recorded, tmp_path: Path,
                                              capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "report"
@@ -150,6 +168,76 @@ def test_bag_info_of_the_recording(recorded: Recorded, capsys: pytest.CaptureFix
     text = capsys.readouterr().out
     assert "Profile:           ros2" in text
     assert "Topic: /scan" in text and f"Count: {recorded.sensor_ticks()} " in text
+    assert (f"Run:               world maze, system {SYSTEM}, seed {SEED}, paratope "
+            f"{PARATOPE.name}, lockstep True, sensor_rate {recorded.sensor_rate}\n") in text
+
+
+def test_the_metadata_gives_the_value_used_for_every_option(recorded: Recorded) -> None:
+    """Options left at their defaults are recorded with the values the nodes ran with."""
+    from idiotypic_robot.core.config import network_params
+
+    with BagReader(recorded.bag) as reader:
+        meta = reader.metadata["idiotypic_run"]
+    net = network_params(system=SYSTEM)
+    assert meta == {
+        "world": "maze", "world_file": str(world_path("maze.yaml")), "seed": str(SEED),
+        "system": SYSTEM, "weak": "False", "idiotope": net.idiotope,
+        "paratope_file": str(PARATOPE), "lockstep": "True",
+        "sensor_rate": recorded.sensor_rate, "timeout": repr(TIMEOUT_S),
+        "real_time_factor": "0.0", "ros_domain_id": meta["ros_domain_id"],
+        "k1": repr(net.k1), "b": repr(net.b), "k2": repr(net.k2)}
+    assert meta["ros_domain_id"].isdigit()
+
+
+def test_log_time_is_the_simulated_time_of_publication(recorded: Recorded) -> None:
+    """Every stamped message of the lockstep run is logged at its own stamp (the sim waited
+    for the answers of a tick before the next /clock), so a replay by log time is even."""
+    stamped = ["/odom", "/scan", "/blobs", "/arbiter/state", "/run/status"]
+    with BagReader(recorded.bag) as reader:
+        pairs = [(raw.topic, raw.log_time_ns, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+                 for raw, m in reader.decoded(stamped)]
+    assert {t for t, _, _ in pairs} == set(stamped)
+    assert [(t, log) for t, log, stamp in pairs if log != stamp] == []
+
+
+def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str]) -> None:
+    """Played at rate 1, /odom (one per 0.1 s tick) arrives every 0.1 s, within 5 ms."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+
+    with BagReader(recorded.bag) as reader:
+        info = reader.info()
+    played = 2.5  # s of the run's end
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("replay_timing", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    received: list[int] = []
+    node.create_subscription(Odometry, "/odom",
+                             lambda _m, i: received.append(i["received_timestamp"]), 100,
+                             raw=True)
+    try:
+        play = subprocess.Popen(
+            [str(BIN / "idiotypic"), "bag", "play", str(recorded.bag), "--topics", "/odom",
+             "--start-offset", f"{info.duration_s - played:.3f}", "--no-progress",
+             "--wait-for-subscribers", "20", "--delay", "0.5"],
+            env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 60
+        while play.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        err = play.communicate(timeout=10)[1]
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert play.returncode == 0, err
+    gaps = [(b - a) / 1e9 for a, b in itertools.pairwise(received)]
+    assert len(gaps) >= 20, err
+    assert max(abs(g - 0.1) for g in gaps) < 0.005, gaps
 
 
 def _state_key(m: Any) -> tuple[Any, ...]:

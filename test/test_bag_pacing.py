@@ -34,3 +34,55 @@ def test_without_publication_times_the_receive_order_is_kept() -> None:
 def test_pacer_counts_the_answers_recorded_before_a_message() -> None:
     pacer = Pacer([_msg("/arbiter/state", 5, t) for t in (250, 120)])
     assert [pacer.needed(_msg("/scan", 0, t)) for t in (100, 130, 260)] == [0, 1, 2]
+
+
+# ---- bag.publication_time: log time = simulated time at publication ---------------------------
+
+def _clock_cdr(ns: int) -> bytes:
+    import struct
+
+    return b"\x00\x01\x00\x00" + struct.pack("<iI", *divmod(ns, 1_000_000_000))
+
+
+def test_clock_cdr_is_read() -> None:
+    from idiotypic_robot.bag.publication_time import clock_ns
+
+    assert clock_ns(_clock_cdr(12_300_000_001)) == 12_300_000_001
+
+
+def test_messages_take_the_clock_in_force_when_they_were_published() -> None:
+    from idiotypic_robot.bag.publication_time import PublicationClock
+
+    pc = PublicationClock(hold_limit=0.5)
+    pc.hold("world", source_ns=50, now=0.0)  # before any /clock: the first one's time
+    assert list(pc.ready(0.0)) == []
+    pc.on_clock(100, 1_000)
+    pc.hold("clock 1", 100, 0.0)
+    pc.hold("scan 1", 120, 0.0)
+    pc.hold("state 1", 180, 0.0)  # the arbiter's answer, another process, same tick
+    assert list(pc.ready(0.0)) == [("world", 1_000)]  # the rest wait for the next /clock
+    pc.on_clock(200, 1_100)
+    pc.hold("clock 2", 200, 0.0)
+    pc.hold("odom 1", 110, 0.0)  # arrived late: still in its own tick, in publication order
+    assert list(pc.ready(0.0)) == [("clock 1", 1_000), ("odom 1", 1_000), ("scan 1", 1_000),
+                                   ("state 1", 1_000)]
+    pc.hold("scan 2", 230, 0.0)
+    assert list(pc.ready(0.4)) == []
+    assert list(pc.ready(0.6)) == [("clock 2", 1_100), ("scan 2", 1_100)]  # held too long
+    pc.hold("last", 300, 1.0)
+    assert list(pc.drain()) == [("last", 1_100)]
+
+
+def test_without_any_clock_drain_gives_no_time() -> None:
+    from idiotypic_robot.bag.publication_time import PublicationClock
+
+    pc = PublicationClock(hold_limit=0.5)
+    pc.hold("a", 10, 0.0)
+    assert list(pc.ready(5.0)) == [] and list(pc.drain()) == [("a", None)]
+
+
+def test_reorder_by_log_time() -> None:
+    # a message the recorder took late was written after later ones
+    msgs = [_msg("/odom", 100, 0), _msg("/antigens", 90, 0), _msg("/odom", 200, 0)]
+    out = list(reorder(msgs, window_ns=50, key=lambda m: m.log_time_ns))
+    assert [m.log_time_ns for m in out] == [90, 100, 200]

@@ -152,6 +152,52 @@ def test_wait_with_a_condition_sleeps_between_polls(scripts: dict[str, Path]) ->
     assert cpu < 0.2 * window, f"the waiting thread used {cpu:.2f} s CPU in {window} s"
 
 
+def test_status_line_stays_below_the_log_lines() -> None:
+    """On a terminal the progress line is rewritten in place; a log line clears it, is
+    written, and the status is drawn again under it."""
+    err = io.StringIO()
+    group = ProcessGroup([], stdout=err, stderr=err)
+    group.show_status("t = 1.0 s")
+    group.show_status("t = 2.0 s")
+    group.log("[sim_node] a log line", error=True)
+    group.show_status("")
+    assert err.getvalue() == ("\rt = 1.0 s\x1b[K\rt = 2.0 s\x1b[K" "\r\x1b[K"
+                              "[sim_node] a log line\nt = 2.0 s" "\n")
+
+
+def _status(t: float, room: str = "A", doorways: int = 0, stalls: int = 0) -> object:
+    from types import SimpleNamespace
+
+    return SimpleNamespace(time=t, room=room, doorways_passed=doorways, stalls=stalls)
+
+
+def test_progress_line_in_place_on_a_terminal() -> None:
+    from idiotypic_robot.cli.progress import REDRAW, Progress
+
+    shown: list[str] = []
+    progress = Progress(every=30.0, tty=True, show=shown.append, write=pytest.fail)
+    progress.update(None, 0.0)  # no status yet: nothing
+    progress.update(_status(1.0), 0.0)
+    progress.update(_status(2.0, "B", 1, 2), REDRAW / 2)  # too soon to redraw
+    progress.update(_status(5.0, "B", 1, 2), 2.0)
+    assert shown == ["t = 1.0 s | x- real time | room A | doorways 0 | stalls 0",
+                     "t = 5.0 s | x2.00 real time | room B | doorways 1 | stalls 2"]
+
+
+def test_progress_lines_every_n_simulated_seconds_otherwise() -> None:
+    from idiotypic_robot.cli.progress import Progress
+    from idiotypic_robot.params.table import LAUNCH
+
+    every = LAUNCH.load()["progress_every"]
+    lines: list[str] = []
+    progress = Progress(every=every, tty=False, show=pytest.fail, write=lines.append)
+    for k in range(int(3.5 * every) + 1):  # one status per simulated second, 10x real time
+        progress.update(_status(float(k)), k / 10)
+    assert [line.split(" | ")[0] for line in lines] == [
+        f"[launch] t = {n * every:.1f} s" for n in (1, 2, 3)]
+    assert all(" | x10.00 real time | " in line for line in lines)
+
+
 def test_stubborn_child_gets_sigterm(scripts: dict[str, Path]) -> None:
     out, err = io.StringIO(), io.StringIO()
     group = ProcessGroup([ProcessSpec("mule", [sys.executable, str(scripts["stubborn"])])],

@@ -30,3 +30,4 @@ recorder_node:
     ready_output: ""            # latched Bool topic: true once ready; "" = none
     ready_settle: 0.5           # wall s every wait topic must stay matched before ready
     run_metadata: ""            # JSON object of strings describing the run, stored in the bag
+    log_time: receive           # receive = node clock on arrival; publication = when published (sim time with use_sim_time)

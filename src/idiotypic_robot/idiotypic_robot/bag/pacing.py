@@ -16,17 +16,19 @@ from __future__ import annotations
 
 import bisect
 import heapq
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 from idiotypic_robot.bag.reader_types import RawMessage
 
 
-def reorder(messages: Iterable[RawMessage], window_ns: int) -> Iterator[RawMessage]:
-    """`messages` (receive-time order) by publication time, sorted within `window_ns` of
-    receive time: a message leaves once one received more than `window_ns` later is read."""
+def reorder(messages: Iterable[RawMessage], window_ns: int,
+            key: Callable[[RawMessage], int] | None = None) -> Iterator[RawMessage]:
+    """`messages` (file order) by publication time (or `key`), sorted within `window_ns` of
+    log time: a message leaves once one logged more than `window_ns` later is read."""
+    order = key or _order_key
     heap: list[tuple[int, int, RawMessage]] = []
     for index, msg in enumerate(messages):
-        heapq.heappush(heap, (_order_key(msg), index, msg))
+        heapq.heappush(heap, (order(msg), index, msg))
         while heap and msg.log_time_ns - heap[0][2].log_time_ns > window_ns:
             yield heapq.heappop(heap)[2]
     while heap:

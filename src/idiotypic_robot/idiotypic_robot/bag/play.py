@@ -47,7 +47,7 @@ class PlayOptions:
     interactive: bool | None = None  # space toggles pause; None = when stdin is a terminal
     pace: str | None = None  # topic the live graph answers on (bag.pacing); None = clock only
     pace_timeout: float = 10.0  # s to wait for one answer before giving up pacing (warning)
-    pace_window: float = 2.0  # s of receive time within which messages are re-sorted
+    pace_window: float = 2.0  # s of log time within which messages are re-sorted
 
 
 @dataclass
@@ -220,8 +220,11 @@ class Player:
         start = self.info.start_ns + int(self.options.start_offset * 1e9)
         with BagReader(self.path) as reader:
             messages = reader.messages(list(self.publishers), start_ns=start)
-            if self._pacer is not None:
-                messages = reorder(messages, int(self.options.pace_window * 1e9))
+            window = int(self.options.pace_window * 1e9)
+            # Paced: in publication order. Else by log time: a recorder that took a message
+            # late wrote it after later ones (its log time is still right).
+            messages = reorder(messages, window, None if self._pacer is not None
+                               else lambda m: m.log_time_ns)
             yield from messages
 
     def _publish_clock(self, bag_ns: int) -> None:

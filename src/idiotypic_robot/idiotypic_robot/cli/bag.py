@@ -24,9 +24,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("bag", help="inspect, recover, replay and report on bags")
     sub = parser.add_subparsers(dest="bag_command", required=True, metavar="SUBCOMMAND")
 
-    p = sub.add_parser("info", help="duration, times, per-topic type, count, rate and QoS")
+    p = sub.add_parser("info", help="the run (world, system, seed, paratope, lockstep, "
+                       "sensor_rate), duration, times, per-topic type, count, rate and QoS")
     p.add_argument("file")
-    p.add_argument("-v", "--verbose", action="store_true", help="full QoS and type hashes")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="every run metadata value, full QoS and type hashes")
     p.set_defaults(func=cmd_info)
 
     p = sub.add_parser("recover", help="write a clean, indexed copy of an interrupted bag")
@@ -93,9 +95,25 @@ def _warn_recovery(rec: Recovery | None, command: str) -> None:
         print(f"idiotypic bag {command}: warning: {rec.describe()}", file=sys.stderr)
 
 
+RUN_FIELDS = ("world", "system", "seed", "paratope_file", "lockstep", "sensor_rate")
+
+
+def _run_line(meta: dict[str, str]) -> str:
+    """The run a bag holds, from its `idiotypic_run` metadata (-v: every key)."""
+    from pathlib import Path
+
+    if not meta:
+        return "- (no idiotypic_run metadata: not recorded by `idiotypic launch --record`)"
+    values = {key: meta.get(key) or "-" for key in RUN_FIELDS}
+    if values["paratope_file"] != "-":
+        values["paratope_file"] = Path(values["paratope_file"]).name
+    return ", ".join(f"{key.removesuffix('_file')} {value}" for key, value in values.items())
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     from idiotypic_robot.bag import qos as qosmod
     from idiotypic_robot.bag.reader import BagReader
+    from idiotypic_robot.bag.writer import RUN_METADATA
 
     with BagReader(args.file) as reader:
         info = reader.info()
@@ -112,8 +130,12 @@ def cmd_info(args: argparse.Namespace) -> int:
         f"Start:             {_time(info.start_ns)}",
         f"End:               {_time(info.end_ns)}",
         f"Messages:          {info.message_count}",
-        f"Topic information: {len(info.topics)} topics",
+        f"Run:               {_run_line(info.metadata.get(RUN_METADATA, {}))}",
     ]
+    if args.verbose:
+        lines += [f"  {key}: {value}" for key, value in
+                  sorted(info.metadata.get(RUN_METADATA, {}).items())]
+    lines.append(f"Topic information: {len(info.topics)} topics")
     for t in sorted(info.topics.values(), key=lambda t: t.topic):
         profiles = t.qos_profiles
         qos = qosmod.short(profiles[0]) if profiles else "unknown"

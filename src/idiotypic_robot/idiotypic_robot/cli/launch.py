@@ -13,6 +13,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -46,14 +47,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="run the task through the ROS 2 node graph (sim, antigen, arbiter processes)",
         description="Start sim_node, antigen_node and arbiter_node as separate processes, "
         "end when /run/status says the run finished or timed out, print the same summary as "
-        "`idiotypic run`.",
+        "`idiotypic run`. While it runs, stderr shows its progress (simulated time, real-time "
+        "factor, room, doorways, stalls): one line updated in place on a terminal, else a "
+        "line every progress_every simulated seconds (config/params/graph.yaml).",
     )
     add_run_arguments(parser)
     parser.add_argument("--params", metavar="F", action="append", default=[],
                         help="ROS 2 params file passed to every node (repeatable)")
+    from idiotypic_robot.params import table
+
+    rtf = table.default("real_time_factor", table.SIM_NODE)
     parser.add_argument("--lockstep", action="store_true",
                         help="the sim waits for the arbiter at every arbitration and learning "
-                        "point: deterministic, same result as `idiotypic run`")
+                        "point: deterministic, same result as `idiotypic run`. It still runs "
+                        f"at --real-time-factor ({rtf:g} by default, config/params/graph.yaml):"
+                        " add --real-time-factor 0 to run as fast as the nodes answer")
     parser.add_argument("--sensor-rate", type=param_type("sensor_rate"), metavar="RATE",
                         help="sim_node's sensor_rate: tick (every tick) or, with --lockstep, "
                         "decision (sensor topics only at arbitration and learning ticks; "
@@ -166,23 +174,58 @@ def _check_inputs(args: argparse.Namespace) -> None:
         raise InputError(f"--sensor-rate {rate}: needs --lockstep")
 
 
-def sensor_rate(args: argparse.Namespace) -> str:
-    """sim_node's sensor_rate in this launch (what a recording's metadata says): --sensor-rate,
-    else the last --params file that sets it, else config/params/graph.yaml."""
+def used_value(args: argparse.Namespace, name: str, node: str, given: Any) -> Any:
+    """The value of parameter `name` that `node` runs with in this launch: the option's
+    (`given`, unless None), else the last --params file that sets it, else the project's."""
     from idiotypic_robot.errors import InputError
     from idiotypic_robot.params import table
     from idiotypic_robot.params.files import read_section
     from idiotypic_robot.params.spec import ParameterError, check_value
 
-    value = getattr(args, "sensor_rate", None)
+    value, source = given, f"--{name.replace('_', '-')}"
     if value is None:
-        value = table.default("sensor_rate", table.SIM_NODE)
+        value, source = table.default(name, node), "the project's params"
         for path in args.params:  # later files override earlier ones
-            value = read_section(path, table.SIM_NODE).get("sensor_rate", value)
+            section = read_section(path, node)
+            if name in section:
+                value, source = section[name], f"--params {path}: {node}"
     try:
-        return str(check_value(table.entry("sensor_rate", table.SIM_NODE), value))
+        return check_value(table.entry(name, node), value)
     except ParameterError as exc:
-        raise InputError(f"--sensor-rate: {exc}") from None
+        raise InputError(f"{source}: {exc}") from None
+
+
+def sensor_rate(args: argparse.Namespace) -> str:
+    """sim_node's sensor_rate in this launch (what a recording's metadata says)."""
+    from idiotypic_robot.params.table import SIM_NODE
+
+    return str(used_value(args, "sensor_rate", SIM_NODE, getattr(args, "sensor_rate", None)))
+
+
+def run_metadata(args: argparse.Namespace) -> dict[str, str]:
+    """What a recording says about its run: the value used for every option, defaults and
+    --params files resolved (strings, as MCAP metadata holds them)."""
+    from idiotypic_robot.params.table import ARBITER_NODE, SIM_NODE
+    from idiotypic_robot.sim import load_world
+
+    def arbiter(name: str, given: Any) -> Any:
+        return used_value(args, name, ARBITER_NODE, given)
+
+    def sim(name: str, given: Any) -> Any:
+        return used_value(args, name, SIM_NODE, given)
+
+    return {
+        "world": load_world(args.world).name, "world_file": _resolved(args.world, "--world"),
+        "seed": str(args.seed), "system": arbiter("system", args.system),
+        "weak": str(arbiter("learning", "weak" if args.weak else None) == "weak"),
+        "idiotope": arbiter("idiotope", args.idiotope),
+        "paratope_file": _resolved(args.paratope, "--paratope"),
+        "lockstep": str(bool(args.lockstep)), "sensor_rate": sensor_rate(args),
+        "timeout": repr(float(sim("timeout", args.timeout))),
+        "real_time_factor": repr(float(sim("real_time_factor", args.real_time_factor))),
+        "ros_domain_id": os.environ.get("ROS_DOMAIN_ID", "0") or "0",
+        **{key: repr(float(arbiter(key, getattr(args, key)))) for key in ("k1", "b", "k2")},
+    }
 
 
 def prepare_record(args: argparse.Namespace) -> None:
@@ -215,29 +258,16 @@ def recorder_overrides(args: argparse.Namespace) -> dict[str, Any] | None:
     import json
 
     from idiotypic_robot.nodes.common import TOPICS
-    from idiotypic_robot.sim import load_world
 
     if not getattr(args, "record_path", None):
         return None
-    meta = {
-        "world": load_world(args.world).name, "world_file": _resolved(args.world, "--world"),
-        "seed": str(args.seed), "system": args.system or "", "weak": str(bool(args.weak)),
-        "idiotope": args.idiotope or "",
-        "paratope_file": _resolved(args.paratope, "--paratope"),
-        "lockstep": str(bool(args.lockstep)),
-        "sensor_rate": sensor_rate(args),
-        "timeout": "" if args.timeout is None else repr(float(args.timeout)),
-        "real_time_factor": "" if args.real_time_factor is None
-        else repr(float(args.real_time_factor)),
-        "ros_domain_id": os.environ.get("ROS_DOMAIN_ID", "0") or "0",
-    }
-    for key in ("k1", "b", "k2"):
-        value = getattr(args, key)
-        meta[key] = "" if value is None else repr(float(value))
+    meta = run_metadata(args)
     return {"use_sim_time": True, "output": args.record_path, "wait_topics": sorted(TOPICS),
             "ready_input": READY_TOPIC, "ready_output": RECORDER_READY_TOPIC,
             "exclude": ["/parameter_events", READY_TOPIC, RECORDER_READY_TOPIC],
-            "drain_time": RECORDER_DRAIN, "run_metadata": json.dumps(meta)}
+            "drain_time": RECORDER_DRAIN, "run_metadata": json.dumps(meta),
+            # log time = simulated time of publication: a replay by log time moves as the run did
+            "log_time": "publication"}
 
 
 def recorder_specs(args: argparse.Namespace) -> list[ProcessSpec]:
@@ -289,6 +319,7 @@ def launch(args: argparse.Namespace) -> int:
 def run_graph(args: argparse.Namespace, extra: list[ProcessSpec] | None = None) -> int:
     """Start the nodes, wait for the end of the run, stop them, say how it went."""
     from idiotypic_robot.cli.launch_guard import check_recording, current_domain
+    from idiotypic_robot.cli.progress import for_group
     from idiotypic_robot.cli.run import report
     from idiotypic_robot.nodes.graph_monitor import GraphMonitor
 
@@ -305,7 +336,15 @@ def run_graph(args: argparse.Namespace, extra: list[ProcessSpec] | None = None) 
         wall_limit = None
         if rtf is not None and rtf > 0 and args.timeout is not None:
             wall_limit = args.timeout / rtf + 60.0
-        outcome = group.wait(until=monitor.ended, timeout=wall_limit)
+        progress = for_group(group)
+
+        def ended() -> bool:
+            assert monitor is not None
+            progress.update(monitor.status, time.monotonic())
+            return monitor.ended()
+
+        outcome = group.wait(until=ended, timeout=wall_limit)
+        group.show_status("")
         if outcome.reason == "condition" and not monitor.foreign and \
                 not monitor.wait_complete(FINAL_GRACE):
             group.log("[launch] warning: some /odom or /arbiter/state messages of the run "

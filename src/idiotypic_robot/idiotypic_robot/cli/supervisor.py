@@ -177,24 +177,41 @@ class ProcessGroup:
         self._write_lock = threading.Lock()
         self._signal: int | None = None
         self._escalate = False
+        self._status = ""  # a line kept below the output on a terminal stderr (show_status)
 
     # -- output ---------------------------------------------------------------------------
 
     def log(self, line: str, *, error: bool = False) -> None:
         """A line of the launcher's own, written under the same lock as the children's."""
-        stream = self.err if error else self.out
+        self._write(self.err if error else self.out, line.rstrip("\n"))
+
+    def _write(self, stream: IO[str], text: str) -> None:
         with self._write_lock:
-            stream.write(line.rstrip("\n") + "\n")
+            if self._status:  # clear the status line, write, draw it again below
+                self.err.write("\r\x1b[K")
+                self.err.flush()
+            stream.write(text + "\n")
             stream.flush()
+            if self._status:
+                self.err.write(self._status)
+                self.err.flush()
+
+    def show_status(self, text: str) -> None:
+        """Show `text` as a status line rewritten in place at the bottom of a terminal's
+        stderr, below every log line ('' ends it with a newline). Only for a terminal."""
+        with self._write_lock:
+            if text:
+                self.err.write("\r" + text + "\x1b[K")
+            elif self._status:
+                self.err.write("\n")
+            self.err.flush()
+            self._status = text
 
     def _pump(self, name: str, pipe: IO[bytes], stream: IO[str]) -> None:
         prefix = f"[{name}] "
         with pipe:
             for raw in iter(pipe.readline, b""):
-                text = raw.decode(errors="replace").rstrip("\r\n")
-                with self._write_lock:
-                    stream.write(prefix + text + "\n")
-                    stream.flush()
+                self._write(stream, prefix + raw.decode(errors="replace").rstrip("\r\n"))
 
     # -- life cycle -------------------------------------------------------------------------
 

@@ -1,10 +1,12 @@
 """recorder_node: every topic of the graph into a rosbag2-style MCAP file (see bag/writer.py).
 
 Like `ros2 bag record -a`: topics are discovered periodically, each is subscribed as raw CDR
-with QoS adapted to its publishers (reliable / transient local only when all offer it), and
-each message is stamped with its receive time on the node clock (sim time when use_sim_time).
-Because tf2_msgs cannot be installed, /tf (odom -> base_link, from /odom) and /tf_static (the
-sensor frames) are written by the recorder itself.
+with QoS adapted to its publishers (reliable / transient local only when all offer it). Each
+message's log time is (`log_time`) its receive time on the node clock (sim time when
+use_sim_time), or the time it was published: with use_sim_time the simulated time then in
+force (bag.publication_time: the last /clock published before it), else its DDS source
+timestamp. No node of the graph publishes /tf, so /tf (odom -> base_link, from /odom) and
+/tf_static (the sensor frames) are written by the recorder itself.
 
 Start gate (for `idiotypic launch --record`): with `ready_output` set, the recorder publishes
 a latched Bool true there once every topic in `wait_topics` is subscribed and matched with a
@@ -30,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.bag import qos as qosmod
+from idiotypic_robot.bag.publication_time import PublicationClock, clock_ns
 from idiotypic_robot.bag.tf import (
     TF_STATIC_TOPIC,
     TF_TOPIC,
@@ -41,10 +44,13 @@ from idiotypic_robot.bag.tf import (
 )
 from idiotypic_robot.bag.writer import BagWriter
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.params.table import LOG_TIMES
 from idiotypic_robot.paths import share_dir
 
 NODE_NAME = "recorder_node"
 QUIET_S = 0.1  # wall s with no new message after which the shutdown drain stops
+CLOCK_TOPIC = "/clock"
+LOG_RECEIVE, LOG_PUBLICATION = LOG_TIMES  # recorder.yaml `log_time`
 
 
 @dataclass
@@ -61,6 +67,8 @@ class RecorderOptions:
     base_frame: str = "base_link"
     static_frames: dict[str, list[float]] = field(default_factory=dict)  # child: [x, y, z, yaw]
     action: str = "recording"  # the verb of the log lines ("forwarding" for foxglove_node)
+    log_time: str = LOG_RECEIVE  # or LOG_PUBLICATION (see the module docstring)
+    hold_limit: float = 0.5  # wall s a message may wait for its /clock (publication, sim time)
 
 
 def sensor_frames(sim_params: dict[str, Any], laser_frame: str, camera_frame: str,
@@ -111,6 +119,10 @@ class Recorder:
         self._odom_type: type | None = None
         self._deserialize: Callable[..., Any] | None = None
         self._excluded = set(options.exclude)
+        self._by_publication = options.log_time == LOG_PUBLICATION
+        # Simulated publication times need the /clock messages themselves.
+        self._publication = PublicationClock(options.hold_limit) \
+            if self._by_publication and self._sim_time and self.wanted(CLOCK_TOPIC) else None
         if options.tf_from_odom:
             self._excluded |= {TF_TOPIC, TF_STATIC_TOPIC}
             tf_offer = [qosmod.default_profile(100)]
@@ -183,8 +195,18 @@ class Recorder:
 
     # -- data ---------------------------------------------------------------------------------
     def on_message(self, topic: str, data: bytes, source_ns: int, is_odom: bool = False) -> None:
-        now = self._clock.now().nanoseconds
         self.received[topic] += 1
+        if self._publication is not None:
+            source = source_ns or time.time_ns()
+            if topic == CLOCK_TOPIC:
+                self._publication.on_clock(source, clock_ns(data))
+            self._publication.hold((topic, data, source_ns, is_odom), source, time.monotonic())
+            self._release()
+            return
+        if self._by_publication and not self._sim_time and source_ns:
+            self._write(topic, data, source_ns, source_ns, is_odom)
+            return
+        now = self._clock.now().nanoseconds
         if self._sim_time and now == 0:
             # No /clock yet: keep the message and stamp it with the first clock time we get.
             self._pending.append((topic, data, source_ns))
@@ -217,7 +239,15 @@ class Recorder:
             return
         self.writer.write(TF_TOPIC, encode_tf([transform]), now)
 
+    def _release(self) -> None:
+        """Write the held messages whose simulated publication time is known."""
+        assert self._publication is not None
+        for (topic, data, source, is_odom), log_ns in self._publication.ready(time.monotonic()):
+            self._write(topic, data, log_ns, source, is_odom)
+
     def tick(self) -> None:
+        if self._publication is not None:
+            self._release()
         self.writer.tick()
 
     @property
@@ -230,6 +260,9 @@ class Recorder:
             pending, self._pending = self._pending, []
             for topic, data, source in pending:
                 self._write(topic, data, 0, source, topic == self.options.odom_topic)
+        if self._publication is not None:
+            for (topic, data, source, is_odom), log_ns in self._publication.drain():
+                self._write(topic, data, log_ns or 0, source, is_odom)
         for sub in self.subscriptions.values():
             self.node.destroy_subscription(sub)
         self.subscriptions.clear()
@@ -286,7 +319,8 @@ def _make_node() -> Any:
                 all_topics=p["all_topics"], topics=[t for t in p["topics"] if t],
                 exclude=[t for t in p["exclude"] if t], include_hidden=p["include_hidden"],
                 qos_depth=p["qos_depth"], tf_from_odom=p["tf_from_odom"],
-                odom_topic=p["odom_topic"], base_frame=p["base_frame"], static_frames=frames)
+                odom_topic=p["odom_topic"], base_frame=p["base_frame"], static_frames=frames,
+                log_time=p["log_time"], hold_limit=p["flush_period"])
             writer = BagWriter(output, chunk_size=p["chunk_size"], flush_period=p["flush_period"],
                                overwrite=p["overwrite"], min_free=p["min_free_mb"] * 2**20,
                                run_metadata=parse_run_metadata(p["run_metadata"]))

@@ -36,6 +36,8 @@ N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim
 # the arbitration and learning ticks the antigen node needs; /clock and /odom every tick.
 SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS = "tick", "decision"
 SENSOR_RATES = (SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS)
+# recorder_node's `log_time` (nodes/recorder_node.py).
+LOG_TIMES = ("receive", "publication")
 # How the robot meets the world (sim.yaml `contact_model`).
 CONTACT_MODELS = ("stage", "physics")
 
@@ -278,6 +280,9 @@ RECORDER = Group("recorder.yaml", RECORDER_NODE, (RECORDER_NODE,), (
        "match readers slightly later)", 0.0, 60.0),
     _s("run_metadata", "JSON object of strings describing the run (world, seed, system, ...), "
        "stored in the bag's metadata"),
+    _s("log_time", "each message's log time: receive = the node clock on arrival (ros2 bag "
+       "record); publication = when it was published (with use_sim_time: the simulated time "
+       "then, from /clock)", LOG_TIMES),
 ))
 
 FOXGLOVE = Group("foxglove.yaml", FOXGLOVE_NODE, (FOXGLOVE_NODE,), (
