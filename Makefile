@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 IFACE_STAMP := $(VENV)/.interfaces
-IFACE_SRC := $(shell find src/idiotypic_interfaces -type f 2>/dev/null)
+IFACE_SRC := $(shell find src/idiotypic_interfaces src/vendor -type f 2>/dev/null)
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: setup demo test bench lint clean

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Build src/idiotypic_interfaces (rosidl messages) and install it into the venv given as $1.
+# Build src/idiotypic_interfaces (rosidl messages) and install it into the venv given as $1,
+# and src/vendor/tf2_msgs when the venv has no tf2_msgs (see src/vendor/README.md).
 # The ROS pip wheels carry the build tools (ament_cmake, rosidl generators); we only need a
 # C/C++ compiler and CMake from the system.
 set -euo pipefail
@@ -23,21 +24,37 @@ export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 mkdir -p build
 GEN=()
 command -v ninja >/dev/null && GEN=(-G Ninja)
-# A build directory configured by another generator cannot be reused.
-if [ -f "$BUILD/CMakeCache.txt" ] && ! grep -q "CMAKE_HOME_DIRECTORY:INTERNAL=$(pwd)/$SRC" "$BUILD/CMakeCache.txt"; then
-  rm -rf "$BUILD"
-fi
 
-cmake -S "$SRC" -B "$BUILD" "${GEN[@]}" \
-  -DCMAKE_PREFIX_PATH="$VENV" \
-  -DCMAKE_INSTALL_PREFIX="$VENV" \
-  -DPython3_EXECUTABLE="$PY" \
-  -DPython3_FIND_STRATEGY=LOCATION \
-  -DPYTHON_EXECUTABLE="$PY" \
-  -DCMAKE_BUILD_TYPE=Release \
-  -DBUILD_TESTING=OFF >"$BUILD.configure.log" 2>&1 || { cat "$BUILD.configure.log" >&2; exit 1; }
-cmake --build "$BUILD" -j "$(nproc)"
-cmake --install "$BUILD" >/dev/null
+build_package() {  # $1 = package source folder, $2 = its build folder
+  local src="$1" build="$2"
+  # A build directory configured by another generator cannot be reused.
+  if [ -f "$build/CMakeCache.txt" ] && ! grep -q "CMAKE_HOME_DIRECTORY:INTERNAL=$(pwd)/$src" "$build/CMakeCache.txt"; then
+    rm -rf "$build"
+  fi
+  cmake -S "$src" -B "$build" "${GEN[@]}" \
+    -DCMAKE_PREFIX_PATH="$VENV" \
+    -DCMAKE_INSTALL_PREFIX="$VENV" \
+    -DPython3_EXECUTABLE="$PY" \
+    -DPython3_FIND_STRATEGY=LOCATION \
+    -DPYTHON_EXECUTABLE="$PY" \
+    -DCMAKE_BUILD_TYPE=Release \
+    -DBUILD_TESTING=OFF >"$build.configure.log" 2>&1 || { cat "$build.configure.log" >&2; exit 1; }
+  cmake --build "$build" -j "$(nproc)"
+  cmake --install "$build" >/dev/null
+}
+
+build_package "$SRC" "$BUILD"
+
+# tf2_msgs (TFMessage only, src/vendor) unless the environment has the real package.
+VENDORED_TF2="$VENV/share/tf2_msgs/msg/TFMessage.msg"
+if [ -f "$VENDORED_TF2" ] && grep -q "src/vendor/README.md" "$VENV/share/tf2_msgs/package.xml" \
+   || ! env -u _ROS_WHEELS_BOOTSTRAP_COMPLETE -u LD_LIBRARY_PATH "$PY" -c 'import tf2_msgs.msg' 2>/dev/null; then
+  build_package src/vendor/tf2_msgs build/tf2_msgs
+  env -u _ROS_WHEELS_BOOTSTRAP_COMPLETE -u LD_LIBRARY_PATH "$PY" -c \
+    'from tf2_msgs.msg import TFMessage; TFMessage()' \
+    || { echo "build_interfaces: installed, but tf2_msgs does not import" >&2; exit 1; }
+  echo "build_interfaces: tf2_msgs (TFMessage, src/vendor) installed into $VENV"
+fi
 
 # Check in a fresh interpreter (going through the wheel bootstrapper as users do).
 env -u _ROS_WHEELS_BOOTSTRAP_COMPLETE -u LD_LIBRARY_PATH "$PY" -c \

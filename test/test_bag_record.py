@@ -180,20 +180,24 @@ def test_record_read_back_info_and_play(
     assert "Profile:           ros2" in info
     assert f"/chatter   | Type: std_msgs/msg/String | Count: {N} |" in info
 
-    # Play two topics (one remapped) into a fresh subscriber: same counts and values.
-    received: dict[str, list[Any]] = {"/replayed": [], "/scan": []}
+    # Play three topics (one remapped; /tf with the tf2_msgs the venv was given) into a fresh
+    # subscriber: same counts and values.
+    from tf2_msgs.msg import TFMessage
+
+    received: dict[str, list[Any]] = {"/replayed": [], "/scan": [], "/tf": []}
     with ros_context("bag_test_sub") as (node, executor):
         node.create_subscription(String, "/replayed", received["/replayed"].append, 100)
         node.create_subscription(LaserScan, "/scan", received["/scan"].append, 100)
+        node.create_subscription(TFMessage, "/tf", received["/tf"].append, 200)
         play = subprocess.Popen(
             [str(BIN / "idiotypic"), "bag", "play", str(bag), "--rate", "4", "--topics",
-             "/chatter", "/scan", "--remap", "/chatter:=/replayed", "--delay", "1.5",
+             "/chatter", "/scan", "/tf", "--remap", "/chatter:=/replayed", "--delay", "1.5",
              "--wait-for-subscribers", "30"],  # discovery takes up to ~3 s here under load
             env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
             wait_for(lambda: play.poll() is not None, executor, 60, "bag play to finish")
-            wait_for(lambda: len(received["/scan"]) >= N and len(received["/replayed"]) >= N,
-                     executor, 5, "the last replayed messages")
+            wait_for(lambda: all(len(m) >= N for m in received.values()),
+                     executor, 15, "the last replayed messages")
         finally:
             if play.poll() is None:
                 play.kill()
@@ -203,7 +207,9 @@ def test_record_read_back_info_and_play(
     assert len(received["/scan"]) == N
     for i, m in enumerate(received["/scan"]):
         assert list(m.ranges) == pytest.approx(list(scan_msg(i).ranges), abs=1e-6)
-    assert f"published {2 * N} messages on 2 topics" in err
+    assert [m.transforms[0].transform.translation.x for m in received["/tf"]] == \
+        pytest.approx([0.01 * i for i in range(N)])
+    assert "not playing" not in err and f"published {3 * N} messages on 3 topics" in err
 
 
 def test_sigkill_loses_at_most_the_last_second(
