@@ -13,6 +13,7 @@ the schedule as a pause does.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
 import select
 import sys
@@ -283,6 +284,10 @@ class Player:
         first_ns = self.info.start_ns + int(opts.start_offset * 1e9)
         end_ns = self.info.end_ns
         span = max(1, end_ns - first_ns)
+        # The first message read before the clock starts: skipping to --start-offset scans
+        # the file, and that time must not make every message late.
+        messages = self._messages()
+        first = next(messages, None)
         t0 = self.now()
         paused_at: float | None = None
         clock_period = 1.0 / opts.clock_hz if opts.clock_hz else None
@@ -294,7 +299,7 @@ class Player:
         def bag_time_at(wall: float) -> int:
             return first_ns + int((wall - t0) * opts.rate * 1e9)
 
-        for msg in self._messages():
+        for msg in itertools.chain([first] if first is not None else [], messages):
             due = t0 + (msg.log_time_ns - first_ns) / 1e9 / opts.rate
             while True:
                 wall = self.now()
