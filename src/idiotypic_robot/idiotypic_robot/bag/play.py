@@ -13,6 +13,7 @@ the schedule as a pause does.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
 import select
 import sys
@@ -47,7 +48,7 @@ class PlayOptions:
     interactive: bool | None = None  # space toggles pause; None = when stdin is a terminal
     pace: str | None = None  # topic the live graph answers on (bag.pacing); None = clock only
     pace_timeout: float = 10.0  # s to wait for one answer before giving up pacing (warning)
-    pace_window: float = 2.0  # s of receive time within which messages are re-sorted
+    pace_window: float = 2.0  # s of log time within which messages are re-sorted
 
 
 @dataclass
@@ -220,8 +221,11 @@ class Player:
         start = self.info.start_ns + int(self.options.start_offset * 1e9)
         with BagReader(self.path) as reader:
             messages = reader.messages(list(self.publishers), start_ns=start)
-            if self._pacer is not None:
-                messages = reorder(messages, int(self.options.pace_window * 1e9))
+            window = int(self.options.pace_window * 1e9)
+            # Paced: in publication order. Else by log time: a recorder that took a message
+            # late wrote it after later ones (its log time is still right).
+            messages = reorder(messages, window, None if self._pacer is not None
+                               else lambda m: m.log_time_ns)
             yield from messages
 
     def _publish_clock(self, bag_ns: int) -> None:
@@ -280,6 +284,10 @@ class Player:
         first_ns = self.info.start_ns + int(opts.start_offset * 1e9)
         end_ns = self.info.end_ns
         span = max(1, end_ns - first_ns)
+        # The first message read before the clock starts: skipping to --start-offset scans
+        # the file, and that time must not make every message late.
+        messages = self._messages()
+        first = next(messages, None)
         t0 = self.now()
         paused_at: float | None = None
         clock_period = 1.0 / opts.clock_hz if opts.clock_hz else None
@@ -291,7 +299,7 @@ class Player:
         def bag_time_at(wall: float) -> int:
             return first_ns + int((wall - t0) * opts.rate * 1e9)
 
-        for msg in self._messages():
+        for msg in itertools.chain([first] if first is not None else [], messages):
             due = t0 + (msg.log_time_ns - first_ns) / 1e9 / opts.rate
             while True:
                 wall = self.now()

@@ -29,6 +29,7 @@ SIM_NODE, ANTIGEN_NODE, ARBITER_NODE, RECORDER_NODE, FOXGLOVE_NODE = (
     "sim_node", "antigen_node", "arbiter_node", "recorder_node", "foxglove_node")
 LAUNCH_SECTION = "idiotypic_launch"  # graph.yaml: the launcher's own settings (no node's)
 ANATOMY_SECTION = "idiotypic_anatomy"  # anatomy.yaml: `idiotypic anatomy`'s settings (no node's)
+TOPIC_SECTION = "idiotypic_topic"  # graph.yaml: the topic tools' discovery settings
 MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID (Fast DDS ports stay below 65536)
 GRAPH_NODES = (SIM_NODE, ANTIGEN_NODE, ARBITER_NODE)
 N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim.yaml lists 8
@@ -36,6 +37,8 @@ N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim
 # the arbitration and learning ticks the antigen node needs; /clock and /odom every tick.
 SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS = "tick", "decision"
 SENSOR_RATES = (SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS)
+# recorder_node's `log_time` (nodes/recorder_node.py).
+LOG_TIMES = ("receive", "publication")
 # How the robot meets the world (sim.yaml `contact_model`).
 CONTACT_MODELS = ("stage-2.0.1", "stage", "physics")
 # The dominant-3/7 rule's "faster antibodies": the speed the odometry measured between the two
@@ -197,6 +200,17 @@ LAUNCH = Group("graph.yaml", LAUNCH_SECTION, (), (
     _positive("guard_period", "wall s between looks for foreign publishers during a run"),
     Entry("auto_domains", "int[]", "--domain-id auto: [low, high], the first free id in it",
           (0, MAX_DOMAIN_ID)),
+    _positive("progress_every", "simulated s between the launcher's progress lines when "
+              "stderr is not a terminal (on a terminal one line is updated in place)"),
+))
+
+# `idiotypic topic list|info|hz`: discovery has settled once the graph stayed unchanged this
+# long (more than Fast DDS's 3 s announcement period), waiting at most --spin-time.
+TOPIC_TOOLS = Group("graph.yaml", TOPIC_SECTION, (), (
+    _positive("settle_time", "wall s the graph must stay unchanged before the topic tools "
+              "answer"),
+    _positive("spin_time", "default --spin-time: wall s the topic tools wait at most for "
+              "discovery to settle"),
 ))
 
 # `idiotypic anatomy` (experiments/anatomy.py): what counts as stuck and as a repeated cycle.
@@ -306,6 +320,9 @@ RECORDER = Group("recorder.yaml", RECORDER_NODE, (RECORDER_NODE,), (
        "match readers slightly later)", 0.0, 60.0),
     _s("run_metadata", "JSON object of strings describing the run (world, seed, system, ...), "
        "stored in the bag's metadata"),
+    _s("log_time", "each message's log time: receive = the node clock on arrival (ros2 bag "
+       "record); publication = when it was published (with use_sim_time: the simulated time "
+       "then, from /clock)", LOG_TIMES),
 ))
 
 FOXGLOVE = Group("foxglove.yaml", FOXGLOVE_NODE, (FOXGLOVE_NODE,), (
@@ -328,7 +345,7 @@ FOXGLOVE = Group("foxglove.yaml", FOXGLOVE_NODE, (FOXGLOVE_NODE,), (
 ))
 
 GROUPS = (NETWORK, IDIOTOPE, LEARNING, THRESHOLDS, CONTROL, CLOCK, SIM_GRAPH, ANTIGEN_GRAPH,
-          ARBITER_GRAPH, LAUNCH, ANATOMY, SIM, RECORDER, FOXGLOVE)
+          ARBITER_GRAPH, LAUNCH, TOPIC_TOOLS, ANATOMY, SIM, RECORDER, FOXGLOVE)
 
 NODE_GROUPS: dict[str, tuple[Group, ...]] = {
     SIM_NODE: (SIM_GRAPH, CONTROL, CLOCK, SIM),
