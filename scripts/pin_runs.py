@@ -18,7 +18,6 @@ never to make a speed change pass:
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import struct
@@ -28,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from idiotypic_robot.argparsing import Parser
 from idiotypic_robot.core.sensing import SensorFrame
 from idiotypic_robot.headless.runner import HeadlessRun, RunConfig
 from idiotypic_robot.paths import config_path, world_path
@@ -137,7 +137,7 @@ def dump(data: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="compare with the file only")
     args = parser.parse_args(argv)
     data = compute()

@@ -151,7 +151,13 @@ CASES: list[tuple[str, Callable[[Path], list[str]], tuple[str, ...]]] = [
     ("bag-report-not-mcap", lambda t: ["bag", "report", raw(t, "x.bag", BINARY), "--out",
                                        raw(t, "f", "x")], ("x.bag", "not an MCAP file")),
     ("unknown-option", lambda t: ["run", "--world", MAZE, "--paratope", P1, "--sed", "1"],
-     ("unrecognized arguments: --sed 1",)),
+     ("unrecognized option '--sed'; did you mean --seed?",)),
+    ("abbreviated-option", lambda t: ["run", "--world", MAZE, "--paratope", P1, "--time", "5"],
+     ("unrecognized option '--time'; did you mean --timeout?",)),
+    ("unknown-world-name", lambda t: ["run", "--world", "mazee", "--paratope", P1],
+     ("--world", "'mazee'", "maze, mirror")),
+    ("unknown-paratope-name", lambda t: ["run", "--world", MAZE, "--paratope", "P9"],
+     ("--paratope", "'P9'", "P1, P2")),
     # launch: every node's parameters are checked through its specs before anything starts
     ("launch-seed-negative", lambda t: launch(t, "--seed", "-1"), ("--seed", "= -1")),
     ("launch-timeout-inf", lambda t: launch(t, "--timeout", "inf"),
@@ -221,3 +227,13 @@ def test_save_paratope_failure_still_prints_the_summary(
     summary = json.loads(out.strip().splitlines()[-1])  # the whole run's summary is there
     assert summary["t"] == pytest.approx(5.0) and len(summary["final_paratope"]) == 16
     assert err.strip().splitlines()[-1].startswith("idiotypic run: error: ") and "P.csv" in err
+
+
+def test_every_parser_is_the_one_line_parser() -> None:
+    """Every command-line parser of the package and its scripts refuses abbreviations and
+    suggests the closest option (argparsing.Parser), not argparse's default rules."""
+    root = Path(__file__).resolve().parents[1]
+    made_here = [p for folder in ("src", "scripts", "benchmarks")
+                 for p in (root / folder).rglob("*.py")
+                 if p.name != "argparsing.py" and "argparse.ArgumentParser(" in p.read_text()]
+    assert made_here == []

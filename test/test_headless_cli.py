@@ -75,3 +75,21 @@ def test_bad_world_file_through_the_console_script(tmp_path):
     assert proc.returncode == 2
     assert str(bad) in proc.stderr and "doorway_width" in proc.stderr
     assert "Traceback" not in proc.stderr and proc.stderr.strip().count("\n") == 0
+
+
+@pytest.mark.parametrize(("world", "paratope"), [("maze", "P1"), ("maze.yaml", "P1.csv")])
+def test_world_and_paratope_by_name(capsys, monkeypatch, tmp_path, world, paratope):
+    """`--world maze --paratope P1` mean worlds/maze.yaml and config/paratope/P1.csv, as in a
+    protocol, from any folder."""
+    by_path = run_json(capsys, "--timeout", "10")
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--world", world, "--paratope", paratope, "--json",
+                 "--timeout", "10"]) == 0
+    assert json.loads(capsys.readouterr().out) == by_path
+
+
+def test_a_file_in_the_current_folder_wins_over_a_name(capsys, monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "P1.csv").write_text("not a paratope\n")
+    assert main(["run", "--world", "maze", "--paratope", "P1.csv", "--timeout", "5"]) == 2
+    assert "P1.csv" in capsys.readouterr().err

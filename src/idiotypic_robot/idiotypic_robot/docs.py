@@ -11,13 +11,13 @@ test/test_docs.py checks that regenerating gives the committed files.
 
 from __future__ import annotations
 
-import argparse
 import re
 import sys
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from idiotypic_robot.argparsing import Parser
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params import table
 from idiotypic_robot.paths import share_dir, world_path
@@ -127,7 +127,7 @@ def stale(root: Path | None = None, write: bool = False) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog=TOOL, description=__doc__.splitlines()[0])
+    parser = Parser(prog=TOOL, description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="only report stale files")
     args = parser.parse_args(argv)
     try:

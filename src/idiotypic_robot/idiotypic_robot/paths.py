@@ -17,6 +17,10 @@ from typing import Any
 import yaml
 
 PACKAGE = "idiotypic_robot"
+# A world or paratope named as protocols and the CLI name them: `maze` is worlds/maze.yaml,
+# `P1` is config/paratope/P1.csv (params.files.resolve_named).
+WORLD_SUFFIX = ".yaml"
+PARATOPE_SUFFIX = ".csv"
 
 # relative path under config/ ("params/learning.yaml") -> the file to read instead. A context
 # variable, not a global: each thread (a Dask worker runs tasks in threads) sees its own.

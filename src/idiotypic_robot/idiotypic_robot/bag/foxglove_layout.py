@@ -11,12 +11,12 @@ Written in the layout JSON that Foxglove's "Import from file..." reads.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 from typing import Any
 
+from idiotypic_robot.argparsing import Parser
 from idiotypic_robot.bag.foxglove_server import foxglove_params
 from idiotypic_robot.paths import config_path
 
@@ -112,7 +112,7 @@ def render() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m idiotypic_robot.bag.foxglove_layout")
+    parser = Parser(prog="python -m idiotypic_robot.bag.foxglove_layout")
     parser.add_argument("--check", action="store_true", help="exit 1 if the file is stale")
     args = parser.parse_args(argv)
     path = layout_path()

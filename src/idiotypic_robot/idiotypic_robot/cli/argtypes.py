@@ -84,3 +84,27 @@ def port_number(text: str) -> int:
     if not 0 <= value <= 65535:
         raise argparse.ArgumentTypeError(f"must be a port in 0..65535, got {text!r}")
     return value
+
+
+def world_file(text: str) -> str:
+    """A world file, or a world's name as protocols give it (`maze`, `maze.yaml`: worlds/)."""
+    from idiotypic_robot.paths import WORLD_SUFFIX, world_path
+
+    return _named(text, world_path(), WORLD_SUFFIX, "world")
+
+
+def paratope_file(text: str) -> str:
+    """A paratope CSV, or a paratope's name (`P1`: config/paratope/P1.csv)."""
+    from idiotypic_robot.paths import PARATOPE_SUFFIX, config_path
+
+    return _named(text, config_path("paratope"), PARATOPE_SUFFIX, "paratope")
+
+
+def _named(text: str, folder: Any, suffix: str, what: str) -> str:
+    from idiotypic_robot.errors import InputError
+    from idiotypic_robot.params.files import named_data_file
+
+    try:
+        return str(named_data_file(text, folder, suffix, what))
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None

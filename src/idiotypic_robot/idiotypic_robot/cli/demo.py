@@ -16,9 +16,11 @@ import sys
 from datetime import datetime
 from pathlib import Path
 
-from idiotypic_robot.cli.argtypes import param_type
+from idiotypic_robot.cli.argtypes import param_type, paratope_file, world_file
 from idiotypic_robot.discovery import default_discovery_range
 from idiotypic_robot.params import table
+
+DEMO_WORLD, DEMO_PARATOPE, DEMO_SYSTEM = "maze", "P4", "S3"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,8 +32,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--timeout", type=param_type("timeout"), metavar="S",
                         help="simulated seconds of the run (default: the full run, "
                         f"{table.default('timeout'):g})")
-    parser.add_argument("--paratope", default="P4", metavar="NAME",
-                        help="starting paratope, config/paratope/NAME.csv (default P4)")
+    parser.add_argument("--world", type=world_file, default=world_file(DEMO_WORLD),
+                        help=f"world of the run: a name or a YAML file (default {DEMO_WORLD})")
+    parser.add_argument("--paratope", type=paratope_file, default=paratope_file(DEMO_PARATOPE),
+                        help="starting paratope: a name (config/paratope/NAME.csv) or a CSV "
+                        f"file (default {DEMO_PARATOPE})")
     parser.add_argument("--seed", type=param_type("seed"), default=2,
                         help="simulator noise seed (default 2)")
     parser.add_argument("--no-record", action="store_true", help="do not record a bag")
@@ -50,7 +55,7 @@ def _step(title: str, argv: list[str]) -> int:
 
 
 def demo(args: argparse.Namespace) -> int:
-    from idiotypic_robot.paths import config_path, world_path
+    from idiotypic_robot.paths import config_path
 
     default_discovery_range()
 
@@ -60,8 +65,7 @@ def demo(args: argparse.Namespace) -> int:
     if code:
         return code
 
-    run = ["launch", "--world", str(world_path("maze.yaml")), "--system", "S3",
-           "--paratope", str(config_path("paratope", f"{args.paratope}.csv")),
+    run = ["launch", "--world", args.world, "--system", DEMO_SYSTEM, "--paratope", args.paratope,
            "--seed", str(args.seed),
            "--lockstep", "--real-time-factor", "0"]
     if args.timeout is not None:
@@ -70,7 +74,8 @@ def demo(args: argparse.Namespace) -> int:
     if not args.no_record:
         bag = Path(args.bags) / f"demo-{datetime.now():%Y%m%d-%H%M%S}.mcap"
         run += ["--record", str(bag)]
-    code = _step("Maze World, system S3, through the node graph (lockstep)", run)
+    code = _step(f"{Path(args.world).stem}, system {DEMO_SYSTEM}, through the node graph "
+                 "(lockstep)", run)
     if code or bag is None:
         return code
     return _step("The recording", ["bag", "info", str(bag)])

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from idiotypic_robot.cli.argtypes import param_help, param_type
+from idiotypic_robot.cli.argtypes import param_help, param_type, paratope_file
 from idiotypic_robot.core.antigens import dominant as dominant_of
 from idiotypic_robot.core.config import network_params
 from idiotypic_robot.core.network import SYSTEMS, Selection, select
@@ -46,7 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "explain", help="show one selection step (T1, T2, T3, Tg, winners) like Table VI"
     )
-    parser.add_argument("--paratope", required=True, help="16 x 8 paratope CSV")
+    parser.add_argument("--paratope", required=True, type=paratope_file,
+                        help="16 x 8 paratope: a name (P1: config/paratope/P1.csv) or a CSV")
     parser.add_argument("--idiotope", metavar="FILE",
                         help="16 x 8 idiotope CSV (default config/idiotope.csv), or the final "
                         "idiotope of a variable-idiotope run: its summary .json or its .mcap bag")

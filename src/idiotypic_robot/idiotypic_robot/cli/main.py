@@ -4,11 +4,12 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
 
+from idiotypic_robot.argparsing import Parser
 from idiotypic_robot.errors import InputError
 
-# Each module defines `register(subparsers)`; its parsers set `func(args) -> int`.
+# Each module defines `register(subparsers)`; its parsers set `func(args) -> int`. Every parser
+# is an argparsing.Parser (one-line errors, no abbreviations, suggestions for typos).
 COMMAND_MODULES = (
     "explain",  # idiotypic explain
     "paratope",  # idiotypic paratope generate
@@ -26,16 +27,8 @@ COMMAND_MODULES = (
 )
 
 
-class OneLineParser(argparse.ArgumentParser):
-    """Bad options are one line and exit status 2, like every other bad input (no usage dump;
-    `--help` shows it). Sub-command parsers inherit the class."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(
+    parser = Parser(
         prog="idiotypic",
         description="Idiotypic immune-network robot: core, simulator, graph, bags, experiments.",
     )

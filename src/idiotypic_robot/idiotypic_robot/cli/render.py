@@ -14,6 +14,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from idiotypic_robot.cli.argtypes import world_file
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
 
@@ -23,7 +24,8 @@ TYPE_COLOURS = {"forward": "tab:blue", "wander": "tab:green", "spin": "tab:orang
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("render", help="draw a world (and a run's trajectory) to PNG")
-    parser.add_argument("world", help="world file, e.g. worlds/maze.yaml")
+    parser.add_argument("world", type=world_file,
+                        help="world: a name (maze, mirror: worlds/NAME.yaml) or a YAML file")
     parser.add_argument("--run", help="run JSON from `idiotypic run --json`")
     parser.add_argument("--out", required=True, help="PNG file to write")
     parser.add_argument("--antibodies", help="antibody table (default config/antibodies.yaml)")

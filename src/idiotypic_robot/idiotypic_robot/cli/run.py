@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from idiotypic_robot.cli.argtypes import param_help, param_type
+from idiotypic_robot.cli.argtypes import param_help, param_type, paratope_file, world_file
 from idiotypic_robot.core.tables import write_matrix
 from idiotypic_robot.params import table
 
@@ -15,10 +15,13 @@ from idiotypic_robot.params import table
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     """The options `idiotypic run` and `idiotypic launch` share (checked by params.table)."""
     timeout = table.default("timeout")
-    parser.add_argument("--world", required=True, help="world YAML, e.g. worlds/maze.yaml")
+    parser.add_argument("--world", required=True, type=world_file,
+                        help="world: a name (maze, mirror: worlds/NAME.yaml) or a YAML file")
     parser.add_argument("--system", choices=table.SYSTEMS, type=param_type("system"),
                         help="S1, S2 or S3 (default from params)")
-    parser.add_argument("--paratope", required=True, help="starting 16 x 8 paratope CSV")
+    parser.add_argument("--paratope", required=True, type=paratope_file,
+                        help="starting 16 x 8 paratope: a name (P1: config/paratope/P1.csv) "
+                        "or a CSV file")
     parser.add_argument("--seed", type=param_type("seed"), default=table.default("seed"),
                         help="simulator noise seed")
     parser.add_argument("--weak", action="store_true", help="weak learning scheme")

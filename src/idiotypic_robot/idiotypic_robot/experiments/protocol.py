@@ -20,9 +20,9 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments import generated_worlds
 from idiotypic_robot.headless.metrics import ScoreParams
 from idiotypic_robot.params import table
-from idiotypic_robot.params.files import named_file, read_mapping, read_yaml
+from idiotypic_robot.params.files import named_file, read_mapping, read_yaml, resolve_named
 from idiotypic_robot.params.spec import ParameterError, check_value
-from idiotypic_robot.paths import config_path, world_path
+from idiotypic_robot.paths import PARATOPE_SUFFIX, WORLD_SUFFIX, config_path, world_path
 
 REPORTS = ("summary", "main", "k1-sweep", "b-sweep", "params", "weak", "generalisation",
            "idiotope", "evolved")
@@ -336,17 +336,13 @@ def _run_id(gid: str, world: str, paratope: str, seed: int, k1: float, b: float,
 
 
 def resolve_world(name: str) -> Path:
-    """A world file name under worlds/ (or a path)."""
-    path = Path(name)
-    return path if path.is_absolute() or path.exists() else world_path(name)
+    """A world name (`maze` or `maze.yaml` under worlds/) or a path."""
+    return resolve_named(name, world_path(), WORLD_SUFFIX)
 
 
 def resolve_paratope(name: str) -> Path:
     """A paratope name (config/paratope/NAME.csv) or a path to a CSV."""
-    path = Path(name)
-    if path.suffix == ".csv" or path.is_absolute():
-        return path
-    return config_path("paratope", f"{name}.csv")
+    return resolve_named(name, config_path("paratope"), PARATOPE_SUFFIX)
 
 
 def check_inputs(protocol: Protocol) -> None:

@@ -22,7 +22,6 @@ Settings: the `idiotypic_launch` section of config/params/graph.yaml.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import fcntl
 import json
@@ -35,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+from idiotypic_robot.argparsing import Parser
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.table import LAUNCH_SECTION as SECTION
 
@@ -236,7 +236,7 @@ def choose_domain(env: Mapping[str, str], window: float, span: tuple[int, int]
 def main(argv: Sequence[str] | None = None) -> int:
     from idiotypic_robot.nodes.common import default_discovery_range
 
-    parser = argparse.ArgumentParser(prog="python -m idiotypic_robot.nodes.isolation",
+    parser = Parser(prog="python -m idiotypic_robot.nodes.isolation",
                                      description="What ROS domains hold (JSON on stdout).")
     parser.add_argument("domains", nargs="+", type=int)
     parser.add_argument("--window", type=float, default=settings().window)

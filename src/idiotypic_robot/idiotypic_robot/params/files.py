@@ -142,6 +142,30 @@ def named_file(name_or_path: str, folder: str, what: str) -> Path | None:
     return path if path.is_file() else None
 
 
+def resolve_named(name_or_path: str, folder: Path, suffix: str) -> Path:
+    """The file a world or paratope argument means, as protocols name them: a file that
+    exists as given; else FOLDER/NAME (`maze.yaml`) or FOLDER/NAME+suffix (`maze`, `P1`)
+    when that is a file; else the argument as a path (its reader names the problem)."""
+    given = Path(name_or_path).expanduser()
+    if given.is_file() or given.is_absolute() or len(given.parts) != 1:
+        return given
+    for named in (folder / given.name, folder / f"{given.name}{suffix}"):
+        if named.is_file():
+            return named
+    return given
+
+
+def named_data_file(name_or_path: str, folder: Path, suffix: str, what: str) -> Path:
+    """`resolve_named`, refusing a bare NAME (no suffix, no folder) that names no file, with
+    the names FOLDER holds."""
+    path = resolve_named(name_or_path, folder, suffix)
+    if path.is_file() or Path(name_or_path).suffix or len(Path(name_or_path).parts) != 1:
+        return path
+    names = sorted(p.name.removesuffix(suffix) for p in folder.glob(f"*{suffix}"))
+    raise InputError(f"{what} {name_or_path!r}: no such file, nor a {what} name of {folder} "
+                     f"({', '.join(names) or 'none'})")
+
+
 def read_mapping(path: str | Path, keys: set[str] | frozenset[str]) -> dict[str, Any]:
     """A YAML file holding exactly `keys` (unknown or missing key: one line naming it)."""
     doc = read_yaml(path)

@@ -1,15 +1,15 @@
 """Write the mirror image of a world file: `python -m idiotypic_robot.sim.make_mirror IN OUT`."""
 
-import argparse
 import sys
 
+from idiotypic_robot.argparsing import Parser
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.sim.mirror import mirror_world
 from idiotypic_robot.sim.world_file import load_world, write_world
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m idiotypic_robot.sim.make_mirror")
+    parser = Parser(prog="python -m idiotypic_robot.sim.make_mirror")
     parser.add_argument("src", help="world file to reflect")
     parser.add_argument("dst", help="file to write")
     parser.add_argument("--name", default="mirror", help="name of the mirrored world")
