@@ -49,8 +49,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "`idiotypic run`.",
     )
     add_run_arguments(parser)
-    parser.add_argument("--params", metavar="F", action="append", default=[],
-                        help="ROS 2 params file passed to every node (repeatable)")
     parser.add_argument("--lockstep", action="store_true",
                         help="the sim waits for the arbiter at every arbitration and learning "
                         "point: deterministic, same result as `idiotypic run`")

@@ -33,6 +33,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--k2", type=param_type("k2"), help=param_help("k2"))
     parser.add_argument("--timeout", type=param_type("timeout"),
                         help=f"simulated seconds (default {timeout:g}, config/params/control.yaml)")
+    parser.add_argument("--params", metavar="F", action="append", default=[],
+                        help="ROS 2 params file of the graph's nodes (repeatable; later files "
+                        "win, options win over files): `launch` passes it to every node, "
+                        "`run` reads the same values")
     parser.add_argument("--save-paratope", metavar="F", help="write the final paratope here")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
@@ -44,7 +48,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_config(args: argparse.Namespace) -> dict[str, Any]:
+    """The headless run's config: the options, and what the --params files change
+    (params.overlay: the graph's values, as `idiotypic launch --params` gives them)."""
+    from idiotypic_robot.params.overlay import run_overlay
+
+    overlay = run_overlay(args.params)
     return {
+        "config_files": overlay.documents or None,
+        "idiotope": overlay.idiotope_file,
         "world": args.world,
         "system": args.system,
         "paratope": args.paratope,

@@ -30,6 +30,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from idiotypic_robot.discovery import DISCOVERY_ENV, default_discovery_range  # noqa: F401
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.params import table
 from idiotypic_robot.params.spec import ParameterError, ParamSpec, check_value, interval
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_FRAME, SONAR_TOPIC
 
@@ -181,9 +182,9 @@ def descriptor(spec: ParamSpec) -> Any:
     return desc
 
 
-# Parameters rclpy declares itself, and prefixes of ones it manages.
-_BUILTIN_PARAMS = ("use_sim_time", "start_type_description_service")
-_BUILTIN_PREFIXES = ("qos_overrides.",)
+# Parameters rclpy declares itself, and prefixes of ones it manages (params.table).
+_BUILTIN_PARAMS = table.ROS_BUILTIN_PARAMS
+_BUILTIN_PREFIXES = table.ROS_BUILTIN_PREFIXES
 
 
 def declare_parameters(

@@ -11,22 +11,20 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
-from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes.conversions import (  # noqa: F401 - the nodes' names for them
     blob_from_msg,
     blob_to_msg,
     fill_antigens,
     summary_from_antigens,
 )
+from idiotypic_robot.params.files import resolve_file  # noqa: F401 - the nodes' name for it
 from idiotypic_robot.params.table import (  # noqa: F401 - the nodes' names for them
     SENSOR_AT_DECISIONS,
     SENSOR_EVERY_TICK,
     SENSOR_RATES,
 )
-from idiotypic_robot.paths import share_dir
 from idiotypic_robot.topics.clock import (  # noqa: F401 - the nodes' names for them
     NS,
     PHASE_ARBITRATE,
@@ -38,19 +36,6 @@ from idiotypic_robot.topics.clock import (  # noqa: F401 - the nodes' names for 
     to_ns,
 )
 from idiotypic_robot.topics.quaternion import set_yaw, yaw_of  # noqa: F401
-
-
-def resolve_file(value: str, default: Path | None = None) -> Path:
-    """A file parameter: '' = `default`; relative paths are tried from the cwd, then share/."""
-    if not value:
-        if default is None:
-            raise InputError("a file parameter is empty")
-        return default
-    path = Path(value).expanduser()
-    if path.is_absolute() or path.exists():
-        return path
-    shared = share_dir() / path
-    return shared if shared.exists() else path
 
 
 def fast_executor(context: Any = None) -> Any:

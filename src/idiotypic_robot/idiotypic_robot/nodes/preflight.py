@@ -21,8 +21,8 @@ from idiotypic_robot.params import table
 from idiotypic_robot.params.files import read_section
 from idiotypic_robot.params.spec import ParameterError, check_value
 
-BUILTIN = ("use_sim_time", "start_type_description_service")  # rclpy declares these itself
-BUILTIN_PREFIXES = ("qos_overrides.",)
+BUILTIN = table.ROS_BUILTIN_PARAMS  # rclpy declares these itself
+BUILTIN_PREFIXES = table.ROS_BUILTIN_PREFIXES
 
 
 def _flatten(values: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.paths import config_path
+from idiotypic_robot.paths import config_path, share_dir
 
 ALL_NODES = "/**"
 LIMITS_FILE = "limits.yaml"
@@ -164,6 +164,19 @@ def named_data_file(name_or_path: str, folder: Path, suffix: str, what: str) -> 
     names = sorted(p.name.removesuffix(suffix) for p in folder.glob(f"*{suffix}"))
     raise InputError(f"{what} {name_or_path!r}: no such file, nor a {what} name of {folder} "
                      f"({', '.join(names) or 'none'})")
+
+
+def resolve_file(value: str, default: Path | None = None) -> Path:
+    """A node's file parameter: '' = `default`; relative paths: from the cwd, then share/."""
+    if not value:
+        if default is None:
+            raise InputError("a file parameter is empty")
+        return default
+    path = Path(value).expanduser()
+    if path.is_absolute() or path.exists():
+        return path
+    shared = share_dir() / path
+    return shared if shared.exists() else path
 
 
 def read_mapping(path: str | Path, keys: set[str] | frozenset[str]) -> dict[str, Any]:

@@ -35,6 +35,10 @@ N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim
 # the arbitration and learning ticks the antigen node needs; /clock and /odom every tick.
 SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS = "tick", "decision"
 SENSOR_RATES = (SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS)
+# Parameters rclpy declares itself on every node, and prefixes of ones it manages: a params
+# file or -p may set them without a node declaring them.
+ROS_BUILTIN_PARAMS = ("use_sim_time", "start_type_description_service")
+ROS_BUILTIN_PREFIXES = ("qos_overrides.",)
 # How the robot meets the world (sim.yaml `contact_model`).
 CONTACT_MODELS = ("stage", "physics")
 
