@@ -91,6 +91,13 @@ def test_install_tree(install: Path) -> None:
     for sub in ("config/params/sim.yaml", "config/foxglove/idiotypic_robot.json",
                 "worlds/maze.yaml"):
         assert (share / sub).is_file(), sub
+    # `ros2 launch idiotypic_robot idiotypic.launch.py`: the file test_launch_file.py checks,
+    # naming the graph's three nodes.
+    launch_file = share / "launch" / "idiotypic.launch.py"
+    source = ROOT / "src" / "idiotypic_robot" / "launch" / "idiotypic.launch.py"
+    assert launch_file.read_text() == source.read_text()
+    for node in ("sim_node", "antigen_node", "arbiter_node"):
+        assert f'"{node}"' in launch_file.read_text(), node
     for pkg in PACKAGES:
         marker = install / pkg / "share" / "ament_index" / "resource_index" / "packages" / pkg
         assert marker.is_file(), marker

@@ -27,6 +27,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         *tree("config"),
         *tree("worlds"),
+        *tree("launch"),  # idiotypic.launch.py for `ros2 launch idiotypic_robot`
     ],
     install_requires=["setuptools"],
     zip_safe=True,
