@@ -207,3 +207,37 @@ def test_report_bad_dir_exit_2(tmp_path, capsys):
     assert cli_main(["report", str(tmp_path / "nope")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a results dir" in err[0]
+
+
+def test_runs_csv_is_one_tidy_row_per_run_and_regroups_to_table_vii(main_results):
+    import csv
+    import re
+
+    from idiotypic_robot.experiments.runs_table import COLUMNS
+
+    folder, runs = main_results
+    assert cli_main(["report", str(folder)]) == 0
+    data = json.loads((folder / "report.json").read_text())
+    with (folder / "runs.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    ok = [r for r in runs if r.get("status", "ok") == "ok"]
+    assert [r["run_id"] for r in rows] == [r["spec"]["run_id"] for r in ok]
+    assert list(rows[0]) == [name for name, _ in COLUMNS]
+    assert all(re.fullmatch(r"[a-z][a-z0-9]*(_[a-z0-9]+)*", name) for name in rows[0])
+    for system, expected in data["table_vii"].items():
+        first = [r for r in rows if r["system"] == system and r["stage"] == "first"]
+        assert len(first) == expected["N"]
+        assert statistics.mean(float(r["score_s"]) for r in first) == \
+            pytest.approx(expected["S"]["mean"])
+        assert statistics.mean(float(r["time_s"]) for r in first) == \
+            pytest.approx(expected["t"]["mean"])
+        assert max(int(r["stalls"]) for r in first) == expected["n_s"]["max"]
+        assert 100 * sum(r["good"] == "true" for r in first) / len(first) == \
+            pytest.approx(expected["good_pct"])
+    by_id = {r["spec"]["run_id"]: r for r in ok}
+    for row in rows:
+        run = by_id[row["run_id"]]
+        change = run["result"]["rates"]["overall"]["change"]
+        assert float(row["change_pct"]) == pytest.approx(change)
+        assert row["world"] in ("maze", "mirror") and row["phi_s"] == repr(PHI)
+        assert row["depends_on"] == (run["spec"]["depends_on"] or "")

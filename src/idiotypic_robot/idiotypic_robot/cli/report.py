@@ -1,4 +1,5 @@
-"""`idiotypic report DIR [DIR ...]`: tables (report.md, report.json) and figures from results."""
+"""`idiotypic report DIR [DIR ...]`: tables (report.md, report.json), the per-run table
+(runs.csv) and figures from results."""
 
 from __future__ import annotations
 
@@ -12,8 +13,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "report",
         help="statistics, the paper's Tables VII-XIV and Figs. 3-7 from experiment results",
         description="Read one or more results dirs written by `idiotypic experiment` and write "
-        "report.md, report.json and PNG figures. Give `main` beside `params` or `weak` for the "
-        "S1/S3 baselines of Tables XI-XIV, and `k1-sweep` beside `b-sweep` for S1's band.",
+        "report.md, report.json, runs.csv (one row per run) and PNG figures. Give `main` "
+        "beside `params` or `weak` for the S1/S3 baselines of Tables XI-XIV, and `k1-sweep` "
+        "beside `b-sweep` for S1's band.",
     )
     p.add_argument("results", nargs="+", type=Path, help="results dirs, e.g. results/main")
     p.add_argument("--out", type=Path, help="where to write (default: the first results dir)")

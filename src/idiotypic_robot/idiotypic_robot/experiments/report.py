@@ -1,7 +1,8 @@
 """`idiotypic report`: the paper's Tables VII-XIV (report.md) and Figs. 3-7 (PNG) from results.
 
 Every number comes from results.jsonl: S is recomputed from each run's t and n_s with the phi
-the run used (S = (phi n_s + t) / 2). report.json holds the same numbers for scripts and tests.
+the run used (S = (phi n_s + t) / 2). report.json holds the same numbers for scripts and tests;
+runs.csv one row per run (experiments/runs_table.py) for pandas, R or a spreadsheet.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from idiotypic_robot.experiments.report_generalisation import ReportGeneralisati
 from idiotypic_robot.experiments.report_idiotope import ReportIdiotope
 from idiotypic_robot.experiments.report_runs import Pair, Run
 from idiotypic_robot.experiments.report_tables import ReportTables
+from idiotypic_robot.experiments.runs_table import RUNS_CSV, write_runs_csv
 from idiotypic_robot.experiments.store import read_meta, read_records
 
 
@@ -114,6 +116,8 @@ class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, 
         if self.figures:
             self.md += ["## Figures", ""] + [f"![{f}]({f})" for f in self.figures] + [""]
         self.data["figures"] = self.figures
+        write_runs_csv(out / RUNS_CSV, self.runs, self.settings)
+        self.md += [f"One row per run (spec and summary measures): [{RUNS_CSV}]({RUNS_CSV}).", ""]
         (out / "report.md").write_text("\n".join(self.md))
         (out / "report.json").write_text(json.dumps(self.data, indent=1, sort_keys=True))
         return out / "report.md"
