@@ -214,28 +214,41 @@ def _draw_markers(ax: Any, markers: list[dict[str, Any]]) -> None:
             ax.plot([m["x"]], [m["y"]], "s", color=colour, ms=3)
 
 
+def _world_of(data: RunData) -> Any:
+    """The world the bag's run metadata names (its file), or None if it cannot be loaded."""
+    from idiotypic_robot.sim import load_world
+
+    path = data.metadata.get("world_file")
+    if not path or not Path(path).is_file():
+        return None
+    try:
+        return load_world(path)
+    except InputError:
+        return None
+
+
 def plot_trajectory(data: RunData, out: Path) -> None:
-    import matplotlib
+    """The run on the world map, as `idiotypic render` draws it: the world from the world
+    file of the run metadata (else the /world markers the bag holds)."""
+    from idiotypic_robot import pictures
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 7))
-    _draw_markers(ax, data.markers)
-    if data.trajectory:
-        xs = [p[1] for p in data.trajectory]
-        ys = [p[2] for p in data.trajectory]
-        ax.plot(xs, ys, color="tab:blue", lw=1.2, label="odometry")
-        ax.plot(xs[:1], ys[:1], "go", label="start")
-        ax.plot(xs[-1:], ys[-1:], "rx", label="end")
-        ax.legend(loc="best")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m, odom)")
-    ax.set_ylabel("y (m, odom)")
-    ax.set_title("Trajectory on the world map")
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    world = _world_of(data)
+    if world is not None:
+        fig, ax = pictures.map_figure(world.bounds)
+        pictures.draw_world(ax, world)
+        title = world.name
+    else:
+        fig, ax = pictures.pyplot().subplots(figsize=(7, 7))
+        _draw_markers(ax, data.markers)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m, odom)")
+        ax.set_ylabel("y (m, odom)")
+        title = "Trajectory on the /world markers"
+    stalls = pictures.draw_run(ax, data.trajectory, data.selections, _antibody_names())
+    ax.set_title(f"{title} - t = {data.trajectory[-1][0] if data.trajectory else 0.0:.1f} s, "
+                 f"stalls = {stalls}")
+    pictures.map_legend(ax)
+    pictures.save(fig, out)
 
 
 def _antibody_names() -> list[str]:
@@ -245,56 +258,16 @@ def _antibody_names() -> list[str]:
 
 
 def plot_timeline(data: RunData, out: Path) -> None:
-    import matplotlib
+    from idiotypic_robot import pictures
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from idiotypic_robot.headless.metrics import is_stall
-
-    fig, ax = plt.subplots(figsize=(10, 4))
-    period = data.period_s
-    first = True
-    for s in data.selections:
-        if is_stall(s):
-            ax.axvspan(s["t"], s["t"] + period, color="tab:red", alpha=0.2, lw=0,
-                       label="stall period" if first else None)
-            first = False
-    ts = [s["t"] for s in data.selections]
-    ax.step(ts, [s["winner"] for s in data.selections], where="post", color="black", lw=1,
-            label="selected antibody")
-    diff = [s for s in data.selections if s["winner"] != s["stage1_winner"]]
-    ax.plot([s["t"] for s in diff], [s["winner"] for s in diff], "o", color="tab:orange",
-            ms=3, label="idiotypic difference")
-    names = _antibody_names()
-    ax.set_yticks(range(len(names)), names, fontsize=7)
-    ax.set_xlabel("time (s)")
-    ax.set_title("Antibody timeline")
-    ax.legend(loc="upper right", fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    pictures.plot_timeline(out, data.selections, data.period_s, _antibody_names())
 
 
 def plot_concentrations(data: RunData, out: Path) -> None:
-    import matplotlib
+    from idiotypic_robot import pictures
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(10, 4))
-    names = _antibody_names()
-    for i in range(len(data.concentrations[0]) if data.concentrations else 0):
-        ax.plot(data.concentration_t, [row[i] for row in data.concentrations], lw=0.8,
-                label=names[i] if i < len(names) else str(i))
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("concentration")
-    ax.set_title("Antibody concentrations")
-    if data.concentrations:
-        ax.legend(ncol=4, fontsize=6, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    pictures.plot_concentrations(out, data.concentration_t, data.concentrations,
+                                 _antibody_names())
 
 
 def write_report(bag: str | Path, out_dir: str | Path, data: RunData | None = None

@@ -41,6 +41,14 @@ def _world_seed(run: Run, _settings: dict) -> Any:
     return (run.spec.get("world_generator") or {}).get("seed")
 
 
+def _timeout(run: Run, _settings: dict) -> Any:
+    """The run's time limit; a protocol without one ran with config/params/control.yaml's."""
+    from idiotypic_robot.params import table
+
+    timeout = run.spec.get("timeout")
+    return table.default("timeout") if timeout is None else timeout
+
+
 # (column, value of a run); the order is the file's.
 COLUMNS: tuple[tuple[str, Callable[[Run, dict], Any]], ...] = (
     ("run_id", lambda run, _s: run.run_id),
@@ -59,7 +67,7 @@ COLUMNS: tuple[tuple[str, Callable[[Run, dict], Any]], ...] = (
     ("b", _spec("b")),
     ("k2", _spec("k2")),
     ("phi_s", _spec("phi")),  # simulated s one stall counts in S (eq. 17)
-    ("timeout_s", _spec("timeout")),
+    ("timeout_s", _timeout),
     ("depends_on", _spec("depends_on")),  # a Mirror run's Maze run
     ("finished", _result("finished")),
     ("time_s", lambda run, _s: run.t),
