@@ -72,3 +72,12 @@ def test_world_facts_name_the_world_files_numbers(name: str) -> None:
     table = docs.world_facts()
     assert f"{world.doorways[0].width:g} m wide" in table
     assert f"{world.finish_area:g} px" in table
+
+
+def test_the_summary_field_list_names_every_key_of_a_real_summary() -> None:
+    """README's `--json` list: made from a real run's keys; each described, none made up."""
+    keys = docs.summary_keys()
+    assert {"good", "bad", "periods", "doorways_passed", "final_paratope"} <= set(keys)
+    assert set(docs.SUMMARY_FIELDS) == set(keys)
+    listed = re.findall(r"^- `(\w+)`:", docs.summary_fields(), re.M)
+    assert listed == keys

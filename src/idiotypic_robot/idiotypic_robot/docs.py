@@ -5,7 +5,8 @@
 
 A generated block sits between `<!-- BEGIN GENERATED NAME ... -->` and `<!-- END GENERATED
 NAME -->`: the world facts and layout (sim.world_doc, from worlds/*.yaml), the topic table
-(nodes.common.TOPICS) and each node's parameters (params.table with config/params defaults).
+(nodes.common.TOPICS), each node's parameters (params.table with config/params defaults) and
+the keys of a run summary (from a real run, described by SUMMARY_FIELDS).
 test/test_docs.py checks that regenerating gives the committed files.
 """
 
@@ -31,6 +32,61 @@ SUMMARISED = {
     table.LEARNING: "every reward scale of config/params/learning.yaml (e.g. {names}) under its "
                     "own name (double, range {interval})",
 }
+
+
+# What each key of a run summary holds (`idiotypic run --json`, `launch --json`, `bag report`'s
+# summary.json). The README's list is made from the keys a real run's summary has, in their
+# order; a key without a line here is an error (test/test_docs.py).
+SUMMARY_FIELDS = {
+    "finished": "true if the robot reached the goal",
+    "t": "simulated s at the end (the timeout when unfinished)",
+    "stalls": "n_s, the stall selections",
+    "score": "S = (phi n_s + t) / 2",
+    "phi": "the phi S uses (config/score.yaml)",
+    "good": "S below good_score (config/score.yaml); null for an unfinished run",
+    "bad": "S above bad_score; null for an unfinished run",
+    "periods": "arbitration periods run",
+    "rates": "reinforcement success, antibody change, idiotypic difference and "
+             "success-when-different, `overall` and during `stalls`, in percent",
+    "stall_selections": "[period, antibody] of each stall selection",
+    "long_stall_sequences": "each run of consecutive stall periods longer than one",
+    "long_stall_summary": "their count, mean length, repeats and change rate",
+    "world": "the world's name",
+    "system": "S1, S2 or S3",
+    "seed": "the simulator noise seed",
+    "weak": "true with the weak learning scheme",
+    "k1": "the network's suppression weight",
+    "b": "the concentration rate constant",
+    "k2": "the death rate",
+    "doorways_passed": "doorways the robot went through",
+    "selections": "period, t, dominant, presenting, stage-1 winner, winner and reward of "
+                  "each arbitration",
+    "trajectory": "[t, x, y, yaw, antibody] per tick",
+    "final_paratope": "the 16 x 8 paratope at the end (the start of a Mirror World run)",
+    "final_concentrations": "the 16 concentrations at the end",
+    "idiotope": "fixed or variable",
+    "final_idiotope": "the 16 x 8 idiotope at the end (variable idiotope only)",
+}
+
+
+def summary_keys() -> list[str]:
+    """The keys of a real run summary: one simulated second of a variable-idiotope S3 run
+    (the only kind whose summary has every key)."""
+    from idiotypic_robot.headless.runner import run_headless
+    from idiotypic_robot.paths import config_path
+
+    summary = run_headless({"world": str(world_path(WORLDS[0])), "system": "S3",
+                            "paratope": str(config_path("paratope", "P1.csv")), "timeout": 1.0,
+                            "idiotope_mode": "variable"})
+    return list(summary)
+
+
+def summary_fields() -> str:
+    keys = summary_keys()
+    missing = [k for k in keys if k not in SUMMARY_FIELDS]
+    if missing:
+        raise InputError(f"run summary key {missing[0]!r} has no line in docs.SUMMARY_FIELDS")
+    return "\n".join(f"- `{key}`: {SUMMARY_FIELDS[key]}" for key in keys)
 
 
 def _worlds() -> list:
@@ -85,6 +141,7 @@ BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
     "README.md": {
         "world-facts": world_facts,
         "topics": topic_table,
+        "summary-fields": summary_fields,
         **{f"{n}-parameters": node_parameters(n) for n in table.GRAPH_NODES},
     },
     "worlds/README.md": {"world-facts": world_facts, "maze-layout": maze_layout},
