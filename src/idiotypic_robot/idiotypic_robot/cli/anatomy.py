@@ -121,13 +121,15 @@ def _results_world(doc: dict[str, Any], explicit: str | None) -> Any:
 
 def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
          summary: dict[str, Any] | None) -> None:
-    """The world (cli/render.py's drawing), the trajectory coloured by time, stuck places."""
+    """The world (pictures.py's map, as render draws it), the trajectory coloured by time,
+    stuck places."""
     import numpy as np
     from matplotlib.collections import LineCollection
 
-    from idiotypic_robot.cli.render import DPI, save_figure, world_figure
+    from idiotypic_robot import pictures
 
-    fig, ax = world_figure(world)
+    fig, ax = pictures.map_figure(world.bounds)
+    pictures.draw_world(ax, world)
     places = doc["stuck"] if kind != "results" else doc["stuck_places"]
     if summary is not None and len(summary["trajectory"]) >= 2:
         traj = np.asarray(summary["trajectory"], dtype=float)
@@ -160,4 +162,6 @@ def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
         state = "finished" if doc["finished"] else "did not finish"
         title = (f"{world.name}: {state} at t = {doc['t']:.1f} s, {doc['stuck_periods']} of "
                  f"{doc['periods']} periods stuck")
-    save_figure(fig, ax, out, title, DPI)
+    ax.set_title(title)
+    pictures.map_legend(ax)
+    pictures.save(fig, out)

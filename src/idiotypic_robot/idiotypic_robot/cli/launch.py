@@ -52,8 +52,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "line every progress_every simulated seconds (config/params/graph.yaml).",
     )
     add_run_arguments(parser)
-    parser.add_argument("--params", metavar="F", action="append", default=[],
-                        help="ROS 2 params file passed to every node (repeatable)")
     from idiotypic_robot.params import table
 
     rtf = table.default("real_time_factor", table.SIM_NODE)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from idiotypic_robot.cli.argtypes import param_help, param_type
+from idiotypic_robot.cli.argtypes import param_help, param_type, paratope_file, world_file
 from idiotypic_robot.core.tables import write_matrix
 from idiotypic_robot.params import table
 
@@ -15,10 +15,13 @@ from idiotypic_robot.params import table
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     """The options `idiotypic run` and `idiotypic launch` share (checked by params.table)."""
     timeout = table.default("timeout")
-    parser.add_argument("--world", required=True, help="world YAML, e.g. worlds/maze.yaml")
+    parser.add_argument("--world", required=True, type=world_file,
+                        help="world: a name (maze, mirror: worlds/NAME.yaml) or a YAML file")
     parser.add_argument("--system", choices=table.SYSTEMS, type=param_type("system"),
                         help="S1, S2 or S3 (default from params)")
-    parser.add_argument("--paratope", required=True, help="starting 16 x 8 paratope CSV")
+    parser.add_argument("--paratope", required=True, type=paratope_file,
+                        help="starting 16 x 8 paratope: a name (P1: config/paratope/P1.csv) "
+                        "or a CSV file")
     parser.add_argument("--seed", type=param_type("seed"), default=table.default("seed"),
                         help="simulator noise seed")
     parser.add_argument("--weak", action="store_true", help="weak learning scheme")
@@ -30,6 +33,10 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--k2", type=param_type("k2"), help=param_help("k2"))
     parser.add_argument("--timeout", type=param_type("timeout"),
                         help=f"simulated seconds (default {timeout:g}, config/params/control.yaml)")
+    parser.add_argument("--params", metavar="F", action="append", default=[],
+                        help="ROS 2 params file of the graph's nodes (repeatable; later files "
+                        "win, options win over files): `launch` passes it to every node, "
+                        "`run` reads the same values")
     parser.add_argument("--save-paratope", metavar="F", help="write the final paratope here")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
@@ -41,7 +48,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_config(args: argparse.Namespace) -> dict[str, Any]:
+    """The headless run's config: the options, and what the --params files change
+    (params.overlay: the graph's values, as `idiotypic launch --params` gives them)."""
+    from idiotypic_robot.params.overlay import run_overlay
+
+    overlay = run_overlay(args.params)
     return {
+        "config_files": overlay.documents or None,
+        "idiotope": overlay.idiotope_file,
         "world": args.world,
         "system": args.system,
         "paratope": args.paratope,

@@ -39,6 +39,10 @@ SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS = "tick", "decision"
 SENSOR_RATES = (SENSOR_EVERY_TICK, SENSOR_AT_DECISIONS)
 # recorder_node's `log_time` (nodes/recorder_node.py).
 LOG_TIMES = ("receive", "publication")
+# Parameters rclpy declares itself on every node, and prefixes of ones it manages: a params
+# file or -p may set them without a node declaring them.
+ROS_BUILTIN_PARAMS = ("use_sim_time", "start_type_description_service")
+ROS_BUILTIN_PREFIXES = ("qos_overrides.",)
 # How the robot meets the world (sim.yaml `contact_model`).
 CONTACT_MODELS = ("stage-2.0.1", "stage", "physics")
 # The dominant-3/7 rule's "faster antibodies": the speed the odometry measured between the two
