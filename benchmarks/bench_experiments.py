@@ -15,10 +15,10 @@ import tempfile
 from pathlib import Path
 
 from idiotypic_robot.experiments.executor import run_protocol
+from idiotypic_robot.experiments.inputs import check_inputs
 from idiotypic_robot.experiments.protocol import (
     Protocol,
     build_protocol,
-    check_inputs,
     load_protocol,
     load_settings,
 )

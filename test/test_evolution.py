@@ -18,7 +18,8 @@ from process_helpers import stop_when
 
 from idiotypic_robot.cli.main import main as cli_main
 from idiotypic_robot.core.tables import read_paratope
-from idiotypic_robot.experiments.protocol import build_protocol, check_inputs, load_settings
+from idiotypic_robot.experiments.inputs import check_inputs
+from idiotypic_robot.experiments.protocol import build_protocol, load_settings
 from idiotypic_robot.experiments.store import read_records
 from idiotypic_robot.paths import config_path, world_path
 

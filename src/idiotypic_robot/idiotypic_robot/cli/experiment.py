@@ -76,7 +76,8 @@ def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) 
         sigterm_stops,
         stopped_status,
     )
-    from idiotypic_robot.experiments.protocol import check_inputs, load_protocol, load_settings
+    from idiotypic_robot.experiments.inputs import check_inputs
+    from idiotypic_robot.experiments.protocol import load_protocol, load_settings
     from idiotypic_robot.experiments.store import ResultsStore
 
     check_executor_options(args)

@@ -349,18 +349,6 @@ def resolve_paratope(name: str) -> Path:
     return config_path("paratope", f"{name}.csv")
 
 
-def check_inputs(protocol: Protocol) -> None:
-    """Every world and paratope file the runs need exists (before starting an hour of runs)."""
-    for world in sorted({r.world for r in protocol.runs if r.world_generator is None}):
-        if not resolve_world(world).is_file():
-            raise InputError(f"{protocol.source}: world {world!r}: no file {resolve_world(world)}")
-    for par in sorted({r.paratope for r in protocol.runs if r.stage == "first"}):
-        if not resolve_paratope(par).is_file():
-            raise InputError(
-                f"{protocol.source}: paratope {par!r}: no file {resolve_paratope(par)}"
-            )
-
-
 def runner_config(
     spec: RunSpec, paratope_matrix: list[list[float]] | None = None, keep_trajectory: bool = False
 ) -> dict:

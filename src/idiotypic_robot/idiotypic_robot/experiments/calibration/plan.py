@@ -24,6 +24,7 @@ from idiotypic_robot.experiments.calibration.parameters import (
     parse_parameter,
     value_range,
 )
+from idiotypic_robot.experiments.inputs import check_paratope, check_world, load_problem
 from idiotypic_robot.experiments.protocol import (
     RunSpec,
     _name,
@@ -34,7 +35,6 @@ from idiotypic_robot.experiments.protocol import (
     load_settings,
     protocol_file,
     resolve_paratope,
-    resolve_world,
 )
 from idiotypic_robot.params.files import named_file
 from idiotypic_robot.paths import config_path
@@ -218,14 +218,12 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
             raise InputError(f"{source}: missing key {key!r}")
     name = _name(source, "name", doc["name"])
     world = _name(source, "world", doc["world"])
-    if not resolve_world(world).is_file():
-        raise InputError(f"{source}: world {world!r}: no file {resolve_world(world)}")
+    loaded = check_world(source, "world", world)
     if not isinstance(doc["paratopes"], list) or not doc["paratopes"]:
         raise InputError(f"{source}: paratopes {doc['paratopes']!r} must be a non-empty list")
     paratopes = [_name(source, "paratopes", p) for p in doc["paratopes"]]
     for p in paratopes:
-        if not resolve_paratope(p).is_file():
-            raise InputError(f"{source}: paratopes {p!r}: no file {resolve_paratope(p)}")
+        check_paratope(source, "paratopes", p)
     seeds = _seeds(source, doc["seeds"])
     runs = doc["runs_per_trial"]
     if isinstance(runs, bool) or not isinstance(runs, int):
@@ -252,7 +250,7 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
     ordered = dependency_order(f"{source}: parameters", parsed)
     if not ordered:
         raise InputError(f"{source}: parameters: none is enabled")
-    _check_ranges(source, ordered, bases, world, paratopes[0])
+    _check_ranges(source, ordered, bases, loaded, paratopes[0])
 
     targets_doc = doc["targets"]
     if not isinstance(targets_doc, Mapping) or not targets_doc:
@@ -280,7 +278,7 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
 
 
 def _check_ranges(
-    source: str, params: Sequence[FreeParameter], bases: Mapping[str, Any], world: str,
+    source: str, params: Sequence[FreeParameter], bases: Mapping[str, Any], world: Any,
     paratope: str,
 ) -> None:
     """A sampled value keeps the sign of the value it replaces (a reverse antibody stays
@@ -301,9 +299,7 @@ def _check_ranges(
     for p in choices:
         for label, value in (p.choices or {}).items():
             cases.append((f"choice {label!r}", {**lows, **first, p.name: value}))
-    from idiotypic_robot.sim import load_world
-
-    run = (load_world(resolve_world(world)), str(resolve_paratope(paratope)))
+    run = (world, str(resolve_paratope(paratope)))
     for what, values in cases:
         problem = _load_problem(documents(params, values, bases), *run)
         if problem is None:
@@ -320,16 +316,9 @@ def _check_ranges(
 
 
 def _load_problem(files: Mapping[str, Any], world: Any, paratope: str) -> str | None:
-    """What the runner's loaders say of these config files (None: they load)."""
-    from idiotypic_robot.headless.runner import HeadlessRun, RunConfig
-    from idiotypic_robot.paths import config_overlay
+    """What the runner's loaders say of an S1 run with these config files (None: they load)."""
+    from idiotypic_robot.headless.runner import RunConfig
 
     config = RunConfig(world=str(world.source), system=SYSTEM, paratope=paratope,
                        keep_trajectory=False)
-    folder = None
-    try:
-        with config_overlay(files) as folder:
-            HeadlessRun(config, world)
-    except InputError as exc:  # name the file as config/..., not the temporary copy
-        return str(exc).replace(str(folder), "config") if folder else str(exc)
-    return None
+    return load_problem(config, world, files)

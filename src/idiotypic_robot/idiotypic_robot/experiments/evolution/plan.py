@@ -18,6 +18,7 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.calibration import checks
 from idiotypic_robot.experiments.calibration.plan import _check_seeds
 from idiotypic_robot.experiments.evolution.ga import CROSSOVERS, GAParams
+from idiotypic_robot.experiments.inputs import check_paratope, check_run, check_world
 from idiotypic_robot.experiments.protocol import (
     RunSpec,
     _name,
@@ -29,7 +30,7 @@ from idiotypic_robot.experiments.protocol import (
     resolve_world,
 )
 from idiotypic_robot.params import table
-from idiotypic_robot.params.files import named_file
+from idiotypic_robot.params.files import named_file, read_text
 
 TOP_KEYS = {"name", "description", "training", "ga"}
 TRAINING_KEYS = {"system", "worlds", "seeds", "timeout"}
@@ -114,7 +115,9 @@ def _section(where: str, doc: Mapping[str, Any], key: str, known: set[str]) -> M
     return section
 
 
-def _training(source: str, doc: Mapping[str, Any]) -> tuple[str, list[str], list[int], Any]:
+def _training(source: str, doc: Mapping[str, Any]
+              ) -> tuple[str, list[str], list[int], Any, Any]:
+    """System, worlds, seeds, timeout and the first world loaded."""
     train = _section(source, doc, "training", TRAINING_KEYS)
     where = f"{source}: training"
     system = train["system"]
@@ -123,10 +126,10 @@ def _training(source: str, doc: Mapping[str, Any]) -> tuple[str, list[str], list
     worlds = train["worlds"]
     if not isinstance(worlds, list) or not worlds:
         raise InputError(f"{where}.worlds: {worlds!r} must be a non-empty list of world files")
+    loaded = []
     for world in worlds:
         _name(f"{where}.worlds", "world", world)
-        if not resolve_world(world).is_file():
-            raise InputError(f"{where}.worlds: {world!r}: no file {resolve_world(world)}")
+        loaded.append(check_world(source, "training.worlds", world))
     if len({Path(w).stem for w in worlds}) != len(worlds):
         raise InputError(f"{where}.worlds: {worlds!r} name a world twice (run ids use the stem)")
     if not isinstance(train["seeds"], list):
@@ -135,7 +138,7 @@ def _training(source: str, doc: Mapping[str, Any]) -> tuple[str, list[str], list
     timeout = train.get("timeout")
     if timeout is not None:
         timeout = _param(f"{where}.timeout", "timeout", timeout)
-    return system, worlds, seeds, timeout
+    return system, worlds, seeds, timeout, loaded[0]
 
 
 def _ga(source: str, doc: Mapping[str, Any]) -> tuple[int, int, list[str], GAParams]:
@@ -149,8 +152,7 @@ def _ga(source: str, doc: Mapping[str, Any]) -> tuple[int, int, list[str], GAPar
         raise InputError(f"{where}.include: {include!r} must be a list of paratopes ([] = none)")
     for name in include:
         _name(f"{where}.include", "paratope", name)
-        if not resolve_paratope(name).is_file():
-            raise InputError(f"{where}.include: {name!r}: no file {resolve_paratope(name)}")
+        check_paratope(source, "ga.include", name)
     if len(include) > population:
         raise InputError(f"{where}.include: {len(include)} paratopes exceed the population "
                          f"({population})")
@@ -189,17 +191,19 @@ def load_plan(name_or_path: str) -> EvolutionPlan:
     description = doc.get("description", "")
     if not isinstance(description, str):
         raise InputError(f"{source}: description {description!r} must be a string")
-    system, worlds, seeds, timeout = _training(source, doc)
+    system, worlds, seeds, timeout, first_world = _training(source, doc)
     seed, generations, include, ga = _ga(source, doc)
     _check_seeds(f"{source}: training", seeds, what="training")
     settings = load_settings()
     phi = _resolve_phi(f"{source}: phi", None, settings)
     net = network_params()
-    inputs = {f"world {w}": resolve_world(w).read_text() for w in worlds}
-    inputs.update({f"paratope {p}": resolve_paratope(p).read_text() for p in include})
-    return EvolutionPlan(
-        source=source, text=path.read_text(), document=dict(doc), name=name, system=system,
+    inputs = {f"world {w}": read_text(resolve_world(w)) for w in worlds}
+    inputs.update({f"paratope {p}": read_text(resolve_paratope(p)) for p in include})
+    plan = EvolutionPlan(
+        source=source, text=read_text(path), document=dict(doc), name=name, system=system,
         worlds=worlds, seeds=seeds, timeout=timeout, seed=seed, generations=generations,
         include=include, ga=ga, phi=phi, inputs=inputs,
         network={"k1": net.k1, "b": net.b, "k2": net.k2, "weak": net.weak},
     )
+    check_run(f"{source}: training", plan.run_specs("check", 0)[0], first_world, None)
+    return plan
