@@ -134,7 +134,7 @@ BAD = [
      "--door-width 3.6: too wide for a 5 m wall (at most size - 2 x door_corner_margin = 3.4"),
     (["--seed", "1", "--out", "{tmp}/no/such/dir/w.yaml"], "folder {tmp}/no/such/dir does not"),
     (["--seed", "1", "--out", "{tmp}"], "--out {tmp}: is a folder"),
-    (["--seed", "1", "--out", "/proc/idiotypic-w.yaml"], "--out /proc/idiotypic-w.yaml: cannot "
+    (["--seed", "1", "--out", "/proc/idiotypic-w.yaml"], "/proc/idiotypic-w.yaml: cannot "
                                                          "write"),
     (["--seed", "1"], "the following arguments are required: --out"),
 ]

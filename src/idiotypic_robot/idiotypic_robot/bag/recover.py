@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import os
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +12,7 @@ from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.bag.reader_types import Recovery
 from idiotypic_robot.bag.writer import RUN_METADATA, BagWriter, check_output
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.outputs import checked_output
 
 
 def recover_bag(src: str | Path, dst: str | Path | None = None, overwrite: bool = False
@@ -22,31 +21,22 @@ def recover_bag(src: str | Path, dst: str | Path | None = None, overwrite: bool 
     chunk, also those after a damaged one), with the run's metadata.
 
     Default `dst`: `<src stem>.recovered.mcap` next to the source. The copy is written to
-    `<dst>.partial` and renamed when complete, so a failure (a full disk, an unreadable input)
-    leaves no output behind. Returns what was read.
+    `<dst stem>.partial.mcap` and renamed when complete (outputs.checked_output), so a
+    failure (a full disk, an unreadable input) leaves no output behind. Returns what was read.
     """
     src = Path(src)
     dst = Path(dst) if dst is not None else src.with_name(src.stem + ".recovered.mcap")
     if dst.resolve() == src.resolve():
         raise InputError(f"bag recover: output {dst} is the input file")
-    partial = dst.with_name(dst.name + ".partial")
     with BagReader(src) as reader:
         check_output(dst, min_free=2 * reader.size + 2**20, overwrite=overwrite)
-        writer = None
-        try:
-            writer = _copy(reader, partial, RUN_METADATA)
-            writer.close()
-            os.replace(partial, dst)
-        except BaseException as exc:
-            if writer is not None:
-                with contextlib.suppress(Exception):
+        with checked_output(dst, "recovered bag") as partial:
+            writer = None
+            try:
+                writer = _copy(reader, partial, RUN_METADATA)
+            finally:
+                if writer is not None:
                     writer.close()
-            with contextlib.suppress(OSError):
-                partial.unlink()
-            if isinstance(exc, OSError):
-                raise InputError(f"bag recover: cannot write {dst} ({_why(exc)}); the "
-                                 "partial output was removed") from None
-            raise
         assert reader.recovery is not None
         return reader.recovery
 
@@ -81,10 +71,3 @@ def _copy(reader: BagReader, out: Path, run_metadata: str) -> Any:
         if channel.id not in registered:
             add(channel)
     return writer
-
-
-def _why(exc: OSError) -> str:
-    """The system's words for an OSError (the errno's text when strerror was not set)."""
-    if exc.strerror:
-        return exc.strerror
-    return os.strerror(exc.errno) if exc.errno else str(exc) or type(exc).__name__

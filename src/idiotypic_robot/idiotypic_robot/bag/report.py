@@ -25,6 +25,7 @@ from typing import Any
 from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.bag.writer import RUN_METADATA
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.outputs import save_figure, write_output
 from idiotypic_robot.topics.clock import PHASE_ARBITRATE, to_ns
 from idiotypic_robot.topics.names import ARBITER_STATE as STATE
 from idiotypic_robot.topics.names import ODOM, STALL, WORLD
@@ -234,7 +235,7 @@ def plot_trajectory(data: RunData, out: Path) -> None:
     ax.set_ylabel("y (m, odom)")
     ax.set_title("Trajectory on the world map")
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
 
 
@@ -272,7 +273,7 @@ def plot_timeline(data: RunData, out: Path) -> None:
     ax.set_title("Antibody timeline")
     ax.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
 
 
@@ -293,7 +294,7 @@ def plot_concentrations(data: RunData, out: Path) -> None:
     if data.concentrations:
         ax.legend(ncol=4, fontsize=6, loc="upper right")
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
 
 
@@ -312,11 +313,8 @@ def write_report(bag: str | Path, out_dir: str | Path, data: RunData | None = No
         "timeline": out / "timeline.png",
         "concentrations": out / "concentrations.png",
     }
-    try:
-        files["summary"].write_text(json.dumps(summary(data), indent=2) + "\n")
-        plot_trajectory(data, files["trajectory"])
-        plot_timeline(data, files["timeline"])
-        plot_concentrations(data, files["concentrations"])
-    except OSError as exc:
-        raise InputError(f"--out {out}: cannot write the report ({exc.strerror})") from None
+    write_output(files["summary"], json.dumps(summary(data), indent=2) + "\n", "summary")
+    plot_trajectory(data, files["trajectory"])
+    plot_timeline(data, files["timeline"])
+    plot_concentrations(data, files["concentrations"])
     return files, data.recovery

@@ -15,6 +15,7 @@ No ROS import: the writer takes serialised CDR bytes and nanosecond timestamps.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import threading
@@ -29,6 +30,7 @@ from mcap.writer import CompressionType, Writer
 from idiotypic_robot.bag import qos as qosmod
 from idiotypic_robot.bag.msgdefs import MessageDefinition, full_definition
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.outputs import WriteError, reason
 
 PROFILE = "ros2"
 MESSAGE_ENCODING = "cdr"
@@ -116,11 +118,18 @@ class BagWriter:
         try:
             self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         except OSError as exc:
-            raise InputError(f"bag output {self.path}: {exc.strerror}") from None
+            raise WriteError(f"bag output {self.path}: {reason(exc)}", reason(exc)) from None
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
-        self._writer.start(profile=PROFILE, library=library_string())
-        if self.run_metadata:
-            self._writer.add_metadata(RUN_METADATA, self.run_metadata)
+        try:
+            self._writer.start(profile=PROFILE, library=library_string())
+            if self.run_metadata:
+                self._writer.add_metadata(RUN_METADATA, self.run_metadata)
+            self._file.flush()
+        except OSError as exc:
+            with contextlib.suppress(OSError):
+                self._file.close()
+            raise WriteError(f"bag output {self.path}: cannot write ({reason(exc)})",
+                             reason(exc)) from None
         self._lock = threading.Lock()
         self._schemas: dict[str, int] = {}
         self.topics: dict[str, TopicEntry] = {}
@@ -128,7 +137,6 @@ class BagWriter:
         self.flush_period = flush_period
         self._last_flush = time.monotonic()
         self._closed = False
-        self._file.flush()
 
     # -- registration ---------------------------------------------------------------------
     def add_topic(
@@ -203,7 +211,8 @@ class BagWriter:
         try:
             self._writer.flush()
         except OSError as exc:
-            raise InputError(f"bag output {self.path}: write failed ({exc.strerror})") from None
+            raise WriteError(f"bag output {self.path}: write failed ({reason(exc)})",
+                             reason(exc)) from None
         self._last_flush = time.monotonic()
 
     @property
@@ -211,7 +220,9 @@ class BagWriter:
         return self._stats.count
 
     def close(self) -> None:
-        """Write the last chunk, the rosbag2 metadata record, summary and footer."""
+        """Write the last chunk, the rosbag2 metadata record, summary and footer. If they
+        cannot be written (a full disk), WriteError names the file as partial: it holds every
+        chunk flushed before, which `idiotypic bag recover` copies into a complete bag."""
         with self._lock:
             if self._closed:
                 return
@@ -220,9 +231,16 @@ class BagWriter:
                 self._writer.add_metadata("rosbag2", {"serialized_metadata": self._metadata()})
                 self._writer.finish()
                 self._file.flush()
-                os.fsync(self._file.fileno())
+                if self.path.is_file():  # a device (/dev/null) has nothing to sync
+                    os.fsync(self._file.fileno())
+            except OSError as exc:
+                raise WriteError(
+                    f"bag output {self.path}: partial: its end could not be written "
+                    f"({reason(exc)}); `idiotypic bag recover {self.path}` copies the messages "
+                    "it holds", reason(exc)) from None
             finally:
-                self._file.close()
+                with contextlib.suppress(OSError):  # the error above is the one that matters
+                    self._file.close()
 
     def _metadata(self) -> str:
         """rosbag2's metadata.yaml content (what `ros2 bag info` shows), YAML."""

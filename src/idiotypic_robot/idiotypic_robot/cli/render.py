@@ -16,6 +16,7 @@ from typing import Any
 
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.outputs import save_figure
 
 TYPE_COLOURS = {"forward": "tab:blue", "wander": "tab:green", "spin": "tab:orange",
                 "reverse": "tab:red", "track": "tab:purple"}
@@ -143,7 +144,7 @@ def render(world, out: Path, run_doc: dict[str, Any] | None = None,
     ax.set_ylabel("y (m)")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     fig.tight_layout()
-    fig.savefig(out, dpi=dpi)
+    save_figure(fig, out, dpi=dpi)
     plt.close(fig)
 
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from idiotypic_robot.cli.argtypes import param_help, param_type
 from idiotypic_robot.core.tables import write_matrix
+from idiotypic_robot.outputs import checked_output
 from idiotypic_robot.params import table
 
 
@@ -61,12 +62,13 @@ def report(summary: dict[str, Any], args: argparse.Namespace) -> None:
     print_summary(summary, args)
     sys.stdout.flush()
     if args.save_paratope:
-        write_matrix(
-            args.save_paratope,
-            np.asarray(summary["final_paratope"]),
-            f"Final paratope of a {summary['system']} run in {summary['world']} "
-            f"(seed {summary['seed']}).",
-        )
+        with checked_output(args.save_paratope, "paratope") as tmp:
+            write_matrix(
+                tmp,
+                np.asarray(summary["final_paratope"]),
+                f"Final paratope of a {summary['system']} run in {summary['world']} "
+                f"(seed {summary['seed']}).",
+            )
 
 
 def print_summary(summary: dict[str, Any], args: argparse.Namespace) -> None:

@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 
@@ -62,6 +61,7 @@ OPTION_FLAGS = {"seed": "--seed", "rooms": "--rooms", "size": "--size",
 
 def generate(args: argparse.Namespace) -> int:
     from idiotypic_robot.errors import InputError
+    from idiotypic_robot.outputs import write_output
     from idiotypic_robot.sim.world_generator import check_options, generate_world, parse_range
 
     raw = {"seed": args.seed}
@@ -78,16 +78,6 @@ def generate(args: argparse.Namespace) -> int:
         raise InputError(f"--out {out}: folder {out.parent} does not exist")
     if not os.access(out.parent, os.W_OK | os.X_OK):
         raise InputError(f"--out {out}: folder {out.parent} is not writable")
-    text = generate_world(options)
-    tmp = None
-    try:  # atomically: a reader never sees half a world
-        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, out)
-    except OSError as exc:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-        raise InputError(f"--out {out}: cannot write ({exc.strerror})") from None
+    write_output(out, generate_world(options), "world file")  # a reader never sees half
     print(f"{out}: {options.command()}", file=sys.stderr)
     return 0

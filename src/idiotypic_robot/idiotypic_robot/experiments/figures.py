@@ -12,6 +12,7 @@ from typing import Any
 
 from idiotypic_robot.experiments import stats
 from idiotypic_robot.experiments.report_runs import ReportState, Run, fmt, group_series
+from idiotypic_robot.outputs import save_figure
 
 
 class ReportFigures(ReportState):
@@ -107,7 +108,7 @@ def plot_series(path: Path, series: dict, xlabel: str, ylabel: str, value: Calla
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 
@@ -133,6 +134,6 @@ def plot_good_bad(path: Path, worlds: Sequence, settings: dict[str, Any]) -> Non
         ax.set_ylabel("% of runs")
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 

@@ -20,6 +20,7 @@ from idiotypic_robot.experiments.report_idiotope import ReportIdiotope
 from idiotypic_robot.experiments.report_runs import Pair, Run
 from idiotypic_robot.experiments.report_tables import ReportTables
 from idiotypic_robot.experiments.store import read_meta, read_records
+from idiotypic_robot.outputs import write_output
 
 
 class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, ReportEvolved):
@@ -75,10 +76,7 @@ class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, 
 
     def write(self, out: Path) -> Path:
         output_dir(out)
-        try:
-            return self._write(out)
-        except OSError as exc:
-            raise InputError(f"--out {out}: cannot write the report ({exc.strerror})") from None
+        return self._write(out)
 
     def _write(self, out: Path) -> Path:
         phis = ", ".join(sorted({format(m["phi"], "g") for m in self.metas}))
@@ -114,8 +112,9 @@ class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, 
         if self.figures:
             self.md += ["## Figures", ""] + [f"![{f}]({f})" for f in self.figures] + [""]
         self.data["figures"] = self.figures
-        (out / "report.md").write_text("\n".join(self.md))
-        (out / "report.json").write_text(json.dumps(self.data, indent=1, sort_keys=True))
+        write_output(out / "report.md", "\n".join(self.md), "report")
+        write_output(out / "report.json", json.dumps(self.data, indent=1, sort_keys=True),
+                     "report")
         return out / "report.md"
 
 

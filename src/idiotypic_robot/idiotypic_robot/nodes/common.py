@@ -374,6 +374,8 @@ def run_node(
             try:
                 if rclpy.ok():
                     node.on_stop()
+            except InputError as exc:  # e.g. a file it finishes could not be written
+                code = code or _fail(prog, str(exc))
             except Exception as exc:  # never let last words hide the real status
                 print(f"{prog}: warning: on_stop failed: {exc}", file=sys.stderr)
             if executor is not None:
