@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -24,6 +25,7 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.executor import run_protocol
 from idiotypic_robot.experiments.protocol import build_protocol, load_protocol, load_settings
 from idiotypic_robot.experiments.store import ResultsStore, read_records
+from idiotypic_robot.paths import world_path
 
 HERE = Path(__file__).parent
 
@@ -63,20 +65,21 @@ FAKE = fake_run  # module level: pickled by reference, so workers import this fi
 
 @pytest.fixture()
 def workspace(tmp_path: Path) -> dict:
-    """A protocol file with its own world and paratope files (the real worlds may not exist)."""
-    (tmp_path / "maze.world").write_text("fake world")
-    (tmp_path / "mirror.world").write_text("fake world")
+    """A protocol file with its own copies of the world files and a paratope file (the CLI
+    loads them before any run; the tests' runners then ignore them)."""
+    for name in ("maze", "mirror"):
+        shutil.copy(world_path(f"{name}.yaml"), tmp_path / f"{name}.yaml")
     par = tmp_path / "P1.csv"
     par.write_text("# test paratope\n" + "\n".join(",".join(["0.625"] * 8) for _ in range(16)))
     doc = {
         "name": "tiny",
         "phi": 9.0,
-        "defaults": {"world": str(tmp_path / "maze.world"), "paratopes": [str(par)],
+        "defaults": {"world": str(tmp_path / "maze.yaml"), "paratopes": [str(par)],
                      "seeds": 3, "timeout": 10.0},
         "groups": [
-            {"id": "S1", "system": "S1", "mirror": str(tmp_path / "mirror.world")},
+            {"id": "S1", "system": "S1", "mirror": str(tmp_path / "mirror.yaml")},
             {"id": "S2", "system": "S2"},
-            {"id": "S3", "system": "S3", "mirror": str(tmp_path / "mirror.world")},
+            {"id": "S3", "system": "S3", "mirror": str(tmp_path / "mirror.yaml")},
         ],
         "report": ["summary", "main"],
     }
