@@ -1,6 +1,10 @@
-"""Run every benchmark module (or those named: python -m benchmarks core sim)."""
+"""Run every benchmark module (or those named: python -m benchmarks core sim).
+
+Options after the names (`python -m benchmarks soak --launches 5`) go to the named modules'
+`main(argv)`; a module whose main takes no argument is given none."""
 
 import importlib
+import inspect
 import os
 import pkgutil
 import sys
@@ -13,6 +17,8 @@ def main(argv: list[str]) -> int:
     names = sorted(
         m.name for m in pkgutil.iter_modules(benchmarks.__path__) if m.name.startswith("bench_")
     )
+    first_option = next((i for i, a in enumerate(argv) if a.startswith("-")), len(argv))
+    argv, options = argv[:first_option], argv[first_option:]
     wanted = [f"bench_{a}" for a in argv] or names
     failed = 0
     figures: dict[str, object] = {}
@@ -20,7 +26,9 @@ def main(argv: list[str]) -> int:
         print(f"== {name}", flush=True)
         start = time.perf_counter()
         try:
-            figures.update(importlib.import_module(f"benchmarks.{name}").main() or {})
+            entry = importlib.import_module(f"benchmarks.{name}").main
+            takes = bool(inspect.signature(entry).parameters)
+            figures.update((entry(options) if takes else entry()) or {})
         except Exception as exc:  # report and go on with the other benchmarks
             failed += 1
             print(f"{name} FAILED: {type(exc).__name__}: {exc}", flush=True)
