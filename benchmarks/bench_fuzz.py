@@ -21,7 +21,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))  # the shared cases
 
-from fuzz_cases import KINDS, check, mutation  # noqa: E402
+from fuzz_cases import KINDS, check, mutation
 
 EXAMPLES = 500
 SLOW_KINDS = {"calibration", "evolution"}  # a tenth of the examples
