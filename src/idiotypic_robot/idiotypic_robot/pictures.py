@@ -57,9 +57,15 @@ def pyplot() -> Any:
 
 
 def save(fig: Any, out: Path, dpi: int = DPI) -> None:
-    """Write the figure cropped to everything drawn (legends outside the axes included)."""
-    fig.savefig(out, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
-    pyplot().close(fig)
+    """Write the figure cropped to everything drawn (legends outside the axes included),
+    through a checked write (outputs.checked_output: a full disk is one line, no half file)."""
+    from idiotypic_robot.outputs import checked_output
+
+    try:
+        with checked_output(out, "figure") as tmp:
+            fig.savefig(tmp, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
+    finally:
+        pyplot().close(fig)
 
 
 def map_figure(bounds: Sequence[float]) -> tuple[Any, Any]:

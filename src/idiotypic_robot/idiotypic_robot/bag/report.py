@@ -25,6 +25,7 @@ from typing import Any
 from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.bag.writer import RUN_METADATA
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.outputs import write_output
 from idiotypic_robot.topics.clock import PHASE_ARBITRATE, to_ns
 from idiotypic_robot.topics.names import ARBITER_STATE as STATE
 from idiotypic_robot.topics.names import ODOM, STALL, WORLD
@@ -285,11 +286,8 @@ def write_report(bag: str | Path, out_dir: str | Path, data: RunData | None = No
         "timeline": out / "timeline.png",
         "concentrations": out / "concentrations.png",
     }
-    try:
-        files["summary"].write_text(json.dumps(summary(data), indent=2) + "\n")
-        plot_trajectory(data, files["trajectory"])
-        plot_timeline(data, files["timeline"])
-        plot_concentrations(data, files["concentrations"])
-    except OSError as exc:
-        raise InputError(f"--out {out}: cannot write the report ({exc.strerror})") from None
+    write_output(files["summary"], json.dumps(summary(data), indent=2) + "\n", "summary")
+    plot_trajectory(data, files["trajectory"])
+    plot_timeline(data, files["timeline"])
+    plot_concentrations(data, files["concentrations"])
     return files, data.recovery

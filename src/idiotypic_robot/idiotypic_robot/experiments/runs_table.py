@@ -99,10 +99,13 @@ def _cell(value: Any) -> str:
 
 
 def write_runs_csv(path: Path, runs: Sequence[Run], settings: dict[str, Any]) -> Path:
-    """One row per run, in the report's order of runs."""
-    with path.open("w", newline="") as f:
+    """One row per run, in the report's order of runs (a checked write: outputs.py)."""
+    from idiotypic_robot.outputs import checked_output
+
+    with checked_output(path, "run table") as tmp, tmp.open("w", newline="") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow([name for name, _ in COLUMNS])
         for run in runs:
             writer.writerow([_cell(value(run, settings)) for _, value in COLUMNS])
+        f.flush()
     return path

@@ -25,6 +25,7 @@ from idiotypic_robot.experiments.calibration.parameters import (
     parse_parameter,
     value_range,
 )
+from idiotypic_robot.experiments.inputs import check_paratope, check_world, load_problem
 from idiotypic_robot.experiments.protocol import (
     RunSpec,
     _name,
@@ -307,14 +308,12 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
             raise InputError(f"{source}: missing key {key!r}")
     name = _name(source, "name", doc["name"])
     world = _name(source, "world", doc["world"])
-    if not resolve_world(world).is_file():
-        raise InputError(f"{source}: world {world!r}: no file {resolve_world(world)}")
+    loaded = check_world(source, "world", world)
     if not isinstance(doc["paratopes"], list) or not doc["paratopes"]:
         raise InputError(f"{source}: paratopes {doc['paratopes']!r} must be a non-empty list")
     paratopes = [_name(source, "paratopes", p) for p in doc["paratopes"]]
     for p in paratopes:
-        if not resolve_paratope(p).is_file():
-            raise InputError(f"{source}: paratopes {p!r}: no file {resolve_paratope(p)}")
+        check_paratope(source, "paratopes", p)
     seeds = _seeds(source, doc["seeds"])
     runs = doc["runs_per_trial"]
     if isinstance(runs, bool) or not isinstance(runs, int):
@@ -341,7 +340,7 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
     ordered = dependency_order(f"{source}: parameters", parsed)
     if not ordered:
         raise InputError(f"{source}: parameters: none is enabled")
-    _check_ranges(source, ordered, bases, world, paratopes[0])
+    _check_ranges(source, ordered, bases, loaded, paratopes[0])
 
     targets_doc = doc["targets"]
     if not isinstance(targets_doc, Mapping) or not targets_doc:
@@ -372,7 +371,7 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
 
 
 def _check_ranges(
-    source: str, params: Sequence[FreeParameter], bases: Mapping[str, Any], world: str,
+    source: str, params: Sequence[FreeParameter], bases: Mapping[str, Any], world: Any,
     paratope: str,
 ) -> None:
     """A sampled value keeps the sign of the value it replaces (a reverse antibody stays
@@ -393,9 +392,7 @@ def _check_ranges(
     for p in choices:
         for label, value in (p.choices or {}).items():
             cases.append((f"choice {label!r}", {**lows, **first, p.name: value}))
-    from idiotypic_robot.sim import load_world
-
-    run = (load_world(resolve_world(world)), str(resolve_paratope(paratope)))
+    run = (world, str(resolve_paratope(paratope)))
     for what, values in cases:
         # A trial world out of the loader's reach (a doorway blocked, say) is a trial that
         # cannot be run, not a malformed calibration file: those are recorded per trial.
@@ -421,16 +418,9 @@ def _config_files(params: Sequence[FreeParameter], values: Mapping[str, Any],
 
 
 def _load_problem(files: Mapping[str, Any], world: Any, paratope: str) -> str | None:
-    """What the runner's loaders say of these config files (None: they load)."""
-    from idiotypic_robot.headless.runner import HeadlessRun, RunConfig
-    from idiotypic_robot.paths import config_overlay
+    """What the runner's loaders say of an S1 run with these config files (None: they load)."""
+    from idiotypic_robot.headless.runner import RunConfig
 
     config = RunConfig(world=str(world.source), system=SYSTEM, paratope=paratope,
                        keep_trajectory=False)
-    folder = None
-    try:
-        with config_overlay(files) as folder:
-            HeadlessRun(config, world)
-    except InputError as exc:  # name the file as config/..., not the temporary copy
-        return str(exc).replace(str(folder), "config") if folder else str(exc)
-    return None
+    return load_problem(config, world, files)
