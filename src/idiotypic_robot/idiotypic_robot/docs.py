@@ -64,6 +64,8 @@ SUMMARY_FIELDS = {
     "trajectory": "[t, x, y, yaw, antibody] per tick",
     "final_paratope": "the 16 x 8 paratope at the end (the start of a Mirror World run)",
     "final_concentrations": "the 16 concentrations at the end",
+    "final_pose": "[x, y, yaw] of the robot at the end (m, rad; the calibration's progress "
+                  "term reads it)",
     "idiotope": "fixed or variable",
     "final_idiotope": "the 16 x 8 idiotope at the end (variable idiotope only)",
 }
