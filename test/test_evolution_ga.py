@@ -157,7 +157,8 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("dotted, value, message", BAD, ids=[f"{d}={v!r}" for d, v, _ in BAD])
+@pytest.mark.parametrize("dotted, value, message", BAD,
+                         ids=[f"{d}={'deleted' if v is DELETE else repr(v)}" for d, v, _ in BAD])
 def test_bad_evolution_files_exit_2_with_one_line(tmp_path, capsys, dotted, value, message):
     path = tmp_path / "evo.yaml"
     path.write_text(yaml.safe_dump(_set(shipped(), dotted, value)))
