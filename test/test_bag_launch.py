@@ -177,7 +177,7 @@ def test_the_metadata_gives_the_value_used_for_every_option(recorded: Recorded) 
     from idiotypic_robot.core.config import network_params
 
     with BagReader(recorded.bag) as reader:
-        meta = reader.metadata["idiotypic_run"]
+        meta = reader.info().metadata["idiotypic_run"]
     net = network_params(system=SYSTEM)
     assert meta == {
         "world": "maze", "world_file": str(world_path("maze.yaml")), "seed": str(SEED),
