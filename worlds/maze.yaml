@@ -1,3 +1,5 @@
+# Calibrated by `idiotypic calibrate paper-s1 --out results/calibration-s1 --trials 512`: trial-0366 of study results/calibration-s1/study.db (plan 80aa0cc6ff0741c6), distance 0.5372.
+# The base file follows with the calibrated values in place.
 # Maze World (SPEC section 7; paper Fig. 2 reconstructed): six rooms A-F passed in order
 # A -> B -> C -> D -> E -> F. Format, sizes and a layout sketch (computed from this file):
 # worlds/README.md. Mirror World (worlds/mirror.yaml) is generated from this file:
@@ -6,10 +8,10 @@ name: maze
 # The layout below is drawn on a 27 x 18 m grid; `scale` multiplies every coordinate and
 # obstacle size (not wall thickness, doorway width or markers), `obstacle_scale` the obstacles'
 # sizes again (the S1 calibration searches both, with doorway_width).
-scale: 1.0
-obstacle_scale: 1.0
+scale: 0.681853
+obstacle_scale: 0.97082
 finish_area: 1000          # px in the 80 x 60 blob image: the goal marker blob that ends a run
-doorway_width: 1.2         # m, every doorway's gap unless it gives its own `width`
+doorway_width: 1.09074     # m, every doorway's gap unless it gives its own `width`
 blocking_thickness: 0.05   # m, the line that closes a doorway once the robot has passed it
 marker_defaults: {size: 0.25, height: 0.45, color: cyan}  # doorway markers: in the gap at camera height
 start: {x: 1.8, y: 1.8, yaw_deg: 0.0}

@@ -1,3 +1,5 @@
+# Calibrated by `idiotypic calibrate paper-s1 --out results/calibration-s1 --trials 512`: trial-0366 of study results/calibration-s1/study.db (plan 80aa0cc6ff0741c6), distance 0.5372.
+# The base file follows with the calibrated values in place.
 # Simulator parameters (SPEC sections 7 and 9), a ROS 2 params file for sim_node.
 # `idiotypic run` and the tests read the same file through SimParams.from_yaml().
 # Units: metres, seconds, radians unless the name says _deg (REP-103).
@@ -51,10 +53,10 @@ sim_node:
     #     previous one running meanwhile;
     #   actuation: every tick the commanded speed is scaled by (1 + N(0, motion_noise_std))
     #     and N(0, turn_noise_std) rad/s is added to the yaw rate.
-    realtime_standin: jitter
-    command_jitter_ticks: 1
-    motion_noise_std: 0.0
-    turn_noise_std: 0.0        # rad/s
+    realtime_standin: actuation
+    command_jitter_ticks: 3
+    motion_noise_std: 0.0956189
+    turn_noise_std: 0.0956189  # rad/s
     wall_friction: 0.5         # Coulomb friction robot/wall (how much it slides along walls)
     # Stall flag (Player/Stage position2d "stall"). stage: a motion step of the tick was
     # refused. physics: contact with the world during the tick and the achieved motion below
