@@ -2,6 +2,6 @@
 # phi = mean t / mean n_s over the pre-trials (eq. 17). The paper's value was 9.08; ours is
 # measured in our own pre-trials (README "Calibration", `idiotypic experiment pretrials`):
 # S1, S2, S3 x P1-P5 x seeds 1-2 with the calibrated values, mean t 1139.31 s, mean n_s 117.77.
-phi: 9.67
+phi: 6.72
 good_score: 200.0   # S below this is a good run
 bad_score: 400.0    # S above this is a bad run

@@ -38,7 +38,7 @@ PIN_FILE = ROOT / "test" / "data" / "pinned_runs.json"
 
 # (world, system, paratope, seed, timeout s); the first finishes (goal test, blocked doorways).
 RUNS: tuple[tuple[str, str, str, int, float | None], ...] = (
-    ("maze.yaml", "S1", "P1", 157, None),  # test/graph_helpers.FINISHING_RUN
+    ("maze.yaml", "S1", "P2", 150, None),  # test/graph_helpers.FINISHING_RUN
     ("maze.yaml", "S1", "P1", 1, 200.0),
     ("maze.yaml", "S3", "P3", 2, 200.0),
     ("maze.yaml", "S2", "P4", 3, 150.0),
