@@ -223,6 +223,26 @@ def test_switching_kernels_mid_run_keeps_the_run() -> None:
     assert run(151) == run(None)
 
 
+@pytest.mark.parametrize(("doc", "says"), [
+    ({"numba_min_ticks": -1}, "numba_min_ticks: -1 must be an integer >= 0"),
+    ({"numba_min_ticks": 10, "extra": 1}, "unknown key 'extra'"),
+    ({}, "missing key 'numba_min_ticks'"),
+])
+def test_a_bad_kernels_file_is_one_line_naming_it(doc: dict, says: str) -> None:
+    from idiotypic_robot.errors import InputError
+    from idiotypic_robot.paths import config_overlay
+
+    kernel_loading.settings.cache_clear()
+    try:
+        with config_overlay({kernel_loading.KERNELS_FILE: doc}), \
+                pytest.raises(InputError) as info:
+            kernel_loading.settings()
+    finally:
+        kernel_loading.settings.cache_clear()
+    assert "kernels.yaml" in str(info.value) and says in str(info.value)
+    assert "\n" not in str(info.value)
+
+
 def test_the_process_exits_at_once_while_numba_loads() -> None:
     """The loading thread stops between steps when the main thread has ended."""
     out = _python("from idiotypic_robot.sim import kernel_loading\n"

@@ -26,7 +26,7 @@ from functools import cache
 import numpy as np
 
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.params.files import read_yaml
+from idiotypic_robot.params.files import read_mapping
 from idiotypic_robot.paths import config_path
 from idiotypic_robot.sim import geometry
 
@@ -40,19 +40,12 @@ _loader: list[threading.Thread] = []  # the background load, once per process
 def settings() -> dict[str, int]:
     """config/kernels.yaml, checked (one-line InputError naming file, key and value)."""
     path = config_path(KERNELS_FILE)
-    data = read_yaml(path)
-    if not isinstance(data, dict):
-        raise InputError(f"{path}: expected a mapping, got {data!r}")
-    unknown = sorted(set(data) - set(KEYS))
-    if unknown:
-        raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(KEYS)})")
-    out = {}
+    data = read_mapping(path, frozenset(KEYS))
     for key in KEYS:
-        value = data.get(key)
+        value = data[key]
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
             raise InputError(f"{path}: {key}: {value!r} must be an integer >= 0")
-        out[key] = value
-    return out
+    return data
 
 
 def prepare(ticks: int | None) -> str:
