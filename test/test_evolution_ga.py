@@ -127,7 +127,14 @@ def _set(doc: dict, dotted: str, value: object) -> dict:
     return doc
 
 
-DELETE = object()
+class _Delete:
+    """The key is removed (a repr of its own: test ids must be the same in every process)."""
+
+    def __repr__(self) -> str:
+        return "DELETE"
+
+
+DELETE = _Delete()
 BAD = [
     ("colour", "red", "unknown key 'colour'"),
     ("ga.speed", 3, "ga: unknown key 'speed'"),
