@@ -46,8 +46,8 @@ def main() -> None:
             os.environ[solvability.CACHE_ENV] = saved
     c, d, w = (statistics.median(x) for x in (cold, disk, warm))
     print(f"load_world maze.yaml (median of {REPEAT}): cold {c * 1e3:.1f} ms (validated and "
-          f"proven), disk cache {d * 1e3:.1f} ms ({c / d:.1f}x faster), same process {w * 1e3:.3f} ms "
-          f"({c / w:.0f}x faster)")
+          f"proven), disk cache {d * 1e3:.1f} ms ({c / d:.1f}x faster), same process "
+          f"{w * 1e3:.3f} ms ({c / w:.0f}x faster)")
 
 
 if __name__ == "__main__":
