@@ -4,6 +4,7 @@ non-UTF-8 files named with the byte offset, size limits."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -77,3 +78,17 @@ def test_directories_and_missing_files(tmp_path: Path) -> None:
 def test_limits_file() -> None:
     values = limits()
     assert values["world_file_bytes"] >= 100_000 and values["protocol_runs"] >= 1000
+
+
+@pytest.mark.parametrize("value", ["null", "[1, null]", "[true]", "[99]", "'1, 2'"])
+def test_obstacle_avoidance_that_is_not_a_list_of_ids_is_one_line(tmp_path: Path,
+                                                                  value: str) -> None:
+    from idiotypic_robot.core.tables import read_antibodies
+    from idiotypic_robot.paths import config_path
+
+    text = config_path("antibodies.yaml").read_text()
+    bad = tmp_path / "antibodies.yaml"
+    bad.write_text(re.sub(r"(?m)^obstacle_avoidance:.*$", f"obstacle_avoidance: {value}", text))
+    with pytest.raises(InputError, match=r"antibodies.yaml: obstacle_avoidance must be a list "
+                                         r"of antibody ids 0-15"):
+        read_antibodies(bad)

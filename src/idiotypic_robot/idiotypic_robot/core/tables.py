@@ -229,6 +229,12 @@ def read_antibodies(path: str | Path | None = None) -> AntibodyTable:
     period = _number(_require(data, "period", path, "top level"), path, "period")
     if max_speed <= 0 or period <= 0:
         raise InputError(f"{path}: max_speed and period must be > 0")
-    avoid = tuple(int(i) for i in data.get("obstacle_avoidance", ()))
+    raw_avoid = data.get("obstacle_avoidance", [])
+    if not isinstance(raw_avoid, list) or not all(
+            isinstance(i, int) and not isinstance(i, bool) and 0 <= i < N_ANTIBODIES
+            for i in raw_avoid):
+        raise InputError(f"{path}: obstacle_avoidance must be a list of antibody ids "
+                         f"0-{N_ANTIBODIES - 1}, got {raw_avoid!r}")
+    avoid = tuple(raw_avoid)
     track_turn = _number(data.get("track_turn_deg", 30.0), path, "track_turn_deg")
     return AntibodyTable(tuple(antibodies), max_speed, period, avoid, track_turn)
