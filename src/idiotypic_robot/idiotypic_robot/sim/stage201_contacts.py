@@ -20,10 +20,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from idiotypic_robot.sim import world as wmod
 from idiotypic_robot.sim.geometry import Point, point_in_polygon
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.stage_contacts import Obstacles
+from idiotypic_robot.sim.stage_contacts import PlanarBase, world_obstacles
 from idiotypic_robot.sim.world import World
 
 CREEP_STEPS = 5  # Stage redoes a colliding move in sub-steps of interval / 5
@@ -31,7 +30,7 @@ CELL = 0.5  # m, cells of the candidate cache
 CELL_REACH = 1.0  # m, reach the cache's candidate lists cover (a tick's reach is ~0.5 m)
 
 
-class Stage201Contacts:
+class Stage201Contacts(PlanarBase):
     """Pose, velocity and stall flag of Stage 2.0.1's position model."""
 
     limits = False  # commands run as given: the simulator neither clamps nor ramps them
@@ -40,28 +39,12 @@ class Stage201Contacts:
         self.params = params
         self._foot = params.footprint
         self._radius = params.robot_radius
-        self._obstacles = Obstacles(params.robot_length / 2.0, params.robot_width / 2.0)
-        for poly in wmod.static_polygons(world):
-            self._obstacles.add_polygon(poly)
-        for cyl in world.cylinders:
-            self._obstacles.add_circle(cyl.center, cyl.radius)
-        self._x, self._y = world.start.x, world.start.y
-        self._a = math.radians(world.start.yaw_deg)
-        self._v = self._w = 0.0
+        self._obstacles = world_obstacles(world, params)
+        self._start(world)
         self._stall = False
         self._boxes: dict[int, tuple[float, float, float, float]] = {}
         self._axes = _axes(self._foot)
         self._cells: dict[tuple[int, int], list] = {}
-
-    @property
-    def pose(self) -> tuple[float, float, float]:
-        """(x, y, yaw) with yaw unwrapped."""
-        return self._x, self._y, self._a
-
-    @property
-    def velocity(self) -> tuple[float, float]:
-        """(forward m/s, yaw rate rad/s) of the last update; zero after a blocked one."""
-        return self._v, self._w
 
     def add_polygon(self, poly: Sequence[Point]) -> None:
         self._obstacles.add_polygon(poly)
@@ -136,26 +119,14 @@ class Stage201Contacts:
         (touching is no overlap): the obstacle's axes with their stored extents, then the
         body's own axes with its extents along them, which turning does not change."""
         for nx, ny, qmin, qmax in item.axes:  # type: ignore[attr-defined]
-            lo = hi = body[0][0] * nx + body[0][1] * ny
-            for px, py in body[1:]:
-                d = px * nx + py * ny
-                if d < lo:
-                    lo = d
-                elif d > hi:
-                    hi = d
+            lo, hi = _extent(body, nx, ny)
             if hi <= qmin or qmax <= lo:
                 return False
+        corners = item.corners  # type: ignore[attr-defined]
         for ux, uy, bmin, bmax in self._axes:
             ax, ay = c * ux - s * uy, s * ux + c * uy
             centre = ax * x + ay * y
-            corners = item.corners  # type: ignore[attr-defined]
-            lo = hi = corners[0][0] * ax + corners[0][1] * ay
-            for qx, qy in corners[1:]:
-                d = qx * ax + qy * ay
-                if d < lo:
-                    lo = d
-                elif d > hi:
-                    hi = d
+            lo, hi = _extent(corners, ax, ay)
             if centre + bmax <= lo or hi <= centre + bmin:
                 return False
         return True
@@ -168,6 +139,18 @@ class Stage201Contacts:
 
     def _body(self, x: float, y: float, c: float, s: float) -> tuple[Point, ...]:
         return tuple((x + c * px - s * py, y + s * px + c * py) for px, py in self._foot)
+
+
+def _extent(points: Sequence[Point], ax: float, ay: float) -> tuple[float, float]:
+    """Smallest and largest projection of the points on the axis (ax, ay)."""
+    lo = hi = points[0][0] * ax + points[0][1] * ay
+    for px, py in points[1:]:
+        d = px * ax + py * ay
+        if d < lo:
+            lo = d
+        elif d > hi:
+            hi = d
+    return lo, hi
 
 
 def _axes(poly: Sequence[Point]) -> tuple[tuple[float, float, float, float], ...]:

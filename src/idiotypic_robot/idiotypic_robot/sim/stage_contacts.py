@@ -120,20 +120,29 @@ class Obstacles:
         return best
 
 
-class StageContacts:
-    """The robot base under Stage-like contacts: pose, wheel speeds and the stall flag."""
+def world_obstacles(world: World, params: SimParams) -> Obstacles:
+    """Everything solid of `world` from the start (walls, boxes, the goal line, cylinders)."""
+    obstacles = Obstacles(params.robot_length / 2.0, params.robot_width / 2.0)
+    for poly in wmod.static_polygons(world):
+        obstacles.add_polygon(poly)
+    for cyl in world.cylinders:
+        obstacles.add_circle(cyl.center, cyl.radius)
+    return obstacles
 
-    def __init__(self, world: World, params: SimParams) -> None:
-        self.params = params
-        self._obstacles = Obstacles(params.robot_length / 2.0, params.robot_width / 2.0)
-        for poly in wmod.static_polygons(world):
-            self._obstacles.add_polygon(poly)
-        for cyl in world.cylinders:
-            self._obstacles.add_circle(cyl.center, cyl.radius)
+
+class PlanarBase:
+    """Pose and velocity of a robot base that starts at rest at the world's start pose."""
+
+    _x: float
+    _y: float
+    _a: float
+    _v: float
+    _w: float
+
+    def _start(self, world: World) -> None:
         self._x, self._y = world.start.x, world.start.y
         self._a = math.radians(world.start.yaw_deg)
         self._v = self._w = 0.0
-        self._radius = params.robot_radius
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -142,8 +151,18 @@ class StageContacts:
 
     @property
     def velocity(self) -> tuple[float, float]:
-        """Wheel-level (forward m/s, yaw rate rad/s); zero after a refused step."""
+        """(forward m/s, yaw rate rad/s); zero after a refused or blocked step."""
         return self._v, self._w
+
+
+class StageContacts(PlanarBase):
+    """The robot base under Stage-like contacts: pose, wheel speeds and the stall flag."""
+
+    def __init__(self, world: World, params: SimParams) -> None:
+        self.params = params
+        self._obstacles = world_obstacles(world, params)
+        self._start(world)
+        self._radius = params.robot_radius
 
     def add_polygon(self, poly: Sequence[Point]) -> None:
         self._obstacles.add_polygon(poly)
