@@ -19,6 +19,8 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from idiotypic_robot.argparsing import Parser
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))  # the shared cases
 
 from fuzz_cases import KINDS, check, mutation
@@ -29,7 +31,7 @@ SEED = 20
 
 
 def _options(argv: list[str]) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m benchmarks fuzz")
+    p = Parser(prog="python -m benchmarks fuzz")
     p.add_argument("--examples", type=int, default=EXAMPLES, metavar="N",
                    help=f"cases per kind (default {EXAMPLES})")
     p.add_argument("--kinds", nargs="+", choices=KINDS, default=KINDS)

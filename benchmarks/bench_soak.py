@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from idiotypic_robot.argparsing import Parser
 from idiotypic_robot.paths import config_path, world_path
 
 LAUNCHES = 50
@@ -38,7 +39,7 @@ POSE_TOLERANCE = 1.01e-4  # the 4 decimals kept; yaw goes through a quaternion
 
 
 def _options(argv: list[str]) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m benchmarks soak")
+    p = Parser(prog="python -m benchmarks soak")
     p.add_argument("--launches", type=int, default=LAUNCHES, metavar="N")
     p.add_argument("--sim-s", type=float, default=SIM_S, metavar="S",
                    help="simulated seconds of each launch")

@@ -137,8 +137,9 @@ def test_fixed_behaviours():
     ab = {a.id: a for a in TABLE.antibodies}  # Table II as config/antibodies.yaml gives it
     v, w = command(0, summary(), TABLE)
     assert (v, w) == (ab[0].speed * TABLE.max_speed, 0.0) and v > 0
-    v, w = command(6, summary(), TABLE)
-    assert v == 0.0 and w == pytest.approx(math.radians(ab[6].turn_deg) / TABLE.period) and w < 0
+    v, w = command(6, summary(), TABLE)  # a spin turns; whether it also drives is Table II's
+    assert v == pytest.approx(ab[6].speed * TABLE.max_speed) and v >= 0
+    assert w == pytest.approx(math.radians(ab[6].turn_deg) / TABLE.period) and w < 0
     v, w = command(10, summary(), TABLE)
     assert v == pytest.approx(ab[10].speed * TABLE.max_speed) and v < 0
     assert w == pytest.approx(math.radians(ab[10].turn_deg) / TABLE.period) and w > 0

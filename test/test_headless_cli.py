@@ -1,6 +1,7 @@
 """`idiotypic run` through the CLI: one JSON line, determinism, timeout, bad input."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -65,7 +66,7 @@ def test_bad_options(capsys, args, expected):
 
 def test_bad_world_file_through_the_console_script(tmp_path):
     bad = tmp_path / "w.yaml"
-    text = Path(MAZE).read_text().replace("doorway_width: 1.2", "doorway_width: wide")
+    text = re.sub(r"(?m)^doorway_width: \S+", "doorway_width: wide", Path(MAZE).read_text())
     bad.write_text(text)
     proc = subprocess.run(
         [sys.executable, "-m", "idiotypic_robot.cli", "run", "--world", str(bad),
