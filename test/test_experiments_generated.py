@@ -21,15 +21,17 @@ from idiotypic_robot.sim import load_world
 from idiotypic_robot.sim.world_generator import world_sha256
 
 # Protocol hash and sha256 of the run ids (in order, one a line) of every protocol as they
-# were before generated worlds existed (measured on commit 753082d): they must not move.
+# were before generated worlds existed (measured on commit 753082d): they must not move. The
+# hashes are those with phi 6.72 (config/score.yaml since the stage-2.0.1 calibration: the hash
+# covers phi, and with 9.67 they are still 753082d's; the run ids did not move).
 PINNED = {
-    "b-sweep": ("8a0492f35038c811", "69a7e88ffa97ae6b"),
-    "k1-sweep": ("b3c8ef6904d947e2", "368f8d66afee3ffe"),
-    "main": ("3e20e862771f47e3", "5b0035d77304cf01"),
-    "params": ("7f2626b320943d81", "1ebd4b913cbab188"),
-    "pretrials": ("c038f01390da1c5a", "d3bbee69de6ffd5e"),
+    "b-sweep": ("d04ed7de0cc67a2b", "69a7e88ffa97ae6b"),
+    "k1-sweep": ("a791c07b6112c65f", "368f8d66afee3ffe"),
+    "main": ("ea5442e0a870d58b", "5b0035d77304cf01"),
+    "params": ("f16279d86ae4f387", "1ebd4b913cbab188"),
+    "pretrials": ("a153353f07943b45", "d3bbee69de6ffd5e"),
     "smoke": ("bf2628359a0cf1a8", "a3821e77558bfda7"),
-    "weak": ("e3b56b1680746b56", "58a1d84877a186e7"),
+    "weak": ("2d303452117b7f60", "58a1d84877a186e7"),
 }
 
 

@@ -19,15 +19,17 @@ from idiotypic_robot.experiments.executor import execute_run
 from idiotypic_robot.experiments.protocol import load_protocol, runner_config
 
 # The protocols as they were before the `idiotope` key existed (hash, run count, sha256 of
-# the run ids joined by newlines, first 16 hex digits), measured at commit 753082d.
+# the run ids joined by newlines, first 16 hex digits), measured at commit 753082d; the
+# hashes are those with phi 6.72 (config/score.yaml since the stage-2.0.1 calibration: the hash
+# covers phi, and with 9.67 they are still 753082d's; the run ids did not move).
 BEFORE = {
-    "b-sweep": ("8a0492f35038c811", 330, "69a7e88ffa97ae6b"),
-    "k1-sweep": ("b3c8ef6904d947e2", 294, "368f8d66afee3ffe"),
-    "main": ("3e20e862771f47e3", 180, "5b0035d77304cf01"),
-    "params": ("7f2626b320943d81", 60, "1ebd4b913cbab188"),
-    "pretrials": ("c038f01390da1c5a", 30, "d3bbee69de6ffd5e"),
+    "b-sweep": ("d04ed7de0cc67a2b", 330, "69a7e88ffa97ae6b"),
+    "k1-sweep": ("a791c07b6112c65f", 294, "368f8d66afee3ffe"),
+    "main": ("ea5442e0a870d58b", 180, "5b0035d77304cf01"),
+    "params": ("f16279d86ae4f387", 60, "1ebd4b913cbab188"),
+    "pretrials": ("a153353f07943b45", 30, "d3bbee69de6ffd5e"),
     "smoke": ("bf2628359a0cf1a8", 9, "a3821e77558bfda7"),
-    "weak": ("e3b56b1680746b56", 60, "58a1d84877a186e7"),
+    "weak": ("2d303452117b7f60", 60, "58a1d84877a186e7"),
 }
 
 
