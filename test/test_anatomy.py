@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +16,7 @@ from idiotypic_robot.cli.main import main
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.anatomy import AnatomySettings, Names, analyse_run
 from idiotypic_robot.experiments.anatomy_results import analyse_results
+from idiotypic_robot.sim.geometry import point_in_polygon
 from idiotypic_robot.sim.world import Pose, Room
 from idiotypic_robot.sim.world_file import load_world
 
@@ -200,7 +202,10 @@ def test_results_dir_aggregates_the_runs(tmp_path, maze) -> None:
     assert {r["room"]: r["time_s"] for r in doc["rooms"]} == \
         {r["room"]: r["time_s"] for r in one["rooms"]}
     ended = {r["room"]: r["ended_here"] for r in doc["rooms"]}
-    assert ended[maze.room_order[2]] == 1 and sum(ended.values()) == 2
+    x_end, y_end = full["trajectory"][-1][1:3]  # run a ends where its trajectory does,
+    end_room = next(r.name for r in maze.rooms if point_in_polygon(x_end, y_end, r.polygon))
+    expected = Counter([maze.room_order[2], end_room])  # run b after its 2 doorways
+    assert {room: n for room, n in ended.items() if n} == dict(expected)
     assert [(c["pattern"], c["runs"], c["periods"]) for c in doc["cycles"]] == [([6, 7], 1, 20)]
     assert {a["id"]: a["periods"] for a in doc["stuck_antigens"]} == {1: 10, 2: 10}
     assert {(q["antibody"], q["antigen"]): q["periods"] for q in doc["stuck_pairs"]} == \

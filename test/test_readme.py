@@ -126,8 +126,9 @@ def test_the_runs_csv_example_gives_table_vii(tmp_path: Path, monkeypatch) -> No
 
     (code,) = re.findall(r"^```python\n(.*?)^```", README, re.M | re.S)
     results = _made_up_main_results(tmp_path)
-    assert main(["report", str(results), "--out", str(tmp_path / "results" / "paper")]) == 0
-    expected = json.loads((tmp_path / "results" / "paper" / "report.json").read_text())
+    out_dir = tmp_path / "docs" / "paper-results"  # where the README reads the committed one
+    assert main(["report", str(results), "--out", str(out_dir)]) == 0
+    expected = json.loads((out_dir / "report.json").read_text())
     monkeypatch.chdir(tmp_path)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60)
