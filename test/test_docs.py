@@ -28,11 +28,11 @@ def test_a_changed_world_makes_the_readme_stale(tmp_path: Path, monkeypatch) -> 
     shutil.copytree(share_dir() / "config", root / "config")
     shutil.copy(share_dir() / "README.md", root / "README.md")
     maze = root / "worlds" / "maze.yaml"
-    maze.write_text(maze.read_text().replace("doorway_width: 1.2", "doorway_width: 1.1"))
+    maze.write_text(re.sub(r"(?m)^doorway_width: \S+", "doorway_width: 0.95", maze.read_text()))
     monkeypatch.setattr(docs, "world_path", lambda *p: root.joinpath("worlds", *p))
     assert docs.stale(root) == ["README.md", "worlds/README.md"]
     assert docs.stale(root, write=True) and docs.stale(root) == []
-    assert "5, 1.1 m wide" in (root / "worlds" / "README.md").read_text()
+    assert "5, 0.95 m wide" in (root / "worlds" / "README.md").read_text()
 
 
 def test_facts_of_a_small_world() -> None:

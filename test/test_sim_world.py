@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.params.files import read_yaml
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import SimParams, blobfinder, load_world, mirror_world
 from idiotypic_robot.sim.planning import plan_route
@@ -163,8 +164,10 @@ def test_maze_and_mirror_load():
     assert [r.name for r in maze.rooms] == list("ABCDEF")
     assert maze.room_order == tuple("ABCDEF")
     assert len(maze.doorways) == 5
-    xmin, ymin, xmax, ymax = maze.bounds
-    assert 24 <= xmax - xmin <= 30 and 16 <= ymax - ymin <= 20
+    xmin, ymin, xmax, ymax = maze.bounds  # a 27 x 18 m layout at the file's scale
+    scale = read_yaml(world_path("maze.yaml"))["scale"]
+    assert xmax - xmin == pytest.approx(27 * scale + 0.2) and ymax - ymin == pytest.approx(
+        18 * scale + 0.2)
     for d in maze.doorways:  # "wide enough for the robot ... very refined movements"
         assert d.width > PARAMS.robot_width  # passable, but only just
         assert d.width < 2.0 * PARAMS.robot_radius + 0.6
