@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+
+from idiotypic_robot.sim.params import SimParams
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
@@ -162,7 +164,8 @@ def test_record_read_back_info_and_play(
     frames = {s.child_frame_id: s for s in static.transforms}
     assert set(frames) == {"laser", "camera", *(f"sonar_rear_{i}" for i in range(8))}
     s0 = frames["sonar_rear_0"].transform
-    assert (s0.translation.x, s0.translation.y) == pytest.approx((-0.157, -0.136))
+    sim = SimParams.from_yaml()  # the sonar poses of the default profile (sim.yaml)
+    assert (s0.translation.x, s0.translation.y) == pytest.approx((sim.sonar_x[0], sim.sonar_y[0]))
     assert 2 * math.atan2(s0.rotation.z, s0.rotation.w) == pytest.approx(-math.pi / 2)
 
     # mcap_ros2 decoding and channel metadata.
