@@ -14,8 +14,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
-from idiotypic_robot.sim.params import SimParams
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
@@ -23,6 +21,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from idiotypic_robot.bag.reader import BagReader, recover
 from idiotypic_robot.cli.main import main
+from idiotypic_robot.sim.params import SimParams
 
 pytestmark = pytest.mark.ros
 BIN = Path(sys.executable).parent
