@@ -211,13 +211,16 @@ def test_a_running_graph_gives_one_answer(live_graph: dict[str, str],
     from idiotypic_robot.cli import topic
 
     monkeypatch.setenv("ROS_DOMAIN_ID", live_graph["ROS_DOMAIN_ID"])
-    spin = table.TOPIC_TOOLS.load()["spin_time"]
+    # The calls' own DDS participants (LIVE_CALLS + 2 joining at once) keep the graph changing
+    # for a while, so each call may wait three times the default --spin-time to see it settle.
+    spin = 3 * table.TOPIC_TOOLS.load()["spin_time"]
     list_args = argparse.Namespace(spin_time=spin, show_types=True, include_hidden=False)
     info_args = argparse.Namespace(spin_time=spin, topic="/scan", verbose=False)
     exe = str(Path(sys.executable).with_name("idiotypic"))
     procs = [subprocess.Popen([exe, "topic", *argv], env=live_graph, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)
-             for argv in (["list", "-t"], ["info", "/scan"])]
+             for argv in (["list", "-t", "--spin-time", f"{spin:g}"],
+                          ["info", "/scan", "--spin-time", f"{spin:g}"])]
     answers: dict[int, list[str]] = {}
 
     def call(i: int) -> None:
