@@ -39,6 +39,7 @@ from idiotypic_robot.sim.world import (
     wall_of,
     wall_pieces,
 )
+from idiotypic_robot.sim.world_scale import scaled_document
 
 TOP_KEYS = {"name", "finish_area", "doorway_width", "blocking_thickness", "marker_defaults",
             "walls", "obstacles", "rooms", "doorways", "start", "goal", "scale", "obstacle_scale"}
@@ -112,55 +113,6 @@ def parse_world(doc: Any, source: str = "<world>", params: SimParams | None = No
     world = p.world(doc)
     _validate(world, params, p)
     return world
-
-
-def _times(value: Any, factor: float) -> Any:
-    """A number, or each number of a (nested) list, times factor; anything else as it is (the
-    parser then names it)."""
-    if isinstance(value, bool):
-        return value
-    if isinstance(value, int | float):
-        return value * factor
-    if isinstance(value, list):
-        return [_times(v, factor) for v in value]
-    return value
-
-
-def _scaled_items(items: Any, keys: dict[str, float]) -> Any:
-    if not isinstance(items, list):
-        return items
-    out = []
-    for item in items:
-        if isinstance(item, dict):
-            item = {k: _times(v, keys[k]) if k in keys else v for k, v in item.items()}
-            if isinstance(item.get("marker"), dict) and "position" in item["marker"]:
-                item["marker"] = {**item["marker"],
-                                  "position": _times(item["marker"]["position"], keys["at"])}
-        out.append(item)
-    return out
-
-
-def scaled_document(d: dict[str, Any], scale: float, obstacle_scale: float) -> dict[str, Any]:
-    """The world document with its layout scaled: every coordinate (walls, rooms, doorway
-    centres, obstacle centres, start, goal line, explicit marker positions) times `scale`,
-    obstacle sizes and radii times scale x obstacle_scale. Wall and line thicknesses, doorway
-    widths and markers keep their sizes (they are the robot's scale, not the layout's)."""
-    s, o = scale, scale * obstacle_scale
-    out = {k: v for k, v in d.items() if k not in ("scale", "obstacle_scale")}
-    out["walls"] = _scaled_items(d.get("walls"), {"from": s, "to": s})
-    if "obstacles" in d:
-        out["obstacles"] = _scaled_items(d["obstacles"], {"center": s, "size": o, "radius": o})
-    out["rooms"] = _scaled_items(d.get("rooms"), {"polygon": s})
-    out["doorways"] = _scaled_items(d.get("doorways"), {"at": s})
-    if isinstance(d.get("start"), dict):
-        out["start"] = {k: _times(v, s) if k in ("x", "y") else v for k, v in d["start"].items()}
-    if isinstance(d.get("goal"), dict):
-        goal = dict(d["goal"])
-        goal["line"] = _times(goal.get("line"), s)
-        if isinstance(goal.get("marker"), dict) and "position" in goal["marker"]:
-            goal["marker"] = {**goal["marker"], "position": _times(goal["marker"]["position"], s)}
-        out["goal"] = goal
-    return out
 
 
 class _Parser:

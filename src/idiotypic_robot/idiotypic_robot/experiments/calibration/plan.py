@@ -17,6 +17,7 @@ from typing import Any
 
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.calibration import checks
+from idiotypic_robot.experiments.calibration.gating import Gate, parse_gate, parse_prune
 from idiotypic_robot.experiments.calibration.objective import Target, parse_target
 from idiotypic_robot.experiments.calibration.parameters import (
     FreeParameter,
@@ -49,8 +50,6 @@ TOP_KEYS = {
 }
 SEARCH_KEYS = {"sampler", "seed", "startup_trials", "multivariate", "trials", "batch"}
 OPTIONAL_SEARCH_KEYS = {"prune"}
-PRUNE_KEYS = {"pruner", "after_runs", "startup_trials"}
-PRUNERS = ("median", "none")  # Optuna's MedianPruner, or no pruning
 OBJECTIVE_KEYS = {"missing_error"}
 OPTIONAL_OBJECTIVE_KEYS = {"finish_gate", "gate_offset"}
 # `file: world` in a parameter: a key of the calibration's world file (its layout: scale,
@@ -72,17 +71,6 @@ class SearchSettings:
     pruner: str = "none"  # "median": Optuna's MedianPruner after each rung of after_runs
     after_runs: tuple[int, ...] = ()  # rungs: runs done when a trial's progress is judged
     prune_startup_trials: int = 0  # trials run whole before any is pruned
-
-
-@dataclass(frozen=True)
-class Gate:
-    """Finishing as a gate: a trial whose finished fraction is below `finished` scores
-    offset + (1 - mean progress) instead of its distance D (progress: 1 for a finished run,
-    else the fraction of the route it covered), so every trial through the gate ranks above
-    every trial that is not, and among those the one that got further ranks higher."""
-
-    finished: float  # fraction of runs that must finish (0: no gate)
-    offset: float
 
 
 @dataclass
@@ -231,35 +219,6 @@ def _check_seeds(source: str, seeds: Sequence[int], what: str = "calibration") -
                          "seeds must be disjoint from every evaluation seed")
 
 
-def _prune(where: str, doc: Any, runs: int) -> dict[str, Any]:
-    doc = checks.entry(where, doc, PRUNE_KEYS, ", ".join(sorted(PRUNE_KEYS)))
-    for key in PRUNE_KEYS:
-        if key not in doc:
-            raise InputError(f"{where}: missing key {key!r}")
-    if doc["pruner"] not in PRUNERS:
-        raise InputError(f"{where}.pruner: {doc['pruner']!r} must be one of {', '.join(PRUNERS)}")
-    rungs = doc["after_runs"]
-    if (not isinstance(rungs, list) or not all(isinstance(r, int) and not isinstance(r, bool)
-                                                for r in rungs)
-            or rungs != sorted(set(rungs)) or (rungs and not 0 < rungs[0] <= rungs[-1] < runs)):
-        raise InputError(f"{where}.after_runs: {rungs!r} must be increasing run counts "
-                         f"between 1 and runs_per_trial - 1 ({runs - 1})")
-    start = doc["startup_trials"]
-    if isinstance(start, bool) or not isinstance(start, int) or start < 0:
-        raise InputError(f"{where}.startup_trials: {start!r} must be an integer >= 0")
-    return {"pruner": doc["pruner"], "after_runs": tuple(rungs), "prune_startup_trials": start}
-
-
-def _gate(where: str, doc: Mapping[str, Any]) -> Gate:
-    finished = _number(where, "finish_gate", doc.get("finish_gate", 0.0))
-    if not 0.0 <= finished <= 1.0:
-        raise InputError(f"{where}.finish_gate: {finished!r} must be a fraction in [0, 1]")
-    offset = _number(where, "gate_offset", doc.get("gate_offset", 10.0))
-    if offset <= 0:
-        raise InputError(f"{where}.gate_offset: {offset!r} must be > 0")
-    return Gate(finished, offset)
-
-
 def _search(source: str, doc: Any, runs: int) -> SearchSettings:
     where = f"{source}: search"
     doc = checks.entry(where, doc, SEARCH_KEYS | OPTIONAL_SEARCH_KEYS,
@@ -278,7 +237,7 @@ def _search(source: str, doc: Any, runs: int) -> SearchSettings:
         ints[key] = value
     if not isinstance(doc["multivariate"], bool):
         raise InputError(f"{where}.multivariate: {doc['multivariate']!r} must be true or false")
-    prune = _prune(f"{where}.prune", doc["prune"], runs) if "prune" in doc else {}
+    prune = parse_prune(f"{where}.prune", doc["prune"], runs) if "prune" in doc else {}
     return SearchSettings(sampler=doc["sampler"], multivariate=doc["multivariate"], **ints,
                           **prune)
 
@@ -364,7 +323,7 @@ def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> Calib
         source=source, text=path.read_text(), document=dict(doc), name=name, world=world,
         paratopes=paratopes, seeds=seeds, timeout=timeout, parameters=ordered,
         disabled=[p.name for p in parsed if not p.enabled], targets=targets,
-        missing_error=missing_error, gate=_gate(f"{source}: objective", objective),
+        missing_error=missing_error, gate=parse_gate(f"{source}: objective", objective),
         search=_search(source, doc["search"], runs), bases=bases,
         network={"k1": net.k1, "b": net.b, "k2": net.k2}, phi=phi,
     )
