@@ -82,6 +82,8 @@ class Simulator:
         self._face_colors = tuple(f.color_value for f in faces)
         self._goal_face = len(faces) - 1
         self._stage_reach = stage_blobs.max_finish_range(p, world.finish_area)
+        self._blob_key: tuple[int, int] | None = None
+        self._blob_cache: list[tuple[Blob, frozenset[int]]] = []
         half = math.radians(p.laser_fov_deg) / 2.0
         self._laser_rel = np.linspace(-half, half, p.laser_beams)
         self._laser_step = 2.0 * half / (p.laser_beams - 1) if p.laser_beams > 1 else 0.0
@@ -210,10 +212,18 @@ class Simulator:
         return x + cx * math.cos(yaw), y + cx * math.sin(yaw), yaw
 
     def _stage_blobs(self) -> list[tuple[Blob, frozenset[int]]]:
+        """The blob finder's image now, computed once per (tick, doorways passed): the finish
+        test after a step and the next tick's sense see the same pose."""
+        key = (self._tick, self._passed)
+        if self._blob_key == key:
+            return self._blob_cache
         faces = self._faces.copy()
         faces[:self._passed] = np.nan  # passed doorways' markers are behind their lines
         face, dist = stage_blobs.column_hits(self._camera_pose(), self.params, self._rays, faces)
-        return stage_blobs.blobs_from_columns(face, dist, self._face_colors, self.params)
+        self._blob_cache = stage_blobs.blobs_from_columns(face, dist, self._face_colors,
+                                                          self.params)
+        self._blob_key = key
+        return self._blob_cache
 
     def _stage_goal_area(self) -> int:
         # The blob's rows come from the centre column's range, never nearer than the line.
