@@ -300,13 +300,7 @@ def goal_finish_points(world: World, params: SimParams, step: float | None = Non
     phi = math.radians(m.facing_deg)
     front = ((gx - mx) * math.cos(phi) + (gy - my) * math.sin(phi) > 0) & (
         np.hypot(gx - mx, gy - my) <= reach)
-    gx, gy = gx[front], gy[front]
-    gx, gy = gx[geo.points_in_polygon(gx, gy, world.room(world.room_order[-1]).polygon)], \
-        gy[geo.points_in_polygon(gx, gy, world.room(world.room_order[-1]).polygon)]
-    closed = len(world.doorways)
-    ok = clearance(world, gx, gy, closed) > params.robot_radius
-    gx, gy = gx[ok], gy[ok]
-    rays = build_ray_geometry(world, closed)
+    gx, gy, rays = _free_in_last_room(world, params, gx[front], gy[front])
     out = []
     for x, y in zip(gx.tolist(), gy.tolist(), strict=True):
         yaw = math.atan2(my - y, mx - x)
@@ -317,6 +311,17 @@ def goal_finish_points(world: World, params: SimParams, step: float | None = Non
             if first:
                 break
     return out
+
+
+def _free_in_last_room(world: World, params: SimParams, gx: np.ndarray, gy: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, geo.RayGeometry]:
+    """The candidate finish points inside the last room and clear of everything by the robot
+    radius (every doorway closed), and the ray geometry with every doorway closed."""
+    inside = geo.points_in_polygon(gx, gy, world.room(world.room_order[-1]).polygon)
+    gx, gy = gx[inside], gy[inside]
+    closed = len(world.doorways)
+    ok = clearance(world, gx, gy, closed) > params.robot_radius
+    return gx[ok], gy[ok], build_ray_geometry(world, closed)
 
 
 def _stage_finish_points(world: World, params: SimParams, step: float, origin: Point,
@@ -340,13 +345,7 @@ def _stage_finish_points(world: World, params: SimParams, step: float, origin: P
     depth = (gx - x1) * nx + (gy - y1) * ny
     along = ((gx - x1) * (x2 - x1) + (gy - y1) * (y2 - y1)) / face.size ** 2
     keep = (depth > 0.0) & (depth <= reach) & (along >= 0.0) & (along <= 1.0)
-    gx, gy = gx[keep], gy[keep]
-    inside = geo.points_in_polygon(gx, gy, world.room(world.room_order[-1]).polygon)
-    gx, gy = gx[inside], gy[inside]
-    closed = len(world.doorways)
-    ok = clearance(world, gx, gy, closed) > params.robot_radius
-    gx, gy = gx[ok], gy[ok]
-    rays = build_ray_geometry(world, closed)
+    gx, gy, rays = _free_in_last_room(world, params, gx[keep], gy[keep])
     yaw = math.atan2(-ny, -nx)
     c, s = math.cos(yaw), math.sin(yaw)
     colors = (face.color_value,)
