@@ -72,3 +72,13 @@ def stop_when(proc: subprocess.Popen, ready: Callable[[], bool], how: str,
         for pid in alive(everything | descendants(proc.pid)):  # never leave any behind
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
+
+
+def terminate(proc: subprocess.Popen, timeout: float) -> None:
+    """SIGTERM, then SIGKILL if it has not exited within `timeout` s; its pipes drained."""
+    proc.terminate()
+    try:
+        proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()

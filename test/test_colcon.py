@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 from graph_helpers import close, ros_node, spin_until
+from process_helpers import terminate
 
 pytestmark = [pytest.mark.slow, pytest.mark.ros]
 
@@ -149,9 +150,5 @@ def test_sim_node_runs_from_the_install(install: Path, tmp_path: Path,
         assert proc.poll() is None, proc.communicate()[0][-2000:]
         assert len(got[0].markers) > 0
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        terminate(proc, 15)
         close(ctx, node, ex)

@@ -14,6 +14,7 @@ import pytest
 import yaml
 from conftest import DomainLease, _start_slot
 from graph_helpers import PARATOPE
+from process_helpers import terminate
 
 from idiotypic_robot.cli.main import main
 from idiotypic_robot.discovery import default_discovery_range
@@ -185,12 +186,7 @@ def live_graph() -> Iterator[dict[str, str]]:
                         f"{launch.communicate(timeout=30)[1][-3000:]}")
         yield env
     finally:
-        launch.terminate()
-        try:
-            launch.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            launch.kill()
-            launch.communicate()
+        terminate(launch, 20)
         lease.close()
 
 
