@@ -178,8 +178,9 @@ def test_recorder_then_sim_killed_mid_run(ros_env: dict[str, str], tmp_path: Pat
                      "--record", str(bag)], ros_env)
     recorder, sim = launch.child("recorder_node"), launch.child("sim_node")
     _wait_for_sim_time(launch, 4.0, 120)
+    # Back to back: the launcher stops the other nodes once it sees the recorder gone, so
+    # a pause here would let the sim end cleanly instead of being killed.
     os.kill(recorder, signal.SIGKILL)
-    time.sleep(0.5)
     os.kill(sim, signal.SIGKILL)
     code, _out, log = launch.finish(timeout=90)
     assert code != 0, log[-3000:]
