@@ -3,7 +3,8 @@
 Each launch is `idiotypic launch --lockstep --real-time-factor 0 --record BAG --json` of S3 in
 Maze World with P1, seed i (i = 0, 1, ...), SIM_S simulated seconds, on a free ROS domain
 (`--domain-id auto`). Meanwhile `idiotypic experiment --workers 1` runs long headless runs in
-the background (stopped with SIGTERM at the end). Reported:
+the background (started again whenever it has finished all its runs, so the other core stays
+busy however fast the runs end; stopped with SIGTERM at the end). Reported:
 - failures: launches that exited non-zero (target 0);
 - bags complete: recordings read whole, with a summary section (target: every launch);
 - summaries equal to headless: the launch's summary equals `run_headless` of the same run
@@ -86,13 +87,13 @@ def _bag_complete(bag: Path) -> bool:
         return False
 
 
-def _start_load(folder: Path, env: dict[str, str]) -> subprocess.Popen:
+def _start_load(folder: Path, env: dict[str, str], n: int = 0) -> subprocess.Popen:
     doc = {"name": "soak-load", "phi": 9.0, "groups": [
         {"id": "load", "system": "S3", "world": "maze.yaml", "paratopes": ["P1"],
          "seeds": LOAD_RUNS, "timeout": LOAD_RUN_S}]}
     protocol = folder / "load.yaml"
     protocol.write_text(json.dumps(doc))
-    return subprocess.Popen([*CLI, "experiment", str(protocol), "--out", str(folder / "load"),
+    return subprocess.Popen([*CLI, "experiment", str(protocol), "--out", str(folder / f"load{n}"),
                              "--workers", "1", "--no-progress"], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
@@ -112,11 +113,16 @@ def soak(launches: int, sim_s: float) -> dict[str, Any]:
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     failures, complete, equal, walls = 0, 0, 0, []
     notes: list[str] = []
+    restarts, load_failures = 0, 0
     with tempfile.TemporaryDirectory(prefix="idiotypic-soak-") as tmp:
         folder = Path(tmp)
         load = _start_load(folder, env)
         try:
             for i in range(launches):
+                if load.poll() is not None:  # finished its runs (or failed): keep the core busy
+                    load_failures += load.returncode != 0
+                    restarts += 1
+                    load = _start_load(folder, env, restarts)
                 bag = folder / f"run-{i}.mcap"
                 started = time.monotonic()
                 proc = subprocess.run([*CLI, "launch", *_run_args(i, sim_s), "--lockstep",
@@ -140,11 +146,12 @@ def soak(launches: int, sim_s: float) -> dict[str, Any]:
                       f", bag {'complete' if whole else 'INCOMPLETE'}, summary "
                       f"{'= headless' if same else 'DIFFERS'}", flush=True)
                 bag.unlink(missing_ok=True)
-            load_alive = load.poll() is None
+            load_alive = load.poll() is None or load.returncode == 0
         finally:
             _stop(load)
     return {"launches": launches, "failures": failures, "complete": complete, "equal": equal,
-            "walls": walls, "notes": notes, "load_alive": load_alive}
+            "walls": walls, "notes": notes, "load_alive": load_alive,
+            "restarts": restarts, "load_failures": load_failures}
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -162,7 +169,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
           f"{r['equal']}/{n} summaries equal to headless; wall s per launch min "
           f"{walls[0]:.1f}, median {statistics.median(walls):.1f}, p90 {p90:.1f}, max "
           f"{walls[-1]:.1f}; background experiment "
-          f"{'ran throughout' if r['load_alive'] else 'ENDED EARLY'}")
+          f"{'ran throughout' if r['load_alive'] else 'ENDED EARLY'} (started again "
+          f"{r['restarts']} times after finishing its runs; {r['load_failures']} of those "
+          f"ended with an error)")
     return {"soak failures": r["failures"], "soak bags complete": f"{r['complete']}/{n}",
             "soak summaries = headless": f"{r['equal']}/{n}",
             "soak wall s (min/median/max)": f"{walls[0]:.1f}/{statistics.median(walls):.1f}/"
