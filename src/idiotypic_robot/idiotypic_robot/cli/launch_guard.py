@@ -99,10 +99,10 @@ def check_recording(log: Callable[..., None], path: str | None,
     """With --record, after the recorder stopped: the bag's message count if it is complete
     (0 otherwise, with the reasons said through `log`); the bag of a run that never started
     is removed."""
-    from idiotypic_robot.bag.verify import verify_recording
-
     if not path:
         return 0
+    from idiotypic_robot.bag.verify import verify_recording
+
     verdict = verify_recording(path, published)
     if verdict.complete:
         return verdict.messages

@@ -14,7 +14,6 @@ maximum range (core.antigens.summarise), so they never crash the node.
 
 from __future__ import annotations
 
-import sys
 from collections import deque
 from typing import Any
 
@@ -24,6 +23,7 @@ from idiotypic_robot.nodes import graph
 from idiotypic_robot.nodes.common import (
     ManagedNode,
     ParamSpec,
+    exit_process,
     qos_for,
     run_node,
 )
@@ -184,4 +184,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

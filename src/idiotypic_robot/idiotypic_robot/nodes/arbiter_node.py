@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 import os
 import secrets
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +27,7 @@ from idiotypic_robot.nodes import graph
 from idiotypic_robot.nodes.common import (
     ManagedNode,
     ParamSpec,
+    exit_process,
     qos_for,
     run_node,
 )
@@ -162,4 +162,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

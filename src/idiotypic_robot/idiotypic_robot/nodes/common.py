@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
-from typing import Any
+from typing import Any, NoReturn
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -287,6 +287,15 @@ class ManagedNode(Node):
     def stamp(self) -> Any:
         """The node clock's now() as a builtin_interfaces/Time (sim time if enabled)."""
         return self.get_clock().now().to_msg()
+
+
+def exit_process(code: int) -> NoReturn:
+    """End a node process started as `python -m` once `run_node` has returned: its node is
+    destroyed and its context shut down (the middleware has said goodbye), so skip the
+    interpreter's teardown of the middleware's libraries (about a second here)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def _first_line(exc: BaseException) -> str:

@@ -16,7 +16,6 @@ the run is the same with or without the bridge and with or without a client.
 from __future__ import annotations
 
 import os
-import sys
 import time
 from collections.abc import Sequence
 
@@ -32,6 +31,7 @@ from idiotypic_robot.nodes.common import (
     TOPICS,
     ManagedNode,
     ParamSpec,
+    exit_process,
     run_node,
 )
 from idiotypic_robot.nodes.recorder_node import (
@@ -112,4 +112,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -26,16 +26,13 @@ from __future__ import annotations
 import array
 import math
 import struct
-import sys
 import time
 from typing import Any
-
-from rclpy.executors import SingleThreadedExecutor
 
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes import graph
-from idiotypic_robot.nodes.common import ManagedNode, ParamSpec, qos_for, run_node
+from idiotypic_robot.nodes.common import ManagedNode, ParamSpec, exit_process, qos_for, run_node
 from idiotypic_robot.nodes.conversions import sensor_templates, world_markers
 from idiotypic_robot.nodes.sim_support import (
     Counted,
@@ -198,7 +195,7 @@ class SimNode(ManagedNode):
 
     # ---- the loop ----------------------------------------------------------------------------
 
-    def advance(self, executor: SingleThreadedExecutor) -> None:
+    def advance(self, executor: Any) -> None:
         """One slice of work: a tick if one is due, otherwise wait for callbacks (<= 0.1 s)."""
         if self.done:
             executor.spin_once(timeout_sec=0.1)
@@ -222,7 +219,7 @@ class SimNode(ManagedNode):
         if not self.lockstep:
             executor.spin_once(timeout_sec=0)
 
-    def _start_gate(self, executor: SingleThreadedExecutor) -> None:
+    def _start_gate(self, executor: Any) -> None:
         """Tick 0 waits until every sensor stream has a reader (and, in lockstep, the arbiter)."""
         ready = all(pub.get_subscription_count() > 0 for pub in self._sensor_pubs)
         if self.lockstep:  # the arbiter, and the antigen stream the silent-node check reads
@@ -392,4 +389,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -8,8 +8,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from rclpy.executors import SingleThreadedExecutor
-
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes import graph
 from idiotypic_robot.params import table
@@ -69,30 +67,28 @@ def parse_start_subscribers(text: str) -> list[tuple[str, int]]:
     return out
 
 
-class SimExecutor(SingleThreadedExecutor):
-    """Drives the simulation from `spin_once`, the call run_node makes in its loop."""
+class SimExecutor:
+    """Drives the simulation from `spin_once`, the call run_node makes in its loop.
+
+    It wraps the graph's fast executor (graph.fast_executor: rclpy's C++ EventsExecutor, whose
+    wait and dispatch cost a fraction of the Python executor's wait set rebuilt at every call;
+    IDIOTYPIC_EXECUTOR=single selects the Python one): the sim node's `advance` gets the inner
+    executor, whose own spin_once runs the callbacks that arrived (<= timeout)."""
 
     def __init__(self) -> None:
-        super().__init__()
+        self._inner = graph.fast_executor()
         self._sim_node: Any = None
 
     def add_node(self, node: Any) -> bool:
         if hasattr(node, "advance"):  # the SimNode: its advance() runs the loop
             self._sim_node = node
-        return super().add_node(node)
+        return bool(self._inner.add_node(node))
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
         if self._sim_node is None:
-            super().spin_once(timeout_sec)
+            self._inner.spin_once(timeout_sec)
         else:
-            self._sim_node.advance(_Plain(self))
+            self._sim_node.advance(self._inner)
 
-
-class _Plain:
-    """The executor's own spin_once, for the node (the subclass's spin_once drives the sim)."""
-
-    def __init__(self, executor: SingleThreadedExecutor) -> None:
-        self._executor = executor
-
-    def spin_once(self, timeout_sec: float | None = None) -> None:
-        SingleThreadedExecutor.spin_once(self._executor, timeout_sec)
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        return bool(self._inner.shutdown(timeout_sec))
