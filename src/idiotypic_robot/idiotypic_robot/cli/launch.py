@@ -133,11 +133,18 @@ def launch(args: argparse.Namespace) -> int:
         finally:
             lock.close()
     guard.set_domain(args.domain_id)
-    extra = checked_extra(args)  # bad input: one line, exit 2, nothing started
-    # The look at the domain runs (in a child) while the nodes start (imports, files) and the
-    # launcher imports its monitor; the nodes wait at their start gate
-    # (lifetime.wait_for_start): none joins the domain before the look has found it free.
+    # The look at the domain (a child) starts at once and waits at its gate while the inputs
+    # are checked: bad input is one line, exit 2, and nothing joined the domain or started.
     look = guard.start_look()
+    try:
+        extra = checked_extra(args)
+    except BaseException:
+        look.cancel()
+        raise
+    look.go()
+    # The look runs while the nodes start (imports, files) and the launcher imports its
+    # monitor; the nodes wait at their start gate (lifetime.wait_for_start): none joins the
+    # domain before the look has found it free.
     group = None
     try:
         group = start_group(args, extra, gated=True)

@@ -34,12 +34,15 @@ def set_domain(choice: int | None) -> None:
 
 
 def start_look() -> Any:
-    """The look at this launch's domain (ROS_DOMAIN_ID, set already), started in a child;
-    `finish_look` waits for it. Meanwhile the launcher may check inputs and start its nodes
-    gated (none joins the domain before the look has passed)."""
+    """The look at this launch's domain (ROS_DOMAIN_ID, set already), started gated in a
+    child: it starts (interpreter, rclpy) while the launcher checks its inputs, and joins the
+    domain at `look.go()`, once they are good (`look.cancel()` otherwise); `finish_look` waits
+    for it. Meanwhile the launcher may start its nodes gated (none joins the domain before the
+    look has passed)."""
     from idiotypic_robot.nodes import isolation
 
-    return isolation.Look([current_domain()], isolation.settings().window, os.environ)
+    return isolation.Look([current_domain()], isolation.settings().window, os.environ,
+                          gated=True)
 
 
 def finish_look(look: Any) -> None:

@@ -27,7 +27,7 @@ from idiotypic_robot.nodes.common import (
     qos_for,
     run_node,
 )
-from idiotypic_robot.nodes.conversions import fill_antigens, sensor_frame
+from idiotypic_robot.nodes.conversions import fill_antigens, odom_pose, sensor_frame
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_timing
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_TOPIC
@@ -51,7 +51,7 @@ class _Tick:
         self.sonar: list[Any] = [None] * N_REAR_SONARS
         self.n_sonar = 0
         self.blobs: Any = None
-        self.odom: Any = None
+        self.odom: tuple[float, float, float] | None = None  # x, y, yaw
 
     def complete(self) -> bool:
         return (self.scan is not None and self.n_sonar == N_REAR_SONARS and self.blobs is not None
@@ -74,7 +74,7 @@ class AntigenNode(ManagedNode):
         self.every, self.learn_at = p["arbitration_every"], p["learning_offset"]
         self.max_pending = p["max_pending"]
         self.pending: dict[int, _Tick] = {}
-        self.odoms: dict[int, Any] = {}  # /odom by stamp, waiting for its tick's sensors
+        self.odoms: dict[int, Any] = {}  # /odom poses by stamp, waiting for their tick's sensors
         self.stalls: deque[bool] = deque()
         self.published = 0
         self.msg = Antigens()
@@ -85,7 +85,8 @@ class AntigenNode(ManagedNode):
         for i in range(N_REAR_SONARS):
             sub(Range, SONAR_TOPIC.format(i), lambda m, i=i: self._on_sonar(i, m), depth)
         sub(BlobArray, "/blobs", self._on_blobs, depth)
-        sub(Odometry, "/odom", self._on_odom, depth)
+        # /odom comes every tick: read raw, only its stamp and pose (conversions.odom_pose).
+        sub(Odometry, "/odom", self._on_odom, depth, raw=True)
         sub(Bool, "/stall", self._on_stall, depth)
 
     # ---- grouping ------------------------------------------------------------------------
@@ -128,14 +129,15 @@ class AntigenNode(ManagedNode):
         t.blobs = msg
         self._try(t)
 
-    def _on_odom(self, msg: Any) -> None:
-        ns = graph.to_ns(msg.header.stamp)
+    def _on_odom(self, data: bytes) -> None:
+        odom = odom_pose(data)
+        ns, pose = odom.stamp_ns, (odom.x, odom.y, odom.yaw)
         tick = self.pending.get(ns)
         if tick is not None:
-            tick.odom = msg
+            tick.odom = pose
             self._try(tick)
             return
-        self.odoms[ns] = msg
+        self.odoms[ns] = pose
         if len(self.odoms) > ODOM_KEPT:
             del self.odoms[next(iter(self.odoms))]  # arrival order = stamp order
 
@@ -176,6 +178,7 @@ class AntigenNode(ManagedNode):
 
 def frame_of(t: _Tick, stalled: bool) -> SensorFrame:
     """The SensorFrame the messages of one tick describe."""
+    assert t.odom is not None  # a complete tick
     return sensor_frame(t.scan, t.sonar, t.blobs, t.odom, stalled)
 
 

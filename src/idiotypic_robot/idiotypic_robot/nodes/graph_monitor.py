@@ -16,6 +16,7 @@ import time
 from typing import Any
 
 from idiotypic_robot.nodes import graph
+from idiotypic_robot.nodes.conversions import odom_pose
 from idiotypic_robot.topics.run import RunTopics
 
 READY_SETTLE = 0.5  # wall s our readers must have been matched before we tell the sim to go
@@ -45,7 +46,8 @@ class GraphMonitor:
         self.arbitrations, self.poses = self.run.arbitrations, self.run.poses
         self.subs = [
             self.node.create_subscription(ArbiterState, "/arbiter/state", self._on_state, deep),
-            self.node.create_subscription(Odometry, "/odom", self._on_odom, deep),
+            # /odom every tick: read raw, only its stamp and pose (conversions.odom_pose).
+            self.node.create_subscription(Odometry, "/odom", self._on_odom, deep, raw=True),
         ]
         # Tell the sim (ready_topic) once our readers are matched with the graph's writers, so
         # no message of the run is published before we can receive it.
@@ -71,9 +73,10 @@ class GraphMonitor:
         with self.lock:
             self.run.on_state(msg)
 
-    def _on_odom(self, msg: Any) -> None:
-        with self.lock:
-            self.run.on_odom(msg)
+    def _on_odom(self, data: bytes) -> None:
+        odom = odom_pose(data)
+        with self.lock:  # what RunTopics.on_odom keeps of a message
+            self.poses[self.clock.tick_of(odom.stamp_ns)] = (odom.x, odom.y, odom.yaw)
 
     def _on_status(self, msg: Any) -> None:
         with self.lock:

@@ -39,6 +39,7 @@ from typing import IO, Any
 
 from idiotypic_robot.argparsing import Parser
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.lifetime import GATE_STDIN, START_GATE_ENV, wait_for_start
 from idiotypic_robot.params.table import LAUNCH_SECTION as SECTION
 
 PROBE_NODE = "_idiotypic_domain_probe"
@@ -163,16 +164,39 @@ def probe(domains: Sequence[int], window: float, stop_when: str = "conflict"
 
 class Look:
     """`probe` running in a child process (no ROS thread in the caller), started at once; the
-    caller may do other work (not joining the domain) before it asks for `result()`."""
+    caller may do other work (not joining the domain) before it asks for `result()`.
+
+    `gated`: the child starts (interpreter, imports) but joins no domain until `go()`, so the
+    caller can start it before its inputs are checked; `cancel()` before `go()` kills it, never
+    having joined one."""
 
     def __init__(self, domains: Sequence[int], window: float, env: Mapping[str, str],
-                 stop_when: str = "conflict") -> None:
+                 stop_when: str = "conflict", gated: bool = False) -> None:
         cmd = [sys.executable, "-m", "idiotypic_robot.nodes.isolation", "--window",
                repr(window), "--stop-when", stop_when, *(str(d) for d in domains)]
         env = {k: v for k, v in env.items() if k != "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
+        if gated:
+            env[START_GATE_ENV] = GATE_STDIN
         self.limit = window + 60.0
+        self.gated = gated
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                     stdin=subprocess.DEVNULL, text=True, env=env)
+                                     stdin=subprocess.PIPE if gated else subprocess.DEVNULL,
+                                     text=True, env=env)
+
+    def go(self) -> None:
+        """A gated look: join the domain and look now."""
+        self._open_gate("go\n")
+
+    def _open_gate(self, line: str) -> None:
+        if not self.gated:
+            return
+        self.gated = False
+        assert self.proc.stdin is not None
+        with contextlib.suppress(OSError):  # a child that already ended: result() says so
+            if line:
+                self.proc.stdin.write(line)
+            self.proc.stdin.close()
+        self.proc.stdin = None  # closed: communicate() must not flush it
 
     def result(self) -> dict[int, dict[str, Any]]:
         """What each domain holds (JSON from the child); InputError if the look failed."""
@@ -189,7 +213,14 @@ class Look:
 
     def cancel(self) -> None:
         """Stop the look (the launch ends for another reason): SIGINT, so the child leaves
-        the domain cleanly (its `finally`), then SIGKILL if it outlasts the window."""
+        the domain cleanly (its `finally`), then SIGKILL if it outlasts the window. A gated
+        look not let go ends at its gate (stdin closed), having joined nothing."""
+        if self.gated:  # nothing of ROS to leave: end it at once
+            self._open_gate("")
+            with contextlib.suppress(ProcessLookupError):
+                self.proc.kill()
+            self.proc.communicate()
+            return
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
         try:
@@ -276,6 +307,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stop-when", choices=STOP_WHEN, default="conflict")
     args = parser.parse_args(argv)
     default_discovery_range()
+    import rclpy  # noqa: F401 - before the gate: the look's slowest import
+
+    if not wait_for_start():  # started gated and called off: never joined a domain
+        return 0
     print(json.dumps(probe(args.domains, args.window, args.stop_when)), flush=True)
     return 0
 
