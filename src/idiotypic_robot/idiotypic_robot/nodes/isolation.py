@@ -10,8 +10,9 @@ both runs' stalls). So:
   processes start meanwhile and wait at their start gate (lifetime.wait_for_start) before
   initialising ROS; they are killed, never having joined, when the look refuses the domain.
   Subscribers - `topic echo`, a recorder, a Foxglove bridge - are welcome. The look runs in a
-  child process (`python -m idiotypic_robot.nodes.isolation`, once the inputs are checked):
-  the launcher forks its nodes before any ROS thread may exist in it.
+  child process (`python -m idiotypic_robot.nodes.isolation`; the launcher forks its nodes
+  before any ROS thread may exist in it), started gated at once and let go (joining the
+  domain) once the inputs are checked.
 - `--domain-id auto` takes the first id of `auto_domains` whose lock file it can hold (the
   same files the test suite's domain leases take) and where no node at all is seen, and keeps
   the lock for the whole run.
