@@ -290,9 +290,8 @@ class ManagedNode(Node):
 
 
 def exit_process(code: int) -> NoReturn:
-    """End a node process started as `python -m` once `run_node` has returned: its node is
-    destroyed and its context shut down (the middleware has said goodbye), so skip the
-    interpreter's teardown of the middleware's libraries (about a second here)."""
+    """End a `python -m` node process once `run_node` has shut ROS down (node destroyed,
+    context shut down): skip the interpreter's teardown of the middleware (about 1 s)."""
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
