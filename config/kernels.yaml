@@ -1,4 +1,13 @@
-# When a simulation loads the numba ray kernels (sim/kernel_loading.py). Loading them costs a
-# process about a second once; they then cast rays about twice as fast as the numpy reference,
-# with bit-identical results. $IDIOTYPIC_RAY_KERNELS (numba or numpy) overrides this choice.
-numba_min_ticks: 3000  # a simulation planned shorter than this many ticks never loads numba
+# Which ray kernels a simulation runs (sim/geometry.py, sim/kernel_loading.py). Every set gives
+# bit-identical results; $IDIOTYPIC_RAY_KERNELS (c, numba or numpy) overrides `kernels`.
+# c: sim/ray_kernels.c, compiled with `compiler` and `cflags` on first use into the derived-data
+#    cache (sim/ray_native.py), then loaded in about a millisecond. Without a working compiler
+#    the numba kernels are used instead, then numpy.
+# numba: about twice as fast as numpy, but loading them costs a process about a second, so a
+#    simulation planned shorter than numba_min_ticks ticks runs numpy and never imports numba;
+#    a longer one starts on numpy while a thread loads numba.
+kernels: c
+compiler: cc
+# IEEE arithmetic as the numpy reference does it: no fast-math, no fused multiply-add.
+cflags: [-O2, -fno-fast-math, -ffp-contract=off, -fPIC, -shared]
+numba_min_ticks: 3000

@@ -1,10 +1,13 @@
-"""The numba ray kernels give the numpy reference's arrays bit for bit; fallback; compile once.
+"""The C and numba ray kernels give the numpy reference's arrays bit for bit; fallback; compile
+once.
 
-The kernels (sim/ray_kernels.py) and the reference (sim/ray_reference.py) are compared on many
-random poses in both worlds, with every doorway open and every doorway blocked, for the laser
-scan and for ray batches like the simulator's (sonar cones and camera occlusion rays: clustered
-origins, per-ray or one max range, culled or not). `tobytes` equality: -0.0 vs 0.0 or a NaN
-payload would count as a difference too.
+The kernels (sim/ray_kernels.c through sim/ray_native.py, sim/ray_kernels.py) and the reference
+(sim/ray_reference.py) are compared on many random poses in both worlds, with every doorway open
+and every doorway blocked, for the laser scan and for ray batches like the simulator's (sonar
+cones and camera occlusion rays: clustered origins, per-ray or one max range, culled or not),
+and on edge cases (test_sim_kernel_edges.py). `tobytes` equality: -0.0 vs 0.0 or a NaN payload
+would count as a difference too. A kernel set that cannot be loaded here (no compiler, no numba)
+skips its comparisons.
 """
 
 from __future__ import annotations
@@ -30,11 +33,30 @@ from idiotypic_robot.sim import (
 )
 from idiotypic_robot.sim.world import build_ray_geometry, clearance
 
-numba_kernels = pytest.importorskip("idiotypic_robot.sim.ray_kernels")
+
+def _kernels(name: str):
+    """pytest.param of kernel set `name`'s module (skipped where it cannot be loaded)."""
+    try:
+        return pytest.param(geometry.load_kernels(name), id=name)
+    except ImportError as exc:
+        return pytest.param(None, id=name, marks=pytest.mark.skip(reason=f"{name}: {exc}"))
+
+
+FAST = [_kernels(name) for name in ("c", "numba")]  # each is compared with the reference
+try:
+    from idiotypic_robot.sim import ray_kernels as numba_kernels
+except ImportError:
+    numba_kernels = None
+needs_numba = pytest.mark.skipif(numba_kernels is None, reason="numba is not installed")
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = SimParams.from_yaml()
 POSES = 300  # per world and doorway state
 WORLDS = ("maze.yaml", "mirror.yaml")
+
+
+def _name(module) -> str:
+    """The kernel set name of a kernel module."""
+    return {"ray_native": "c", "ray_kernels": "numba"}[module.__name__.rsplit(".", 1)[1]]
 
 
 def _poses(world, closed: int, n: int, seed: int) -> list[tuple[float, float, float]]:
@@ -56,7 +78,8 @@ def case(request):
     return world, build_ray_geometry(world, closed), _poses(world, closed, POSES, len(name))
 
 
-def test_scan_is_bit_identical(case) -> None:
+@pytest.mark.parametrize("fast", FAST)
+def test_scan_is_bit_identical(case, fast) -> None:
     _, rays, poses = case
     half = math.radians(PARAMS.laser_fov_deg) / 2.0
     step = 2.0 * half / (PARAMS.laser_beams - 1)
@@ -64,14 +87,15 @@ def test_scan_is_bit_identical(case) -> None:
     for x, y, yaw in poses:
         for rmax in (PARAMS.laser_range_max, 2.0):
             args = (x, y, yaw - half, step, PARAMS.laser_beams, rmax)
-            fast = numba_kernels.scan(rays, *args)
+            got = fast.scan(rays, *args)
             ref = ray_reference.scan(rays, *args)
-            assert fast.tobytes() == ref.tobytes(), (x, y, yaw, rmax)
+            assert got.tobytes() == ref.tobytes(), (x, y, yaw, rmax)
             hits += int(np.isfinite(ref).sum())
     assert hits > POSES * 100  # the scans do see walls (not an all-inf comparison)
 
 
-def test_cast_rays_is_bit_identical(case) -> None:
+@pytest.mark.parametrize("fast", FAST)
+def test_cast_rays_is_bit_identical(case, fast) -> None:
     _, rays, poses = case
     rng = np.random.default_rng(7)
     hits = 0
@@ -82,20 +106,21 @@ def test_cast_rays_is_bit_identical(case) -> None:
         angles = yaw + rng.uniform(-math.pi, math.pi, n)
         limits = rng.uniform(0.2, 6.0, n)
         for lim, cull in ((limits, True), (5.0, True), (limits, False)):
-            fast = numba_kernels.cast_rays(rays, ox, oy, angles, lim, cull)
+            got = fast.cast_rays(rays, ox, oy, angles, lim, cull)
             ref = ray_reference.cast_rays(rays, ox, oy, angles, lim, cull)
-            assert fast.tobytes() == ref.tobytes(), (x, y, yaw, cull)
+            assert got.tobytes() == ref.tobytes(), (x, y, yaw, cull)
             hits += int(np.isfinite(ref).sum())
         # one origin for every ray, as the camera's occlusion test casts them
         one = np.full(n, x)
-        fast = numba_kernels.cast_rays(rays, one, np.full(n, y), angles, limits)
+        got = fast.cast_rays(rays, one, np.full(n, y), angles, limits)
         ref = ray_reference.cast_rays(rays, one, np.full(n, y), angles, limits)
-        assert fast.tobytes() == ref.tobytes()
+        assert got.tobytes() == ref.tobytes()
     assert hits > POSES * 10
 
 
+@pytest.mark.parametrize("fast", FAST)
 @pytest.mark.parametrize("name", WORLDS)
-def test_simulator_senses_the_same_with_either_kernel(name: str) -> None:
+def test_simulator_senses_the_same_with_either_kernel(name: str, fast) -> None:
     """Every tick sensed (as the node graph does) with each kernel set: identical frames."""
     def frames(kernels: str) -> list[bytes]:
         geometry.use_ray_kernels(kernels)
@@ -115,9 +140,10 @@ def test_simulator_senses_the_same_with_either_kernel(name: str) -> None:
         finally:
             geometry.use_ray_kernels()
 
-    assert frames("numba") == frames("numpy")
+    assert frames(_name(fast)) == frames("numpy")
 
 
+@needs_numba
 def test_kernels_compile_once_per_process() -> None:
     """Every caller passes the same argument types, so a worker process compiles (or loads)
     each kernel once, whatever runs it makes."""
@@ -147,6 +173,7 @@ def _cli_run(env: dict[str, str], prelude: str = "") -> tuple[dict, str]:
     return json.loads(out.stdout.splitlines()[-1]), out.stderr
 
 
+@needs_numba
 def test_without_numba_the_run_falls_back_to_numpy_with_a_note(tmp_path: Path) -> None:
     env = dict(os.environ, **{geometry.KERNELS_ENV: "numba"})  # asked for (a short run would not)
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")  # a cold cache: compiles, then stores
@@ -163,6 +190,13 @@ def _auto_env() -> dict[str, str]:
     return {k: v for k, v in os.environ.items() if k != geometry.KERNELS_ENV}
 
 
+# Runs the numba policy of kernel_loading (config/kernels.yaml `kernels: numba`, as where the C
+# kernels cannot be compiled), with `overrides` of the other settings.
+NUMBA_POLICY = ("from idiotypic_robot.sim import kernel_loading\n"
+                "_settings = dict(kernel_loading.settings(), kernels='numba')\n"
+                "kernel_loading.settings = lambda: dict(_settings, **{overrides!r})\n")
+
+
 def _python(code: str, *args: str) -> subprocess.CompletedProcess:
     out = subprocess.run([sys.executable, "-c", code, *args], env=_auto_env(), capture_output=True,
                          text=True, timeout=120)
@@ -170,23 +204,24 @@ def _python(code: str, *args: str) -> subprocess.CompletedProcess:
     return out
 
 
+@needs_numba
 def test_a_short_run_never_imports_numba() -> None:
     """Below numba_min_ticks (config/kernels.yaml) the numba load cannot pay off."""
     ticks = kernel_loading.settings()["numba_min_ticks"]
     assert ticks > 600  # the run below is shorter
-    out = _python("import sys\nfrom idiotypic_robot.sim import kernel_loading\n"
-                  "print(kernel_loading.prepare(600), 'numba' in sys.modules)")
+    out = _python("import sys\n" + NUMBA_POLICY.format(overrides={})
+                  + "print(kernel_loading.prepare(600), 'numba' in sys.modules)")
     assert out.stdout.split() == ["numpy", "False"]
     prelude = "sys.modules['numba'] = None  # any import of numba fails loudly"
     short, err = _cli_run(_auto_env(), prelude)
     assert "numba" not in err and short["t"] == 60.0
 
 
+@needs_numba
 def test_a_long_run_loads_numba_in_the_background_with_the_same_results() -> None:
     """numpy from the first tick, numba once the thread has loaded it: the same run."""
-    code = ("import sys, json\nfrom idiotypic_robot.sim import kernel_loading\n"
-            "from idiotypic_robot.headless.runner import run_headless\n"
-            "kernel_loading.settings = lambda: {'numba_min_ticks': 0}\n"
+    code = ("import sys, json\n" + NUMBA_POLICY.format(overrides={"numba_min_ticks": 0})
+            + "from idiotypic_robot.headless.runner import run_headless\n"
             "config = dict(world=sys.argv[1], system='S3', paratope=sys.argv[2], seed=10,"
             " timeout=60.0)\n"
             "first = run_headless(config)\n"
@@ -201,7 +236,8 @@ def test_a_long_run_loads_numba_in_the_background_with_the_same_results() -> Non
     assert numpy_run == json.loads(during)
 
 
-def test_switching_kernels_mid_run_keeps_the_run() -> None:
+@pytest.mark.parametrize("fast", FAST)
+def test_switching_kernels_mid_run_keeps_the_run(fast) -> None:
     from idiotypic_robot.headless.runner import HeadlessRun, RunConfig
 
     config = RunConfig(world=str(world_path("maze.yaml")), system="S3",
@@ -214,7 +250,7 @@ def test_switching_kernels_mid_run_keeps_the_run() -> None:
             r = HeadlessRun(config)
             for k in range(round(config.timeout * r.timing.control_rate)):
                 if k == switch_at:
-                    geometry.use_ray_kernels("numba")
+                    geometry.use_ray_kernels(_name(fast))
                 r.tick()
             return r.summary()
         finally:
@@ -223,10 +259,16 @@ def test_switching_kernels_mid_run_keeps_the_run() -> None:
     assert run(151) == run(None)
 
 
+GOOD = {"kernels": "c", "compiler": "cc", "cflags": ["-O2"], "numba_min_ticks": 10}
+
+
 @pytest.mark.parametrize(("doc", "says"), [
-    ({"numba_min_ticks": -1}, "numba_min_ticks: -1 must be an integer >= 0"),
-    ({"numba_min_ticks": 10, "extra": 1}, "unknown key 'extra'"),
-    ({}, "missing key 'numba_min_ticks'"),
+    ({**GOOD, "numba_min_ticks": -1}, "numba_min_ticks: -1 must be an integer >= 0"),
+    ({**GOOD, "extra": 1}, "unknown key 'extra'"),
+    ({k: v for k, v in GOOD.items() if k != "numba_min_ticks"}, "missing key 'numba_min_ticks'"),
+    ({**GOOD, "kernels": "fortran"}, "kernels: 'fortran' must be one of c, numba, numpy"),
+    ({**GOOD, "compiler": " "}, "compiler: ' ' must be a command name"),
+    ({**GOOD, "cflags": "-O2"}, "cflags: '-O2' must be a list of compiler flags"),
 ])
 def test_a_bad_kernels_file_is_one_line_naming_it(doc: dict, says: str) -> None:
     from idiotypic_robot.errors import InputError
@@ -243,10 +285,10 @@ def test_a_bad_kernels_file_is_one_line_naming_it(doc: dict, says: str) -> None:
     assert "\n" not in str(info.value)
 
 
+@needs_numba
 def test_the_process_exits_at_once_while_numba_loads() -> None:
     """The loading thread stops between steps when the main thread has ended."""
-    out = _python("from idiotypic_robot.sim import kernel_loading\n"
-                  "print(kernel_loading.prepare(None))")
+    out = _python(NUMBA_POLICY.format(overrides={}) + "print(kernel_loading.prepare(None))")
     assert out.stdout.split() == ["loading"] and out.stderr == ""
 
 
@@ -259,7 +301,7 @@ def test_unknown_kernel_choice_is_one_line_exit_2() -> None:
         env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 2
     assert out.stderr.strip().splitlines() == [
-        "idiotypic run: error: IDIOTYPIC_RAY_KERNELS: 'fortran' is not one of numba, numpy"]
+        "idiotypic run: error: IDIOTYPIC_RAY_KERNELS: 'fortran' is not one of c, numba, numpy"]
 
 
 def test_camera_sample_fractions_are_linspace_exactly() -> None:
@@ -275,7 +317,8 @@ def test_camera_sample_fractions_are_linspace_exactly() -> None:
         assert got.tobytes() == want.tobytes(), k
 
 
-def test_pixel_columns_are_identical() -> None:
+@pytest.mark.parametrize("fast", FAST)
+def test_pixel_columns_are_identical(fast) -> None:
     """The camera's pixel counting, kernel against reference, over random projected faces."""
     rng = np.random.default_rng(13)
     for _ in range(3000):
@@ -288,4 +331,5 @@ def test_pixel_columns_are_identical() -> None:
         wa, wb = rng.uniform(0.05, 50.0, 2)
         f_top, f_bottom = sorted(rng.uniform(-40.0, 40.0, 2), reverse=True)
         args = (c0, c1, ua, span, wa, wb, 30.0, f_top, f_bottom, 60)
-        assert numba_kernels.pixel_columns(*args) == ray_reference.pixel_columns(*args), args
+        got, ref = fast.pixel_columns(*args), ray_reference.pixel_columns(*args)
+        assert got == ref and [type(v) for v in got] == [type(v) for v in ref], args

@@ -5,16 +5,18 @@ of polygon edges (with outward normals) and an array of circles. A scan is a han
 operations over (rays x edges) after culling the edges that cannot be hit first, which is
 far cheaper than one physics-engine query per ray (see benchmarks/bench_sim.py).
 
-`scan` and `cast_rays` (and the camera's pixel counting) run as numba kernels
-(sim/ray_kernels.py) with results bit-identical to the numpy reference (sim/ray_reference.py).
-$IDIOTYPIC_RAY_KERNELS (or `use_ray_kernels`) picks one of RAY_KERNELS; without numba the
-numpy path is used, with a one-line note. Loading the numba kernels costs a process about
-0.5 s once (compiled code from numba's cache), so short-lived processes that only check a
-world may pick the reference (the launcher does).
+`scan` and `cast_rays` (and the camera's pixel counting) run in one of three kernel sets with
+bit-identical results: "c" (sim/ray_kernels.c through sim/ray_native.py: compiled once per
+content, then loaded in about a millisecond), "numba" (sim/ray_kernels.py: loading costs a
+process about a second) and "numpy" (the reference, sim/ray_reference.py). `use_ray_kernels`
+picks one (default: config/kernels.yaml `kernels`, or $IDIOTYPIC_RAY_KERNELS); a set that
+cannot be loaded falls back to the next in RAY_KERNELS (a one-line note when it was asked
+for by name). sim/kernel_loading.py decides for a simulation about to run.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import sys
@@ -26,34 +28,57 @@ import numpy as np
 from idiotypic_robot.errors import InputError
 
 Point = tuple[float, float]
-RAY_KERNELS = ("numba", "numpy")  # the first is the default
+RAY_KERNELS = ("c", "numba", "numpy")  # each falls back to the next when it cannot be loaded
 KERNELS_ENV = "IDIOTYPIC_RAY_KERNELS"
-_selected: list[ModuleType] = []  # the module whose scan/cast_rays/pixel_columns run
+_MODULES = {"c": "ray_native", "numba": "ray_kernels", "numpy": "ray_reference"}
+_selected: list = []  # [module whose scan/cast_rays/pixel_columns run, its name]
+TABLES_KEPT = 8  # beam tables (one per (step, count)) a RayGeometry keeps
 
 
 def use_ray_kernels(name: str | None = None) -> str:
-    """Select the ray kernels ('numba' or 'numpy'; None = $IDIOTYPIC_RAY_KERNELS or 'numba').
-
-    Returns the set in use: 'numpy' when numba cannot be imported (with a one-line note).
-    """
+    """Select the ray kernels (one of RAY_KERNELS; None = $IDIOTYPIC_RAY_KERNELS, else
+    config/kernels.yaml `kernels`). Returns the set in use: a set that cannot be loaded falls
+    back to the next in RAY_KERNELS, with a one-line note when it was named (argument or
+    environment), silently when it was only the configured default."""
+    named = name is not None
     if name is None:
-        name = os.environ.get(KERNELS_ENV) or RAY_KERNELS[0]
+        name = os.environ.get(KERNELS_ENV) or None
+        named = name is not None
+        if name is None:
+            from idiotypic_robot.sim.kernel_loading import settings
+
+            name = settings()["kernels"]
     if name not in RAY_KERNELS:
         raise InputError(f"{KERNELS_ENV}: {name!r} is not one of {', '.join(RAY_KERNELS)}")
-    from idiotypic_robot.sim import ray_reference as module
-
-    if name == "numba":
+    chain = RAY_KERNELS[RAY_KERNELS.index(name):]
+    for i, candidate in enumerate(chain):
         try:
-            from idiotypic_robot.sim import ray_kernels as module
+            module = load_kernels(candidate)
         except ImportError as exc:
-            print(f"note: numba unavailable ({exc}); ray casting uses numpy", file=sys.stderr)
-            name = "numpy"
-    _selected[:] = [module]
-    return name
+            if named:
+                print(f"note: {candidate} unavailable ({exc}); ray casting uses {chain[i + 1]}",
+                      file=sys.stderr)
+            continue
+        _selected[:] = [module, candidate]
+        return candidate
+    raise AssertionError("the numpy reference always loads")  # pragma: no cover
+
+
+def load_kernels(name: str) -> ModuleType:
+    """The module of kernel set `name`, loaded (ImportError when it cannot be)."""
+    module = importlib.import_module(f"idiotypic_robot.sim.{_MODULES[name]}")
+    if name == "c":
+        module.load()
+    return module
+
+
+def selected() -> str | None:
+    """The name of the selected kernel set (None: none selected yet)."""
+    return _selected[1] if _selected else None
 
 
 def kernels() -> ModuleType:
-    """The selected kernel module (sim/ray_kernels.py or sim/ray_reference.py)."""
+    """The selected kernel module (selecting the default set first if none is)."""
     if not _selected:
         use_ray_kernels()
     return _selected[0]
@@ -168,8 +193,7 @@ class RayGeometry:
     def __init__(self) -> None:
         self._edges: list[tuple[float, float, float, float]] = []
         self._circles: list[tuple[float, float, float]] = []
-        self._table_key: tuple[float, int] | None = None
-        self._table: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))  # beam_table
+        self._tables: dict[tuple[float, int], tuple[np.ndarray, np.ndarray]] = {}  # beam_table
         self._rebuild()
 
     def add_polygon(self, poly: Sequence[Point]) -> None:
@@ -204,6 +228,7 @@ class RayGeometry:
         self.length = np.hypot(self.ex, self.ey)
         c = np.array(self._circles, dtype=float).reshape(-1, 3)
         self.c = c
+        self.native: object | None = None  # the C kernels' view of these arrays (ray_native)
 
     # ---- casting ----------------------------------------------------------------------
     def cast_fan(self, ox: float, oy: float, angles: np.ndarray, max_range: float,
@@ -257,12 +282,16 @@ class RayGeometry:
         return kernels().scan(self, ox, oy, start, step, count, max_range)
 
     def beam_table(self, step: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """cos and sin of i*step, i < count (the scans of the laser and the camera alternate
+        between two tables: the last TABLES_KEPT are kept)."""
         key = (step, count)
-        if self._table_key != key:
+        table = self._tables.get(key)
+        if table is None:
             rel = step * np.arange(count)
-            self._table = (np.cos(rel), np.sin(rel))
-            self._table_key = key
-        return self._table
+            if len(self._tables) >= TABLES_KEPT:
+                self._tables.pop(next(iter(self._tables)))
+            table = self._tables[key] = (np.cos(rel), np.sin(rel))
+        return table
 
     def _cast_circles(self, ox: float, oy: float, ca: np.ndarray, sa: np.ndarray,
                       max_range: float) -> np.ndarray:

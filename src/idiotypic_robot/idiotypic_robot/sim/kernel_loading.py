@@ -1,11 +1,12 @@
 """Which ray kernels a simulation runs: numba's loading is paid only where it can pay off.
 
-The numba kernels (sim/ray_kernels.py) cast rays about twice as fast as the numpy reference
-(sim/ray_reference.py), with bit-identical results, but loading them costs a process about a
-second (importing numba, then the compiled code from its cache). `prepare(ticks)`, called by
+The kernel sets (sim/geometry.py) give bit-identical results. `prepare(ticks)`, called by
 whatever is about to simulate `ticks` ticks (None: an unknown number), picks:
 
-- `$IDIOTYPIC_RAY_KERNELS` set: that set, as sim/geometry.py does (numba loaded up front);
+- `$IDIOTYPIC_RAY_KERNELS` set: that set, as sim/geometry.py does (loaded up front);
+- config/kernels.yaml `kernels: c` (the default): the C kernels when they load (compiled once
+  per content, then about a millisecond to load); numba is then never imported. When they
+  cannot be had (no compiler), as for `kernels: numba`:
 - numba already loaded in this process (an experiment worker's later runs): nothing to do;
 - a simulation shorter than `numba_min_ticks` (config/kernels.yaml): numpy, numba never
   imported (`idiotypic run --timeout 30`, a check, most tests);
@@ -31,28 +32,55 @@ from idiotypic_robot.paths import config_path
 from idiotypic_robot.sim import geometry
 
 KERNELS_FILE = "kernels.yaml"
-KEYS = ("numba_min_ticks",)
+KEYS = ("kernels", "compiler", "cflags", "numba_min_ticks")
 KERNELS_MODULE = "idiotypic_robot.sim.ray_kernels"
 _loader: list[threading.Thread] = []  # the background load, once per process
 
 
 @cache
-def settings() -> dict[str, int]:
+def settings() -> dict:
     """config/kernels.yaml, checked (one-line InputError naming file, key and value)."""
     path = config_path(KERNELS_FILE)
     data = read_mapping(path, frozenset(KEYS))
-    for key in KEYS:
-        value = data[key]
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise InputError(f"{path}: {key}: {value!r} must be an integer >= 0")
+
+    def bad(key: str, what: str) -> InputError:
+        return InputError(f"{path}: {key}: {data[key]!r} must be {what}")
+
+    if data["kernels"] not in geometry.RAY_KERNELS:
+        raise bad("kernels", f"one of {', '.join(geometry.RAY_KERNELS)}")
+    if not isinstance(data["compiler"], str) or not data["compiler"].strip():
+        raise bad("compiler", "a command name")
+    flags = data["cflags"]
+    if not isinstance(flags, list) or not all(isinstance(f, str) and f for f in flags):
+        raise bad("cflags", "a list of compiler flags")
+    value = data["numba_min_ticks"]
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise bad("numba_min_ticks", "an integer >= 0")
     return data
 
 
 def prepare(ticks: int | None) -> str:
-    """Choose the kernels for a simulation of `ticks` ticks; 'numba', 'numpy' or 'loading'."""
+    """Choose the kernels for a simulation of `ticks` ticks; 'c', 'numba', 'numpy' or
+    'loading' (numpy while numba loads)."""
     chosen = os.environ.get(geometry.KERNELS_ENV)
     if chosen:
         return geometry.use_ray_kernels(chosen)
+    preferred = settings()["kernels"]
+    if preferred == "c":
+        if geometry.selected() == "c":
+            return "c"
+        try:
+            geometry.load_kernels("c")
+        except ImportError:
+            preferred = "numba"  # no compiler here: as if numba were configured
+        else:
+            return geometry.use_ray_kernels("c")
+    if preferred == "numpy":
+        return geometry.use_ray_kernels("numpy")
+    return _prepare_numba(ticks)
+
+
+def _prepare_numba(ticks: int | None) -> str:
     if _numba_selected():
         return "numba"
     loading = bool(_loader) and _loader[0].is_alive()
@@ -73,14 +101,12 @@ def wait() -> str:
     """Let a background load finish (tests, benchmarks); the kernels then in use."""
     if _loader:
         _loader[0].join()
-    return "numba" if _numba_selected() else "numpy"
+    return geometry.selected() or "numpy"
 
 
 def _numba_selected() -> bool:
-    """Whether the numba kernels are the selected set (without selecting any: asking
-    geometry.kernels() would load the default, numba, right away)."""
-    module = sys.modules.get(KERNELS_MODULE)
-    return module is not None and geometry._selected[:1] == [module]
+    """Whether the numba kernels are the selected set (without selecting any)."""
+    return geometry.selected() == "numba"
 
 
 def _load_numba() -> None:

@@ -1,0 +1,288 @@
+"""The C ray kernels (sim/ray_kernels.c): compiled once per content, loaded with ctypes.
+
+`load()` compiles ray_kernels.c with the compiler and flags of config/kernels.yaml into a
+shared library stored under the derived-data cache (sim/derived.py's `cache_dir()`, folder
+`native/`), named by a hash of the source's bytes, the compiler, the flags and the platform:
+any edit to the source or the flags compiles again, a later process just loads the file
+(about a millisecond). A cache that cannot be written compiles into a temporary folder. No
+compiler, a failed compile or a missing source raises ImportError (sim/geometry.py then falls
+back to the numba kernels, then numpy); the failure is remembered for the process.
+
+The wrappers below are what RayGeometry and the camera call, with the argument lists of
+sim/ray_kernels.py. arctan2, hypot, arcsin, cos, sin and the cull's mean are evaluated by
+numpy exactly as there, so the results are the numpy reference's bit for bit
+(test/test_sim_kernels.py). A geometry's fixed arrays are passed as addresses computed once
+per geometry (`_Space`, rebuilt when the geometry changes); its scratch arrays are reused by
+calls from the thread that made them.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import math
+import platform
+import sys
+import threading
+from ctypes import c_double, c_int, c_int64, c_void_p
+from functools import cache
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from idiotypic_robot.sim import derived
+from idiotypic_robot.sim.geometry import TABLES_KEPT
+
+if TYPE_CHECKING:
+    from idiotypic_robot.sim.geometry import RayGeometry
+
+SOURCE = Path(__file__).with_name("ray_kernels.c")
+CACHE_KIND = "native"
+LAYOUT_VERSION = 1  # the functions' signatures below; bump when one changes
+COMPILE_TIMEOUT_S = 120.0
+
+_P, _I, _D = c_void_p, c_int64, c_double
+SIGNATURES = {  # name: (result, argument types)
+    "scan_prepare": (_I, (_P, _P, _P, _P, _P, _I, _P, _I, _D, _D, _D, _P, _P, _P)),
+    "scan_beams": (None, (_P, _P, _P, _P, _I, _D, _D, _D, _D, _D, _D, _I, _D, _P, _P, _P, _I,
+                          _P, _P, _P, _P, _P, _P)),
+    "cast_rays_kernel": (None, (_P, _I, _P, _P, _P, _P, _I, _P, _P, _P, _P, _I, _P, _I, c_int,
+                                _D, _D, _D, _P, _P)),
+    "pixel_columns": (None, (_I, _I, _D, _D, _D, _D, _D, _D, _D, _I, _P)),
+    "face_columns_kernel": (None, (_P, _I, _D, _D, _D, _D, _P, _P, _I, _P, _D, _D, _P, _P)),
+}
+_buffer = ctypes.c_char.from_buffer
+_address = ctypes.addressof
+
+
+def library_key(source: bytes, compiler: str, flags: tuple[str, ...]) -> str:
+    """The cache name of the library built from `source` with `compiler` and `flags`."""
+    h = hashlib.sha256()
+    h.update(f"ray kernels v{LAYOUT_VERSION}\0{sys.platform}\0{platform.machine()}\0"
+             f"{compiler}\0{chr(0).join(flags)}\0".encode())
+    h.update(source)
+    return h.hexdigest()
+
+
+def library_path(key: str) -> Path:
+    return derived.cache_dir() / CACHE_KIND / f"{key}.so"
+
+
+@cache
+def _loaded() -> ctypes.PyDLL | ImportError:
+    """The library, or the reason it cannot be had (remembered: one attempt per process)."""
+    from idiotypic_robot.sim.kernel_loading import settings
+
+    config = settings()
+    try:
+        source = SOURCE.read_bytes()
+    except OSError as exc:
+        return ImportError(f"{SOURCE.name}: {exc.strerror or exc}")
+    compiler, flags = config["compiler"], tuple(config["cflags"])
+    path = library_path(library_key(source, compiler, flags))
+    try:
+        lib = ctypes.PyDLL(str(path))  # the GIL stays held: the kernels take microseconds
+    except OSError:  # absent (or unloadable): compile it
+        try:
+            lib = _compile_and_load(compiler, flags, path)
+        except ImportError as exc:
+            return exc
+    for name, (result, args) in SIGNATURES.items():
+        fn = getattr(lib, name)
+        fn.restype, fn.argtypes = result, args
+    return lib
+
+
+def load() -> ctypes.PyDLL:
+    """The compiled kernels (compiling them on first use); ImportError when unavailable."""
+    lib = _loaded()
+    if isinstance(lib, ImportError):
+        raise lib
+    return lib
+
+
+def _compile_and_load(compiler: str, flags: tuple[str, ...], path: Path) -> ctypes.PyDLL:
+    """Compile SOURCE to `path` (atomically: concurrent processes each write a file of their
+    own and rename it), or into a temporary folder when the cache cannot be written."""
+    import contextlib
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+
+    exe = shutil.which(compiler)
+    if exe is None:
+        raise ImportError(f"C compiler {compiler!r} not found on PATH")
+
+    def build(out: str) -> None:
+        try:
+            proc = subprocess.run([exe, *flags, "-o", out, str(SOURCE)], capture_output=True,
+                                  text=True, timeout=COMPILE_TIMEOUT_S, check=False)
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            raise ImportError(f"{compiler}: {exc}") from None
+        if proc.returncode != 0:
+            last = (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]
+            raise ImportError(f"{compiler} failed on {SOURCE.name}: {last}")
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".so")
+        os.close(fd)
+    except OSError:  # the cache cannot be written: a private copy for this process
+        with tempfile.TemporaryDirectory(prefix="idiotypic-kernels-") as folder:
+            out = str(Path(folder, path.name))
+            build(out)
+            return _open(out)  # mapped: the file may go
+    try:
+        build(tmp)
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+    return _open(str(path))
+
+
+def _open(path: str) -> ctypes.PyDLL:
+    try:
+        return ctypes.PyDLL(path)
+    except OSError as exc:
+        raise ImportError(f"{Path(path).name}: {exc}") from None
+
+
+def _array(a: object) -> tuple[np.ndarray, int | None]:
+    """`a` as a C-contiguous, writable float64 array and its data address (None if empty)."""
+    arr = np.asarray(a, dtype=np.float64)
+    try:
+        return arr, _address(_buffer(arr))
+    except (TypeError, ValueError, BufferError):  # read-only, strided or empty: a copy
+        arr = np.array(arr, dtype=np.float64)
+        return arr, (_address(_buffer(arr)) if arr.size else None)
+
+
+def _out(n: int, dtype: type = np.float64) -> tuple[np.ndarray, int | None]:
+    arr = np.empty(n, dtype=dtype)
+    return arr, (_address(_buffer(arr)) if n else None)
+
+
+class _Space:
+    """A geometry's fixed arrays as addresses, and scratch arrays for its scans."""
+
+    def __init__(self, g: RayGeometry) -> None:
+        self.thread = threading.get_ident()
+        self.e, self.c = g.e, g.c
+        self.n_e, self.n_c = len(g.e), len(g.c)
+        # kept alive here: the addresses below point into these arrays
+        self.fixed = [_array(a) for a in (g.e, g.ex, g.ey, g.nx, g.ny, g.length, g.c)]
+        (self.p_e, self.p_ex, self.p_ey, self.p_nx, self.p_ny, self.p_len,
+         self.p_c) = (p for _, p in self.fixed)
+        self.r = np.ascontiguousarray(g.c[:, 2])
+        size = self.n_c + 2 * self.n_e
+        self.xs, self.p_xs = _out(size)
+        self.ys, self.p_ys = _out(size)
+        self.kept, self.p_kept = _out(self.n_e, np.int64)
+        self.sel, self.p_sel = _out(self.n_e, np.uint8)
+        self.tables: dict[tuple[float, int], tuple[int | None, int | None, object]] = {}
+        self.width = 0
+        self.p_cos = self.p_sin = None
+        self.scratch: tuple[np.ndarray, ...] = ()
+
+    def table(self, g: RayGeometry, step: float, count: int) -> tuple[int | None, int | None]:
+        """Addresses of the geometry's beam table for (step, count), and cos/sin scratch."""
+        key = (step, count)
+        found = self.tables.get(key)
+        if found is None:
+            tc, ts = g.beam_table(step, count)
+            (tc, p_tc), (ts, p_ts) = _array(tc), _array(ts)
+            if len(self.tables) >= TABLES_KEPT:
+                self.tables.pop(next(iter(self.tables)))
+            found = self.tables[key] = (p_tc, p_ts, (tc, ts))
+        if count > self.width:
+            (cos_b, self.p_cos), (sin_b, self.p_sin) = _out(count), _out(count)
+            self.scratch, self.width = (cos_b, sin_b), count
+        return found[0], found[1]
+
+
+def _space(g: RayGeometry) -> _Space:
+    """The geometry's _Space (made again when its arrays changed); a private one for a thread
+    other than its maker's."""
+    space = g.native
+    if space is None or space.e is not g.e or space.c is not g.c:
+        space = g.native = _Space(g)
+    if space.thread != threading.get_ident():
+        return _Space(g)
+    return space
+
+
+# ---- what RayGeometry calls ---------------------------------------------------------------
+
+
+def scan(g: RayGeometry, ox: float, oy: float, start: float, step: float, count: int,
+         max_range: float) -> np.ndarray:
+    """RayGeometry.scan: the kernels, with the arctan2/hypot/arcsin/cos/sin values from numpy."""
+    lib = load()
+    w = _space(g)
+    n_c = w.n_c
+    n = lib.scan_prepare(w.p_e, w.p_ex, w.p_ey, w.p_nx, w.p_ny, w.n_e, w.p_c, n_c, ox, oy,
+                         max_range, w.p_ys, w.p_xs, w.p_kept)
+    m = n_c + 2 * n
+    _ang, p_ang = _array(np.arctan2(w.ys[:m], w.xs[:m]))  # (named: alive until the call)
+    p_dist = p_half = None
+    if n_c:
+        dist, p_dist = _array(np.hypot(w.xs[:n_c], w.ys[:n_c]))
+        _half, p_half = _array(np.arcsin(w.r / np.maximum(dist, w.r)))
+    p_tc, p_ts = w.table(g, step, count)
+    best, p_best = _out(count)
+    lib.scan_beams(w.p_e, w.p_ex, w.p_ey, w.p_c, n_c, ox, oy, start, math.cos(start),
+                   math.sin(start), step, count, max_range, p_tc, p_ts, w.p_kept, n, p_ang,
+                   p_dist, p_half, p_best, w.p_cos, w.p_sin)
+    return best
+
+
+def cast_rays(g: RayGeometry, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray,
+              max_range: float | np.ndarray, cull: bool = True) -> np.ndarray:
+    """RayGeometry.cast_rays: the kernel, with cos/sin and the cull's centre from numpy."""
+    lib = load()
+    w = _space(g)
+    ox, p_ox = _array(ox)
+    oy, p_oy = _array(oy)
+    angles = np.asarray(angles, dtype=np.float64)
+    lim, p_lim = _array(np.asarray(max_range, dtype=np.float64).reshape(-1))
+    _ca, p_ca = _array(np.cos(angles))  # (named: alive until the call)
+    _sa, p_sa = _array(np.sin(angles))
+    mx = my = spread = 0.0
+    cull = bool(cull and w.n_e)
+    if cull:  # the reference's centre and spread, by the same numpy reductions
+        mx, my = float(ox.mean()), float(oy.mean())
+        spread = float(np.hypot(ox - mx, oy - my).max())
+    best, p_best = _out(angles.size)
+    lib.cast_rays_kernel(w.p_e, w.n_e, w.p_nx, w.p_ny, w.p_len, w.p_c, w.n_c, p_ox, p_oy, p_ca,
+                         p_sa, angles.size, p_lim, lim.size, cull, mx, my, spread, p_best,
+                         w.p_sel)
+    return best.reshape(angles.shape)
+
+
+def pixel_columns(c0: int, c1: int, ua: float, span: float, wa: float, wb: float, cv: float,
+                  f_top: float, f_bottom: float, height: int
+                  ) -> tuple[int, float, float, int, int, int, int]:
+    """ray_reference.pixel_columns through the kernel."""
+    out, p_out = _out(7)
+    load().pixel_columns(c0, c1, ua, span, wa, wb, cv, f_top, f_bottom, height, p_out)
+    area, sum_x, sum_y, left, right, top, bottom = out.tolist()
+    return (int(area), sum_x, sum_y, int(left), int(right), int(top), int(bottom))
+
+
+def face_columns(faces: np.ndarray, cx: float, cy: float, fx: float, fy: float,
+                 ca: np.ndarray, sa: np.ndarray, solid: np.ndarray, range_max: float,
+                 eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """ray_reference.face_columns through the kernel."""
+    faces, p_faces = _array(faces)
+    ca, p_ca = _array(ca)
+    sa, p_sa = _array(sa)
+    solid, p_solid = _array(solid)
+    w = ca.size
+    face, p_face = _out(w, np.int64)
+    dist, p_dist = _out(w)
+    load().face_columns_kernel(p_faces, faces.size // 6, cx, cy, fx, fy, p_ca, p_sa, w,
+                               p_solid, range_max, eps, p_face, p_dist)
+    return face, dist
