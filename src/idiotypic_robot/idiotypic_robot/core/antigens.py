@@ -65,6 +65,8 @@ def sector_of_beam(n_beams: int) -> np.ndarray:
 
 
 _SECTOR_CACHE: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+_REAR_INDEX: dict[tuple[int, ...], np.ndarray] = {}
+_sum = np.add.reduce  # ndarray.mean() is this sum / size (the same float operations)
 
 
 def _sectors(n_beams: int) -> tuple[np.ndarray, np.ndarray]:
@@ -94,7 +96,11 @@ def summarise(
     low = int(np.argmin(ranges))
     rear = np.asarray(frame.rear, dtype=float)
     if rear_sonars is not None:
-        rear = rear[list(rear_sonars)]
+        key = tuple(rear_sonars)
+        index = _REAR_INDEX.get(key)
+        if index is None:
+            index = _REAR_INDEX[key] = np.array(key, dtype=np.intp)
+        rear = rear[index]
     rear = np.where(np.isfinite(rear), rear, frame.sonar_max)
     markers = [b for b in frame.blobs if b.color == marker_color]
     marker = max(markers, key=lambda b: b.area) if markers else None
@@ -102,14 +108,14 @@ def summarise(
         min_range=float(ranges[low]),
         min_sector=int(sector[low]),
         max_sector=int(np.argmax(means)),
-        average=float(ranges.mean()),
-        rear_mean=float(rear.mean()) if rear.size else float(frame.sonar_max),
+        average=float(_sum(ranges)) / ranges.size,
+        rear_mean=float(_sum(rear)) / rear.size if rear.size else float(frame.sonar_max),
         stalled=bool(frame.stalled),
         marker=marker,
         image_width=frame.image_width,
         image_height=frame.image_height,
         pose=frame.pose,
-        sector_means=tuple(float(m) for m in means),
+        sector_means=tuple(means.tolist()),
         time_ns=frame.time_ns,
     )
 

@@ -125,7 +125,8 @@ class HeadlessRun:
 
     def tick(self) -> None:
         """Sense/decide if this tick is an arbitration or learning point, then move."""
-        k = self.sim.tick
+        sim = self.sim
+        k = sim.tick
         phase = k % self.timing.arbitration_every
         if phase == 0:
             summary = self.classifier.summarise(self.sim.sense())
@@ -148,18 +149,19 @@ class HeadlessRun:
         elif phase == self.timing.learning_offset and self.arbiter.pending is not None:
             reward = self.arbiter.learn(self.classifier.summarise(self.sim.sense()))
             self.selections[-1]["reward"] = reward
-        self.sim.step(*self.command)
+        sim.step(*self.command)
         if self.config.keep_trajectory:
-            x, y, yaw = self.sim.pose
+            x, y, yaw = sim.pose
+            d = TRAJECTORY_DECIMALS
             self.trajectory.append(
-                [round(v, TRAJECTORY_DECIMALS) for v in (self.sim.time, x, y, yaw)] + [self.winner]
-            )
+                [round(sim.time, d), round(x, d), round(y, d), round(yaw, d), self.winner])
 
     def run(self, progress: Callable[[float], None] | None = None) -> dict[str, Any]:
-        while not self.sim.finished and self.sim.time < self.timeout - 1e-9:
-            self.tick()
-            if progress is not None and self.sim.tick % 100 == 0:
-                progress(self.sim.time)
+        sim, tick, end = self.sim, self.tick, self.timeout - 1e-9
+        while not sim.finished and sim.time < end:
+            tick()
+            if progress is not None and sim.tick % 100 == 0:
+                progress(sim.time)
         return self.summary()
 
     def summary(self) -> dict[str, Any]:

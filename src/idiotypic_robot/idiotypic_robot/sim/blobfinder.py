@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from functools import cache
 
 import numpy as np
 
@@ -30,9 +31,21 @@ FACE_EPS = 1e-3  # m: a face is seen when nearer than the solid hit plus this (i
 
 def column_angles(params: SimParams) -> np.ndarray:
     """Bearing of each image column's ray relative to the heading (+ = left), column 0 first."""
-    w = params.camera_width
-    fov = math.radians(params.camera_fov_deg)
+    return _column_angles(params.camera_width, params.camera_fov_deg)
+
+
+def _column_angles(w: int, fov_deg: float) -> np.ndarray:
+    fov = math.radians(fov_deg)
     return fov / 2.0 - fov / w * np.arange(w)
+
+
+@cache
+def _columns(w: int, fov_deg: float) -> tuple[np.ndarray, float, float]:
+    """column_angles (read-only), the step between columns and the rightmost bearing."""
+    angles = _column_angles(w, fov_deg)
+    angles.flags.writeable = False
+    step = angles[0] - angles[1] if w > 1 else 0.0
+    return angles, step, angles[-1]
 
 
 def face_segments(faces: Sequence) -> np.ndarray:
@@ -54,13 +67,12 @@ def column_hits(cam: tuple[float, float, float], params: SimParams, rays: RayGeo
                 faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(index of the face each column sees, -1 for none; its range in m) for one image."""
     cx, cy, yaw = cam
-    angles = column_angles(params)
+    angles, step, rightmost = _columns(params.camera_width, params.camera_fov_deg)
     w = len(angles)
     rng_max = params.camera_range_max
-    # The solid world along each column (scan goes counter-clockwise: right to left).
-    step = angles[0] - angles[1] if w > 1 else 0.0
-    solid = rays.scan(cx, cy, yaw + angles[-1], step, w, rng_max)[::-1]
-    solid = np.where(np.isfinite(solid), solid, np.inf)
+    # The solid world along each column (scan goes counter-clockwise: right to left); a scan's
+    # ranges are finite or +inf.
+    solid = rays.scan(cx, cy, yaw + rightmost, step, w, rng_max)[::-1]
     heading = yaw + angles
     return kernels().face_columns(faces, cx, cy, math.cos(yaw), math.sin(yaw), np.cos(heading),
                                   np.sin(heading), solid, rng_max, FACE_EPS)
@@ -80,7 +92,10 @@ def blobs_from_columns(face: np.ndarray, dist: np.ndarray, colors: Sequence[int]
     height = params.camera_height_px
     mid = height // 2
     rad_per_row = math.radians(params.camera_fov_deg) / height
-    col = [colors[f] if f >= 0 else -1 for f in face.tolist()]
+    seen = face.tolist()
+    if max(seen, default=-1) < 0:
+        return []  # no colour in any column: no blob
+    col = [colors[f] if f >= 0 else -1 for f in seen]
     w = len(col)
     out: list[tuple[Blob, frozenset[int]]] = []
     s = 0

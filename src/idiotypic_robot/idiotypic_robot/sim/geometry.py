@@ -116,15 +116,14 @@ def polygon_area(poly: Sequence[Point]) -> float:
 
 def point_in_polygon(x: float, y: float, poly: Sequence[Point]) -> bool:
     """Even-odd rule; works for any simple polygon, either orientation."""
+    if not poly:
+        return False
     inside = False
-    n = len(poly)
-    j = n - 1
-    for i in range(n):
-        xi, yi = poly[i]
-        xj, yj = poly[j]
+    xj, yj = poly[-1]  # each edge from the previous vertex j to vertex i
+    for xi, yi in poly:
         if (yi > y) != (yj > y) and x < (xj - xi) * (y - yi) / (yj - yi) + xi:
             inside = not inside
-        j = i
+        xj, yj = xi, yi
     return inside
 
 

@@ -11,6 +11,11 @@
  * Python's min(a, b) keeps a unless b < a, max(a, b) keeps a unless b > a (NaN operands
  * follow from that); py_min/py_max below are those rules. Arrays are C-contiguous doubles:
  * edges (n_e x 4: x1, y1, x2, y2), circles (n_c x 3: x, y, r), faces (n_f x 6).
+ *
+ * The exported rk_* functions at the end take their arguments in structs that ray_native.py
+ * packs (one pointer per argument list: ctypes converts each argument of a call at a cost,
+ * so a call of two pointers is much cheaper than one of twenty values). Every field is 8
+ * bytes, so the structs have no padding.
  */
 
 #include <math.h>
@@ -56,7 +61,7 @@ static int first_beam(double lo, double span, double half_fan, double step, int6
 
 /* The front-facing edges in range (their indices into kept, the count returned) and the
  * arguments of the arctan2 calls: the circles' centres first, then each kept edge's ends. */
-int64_t scan_prepare(const double *e, const double *ex, const double *ey, const double *nx,
+static int64_t scan_prepare(const double *e, const double *ex, const double *ey, const double *nx,
                      const double *ny, int64_t n_e, const double *circles, int64_t n_c,
                      double ox, double oy, double max_range, double *ys, double *xs,
                      int64_t *kept)
@@ -94,7 +99,7 @@ int64_t scan_prepare(const double *e, const double *ex, const double *ey, const 
 
 /* Draw the kept edges and the circles in range into the beams they span: best (count) gets
  * each beam's range, inf beyond max_range. cos_b and sin_b are scratch of count doubles. */
-void scan_beams(const double *e, const double *ex, const double *ey, const double *circles,
+static void scan_beams(const double *e, const double *ex, const double *ey, const double *circles,
                 int64_t n_c, double ox, double oy, double start, double start_cos,
                 double start_sin, double step, int64_t count, double max_range,
                 const double *tc, const double *ts, const int64_t *kept, int64_t n_kept,
@@ -155,7 +160,7 @@ void scan_beams(const double *e, const double *ex, const double *ey, const doubl
 
 /* RayGeometry.cast_rays for n rays (origins ox, oy; unit directions ca, sa); lim holds one
  * max_range per ray (n_lim > 1) or one for all. sel is scratch of n_e bytes. */
-void cast_rays_kernel(const double *e, int64_t n_e, const double *nx, const double *ny,
+static void cast_rays_kernel(const double *e, int64_t n_e, const double *nx, const double *ny,
                       const double *length, const double *circles, int64_t n_c,
                       const double *ox, const double *oy, const double *ca, const double *sa,
                       int64_t n, const double *lim, int64_t n_lim, int cull, double mx,
@@ -226,7 +231,7 @@ void cast_rays_kernel(const double *e, int64_t n_e, const double *nx, const doub
 
 /* ray_reference.pixel_columns over columns c0..c1: out gets (area, sum_x, sum_y, left, right,
  * top, bottom), the integers as exact doubles (the sums are of integers and halves). */
-void pixel_columns(int64_t c0, int64_t c1, double ua, double span, double wa, double wb,
+static void pixel_columns(int64_t c0, int64_t c1, double ua, double span, double wa, double wb,
                    double cv, double f_top, double f_bottom, int64_t height, double *out)
 {
     int64_t area = 0, left = 0, right = 0, top = 0, bottom = 0;
@@ -265,7 +270,7 @@ void pixel_columns(int64_t c0, int64_t c1, double ua, double span, double wa, do
 /* ray_reference.face_columns: for each of the w column rays (ca, sa) from (cx, cy), the
  * nearest face seen from its front and not wholly behind the heading (fx, fy), within the
  * solid hit + eps and range_max (face -1, dist inf: none). */
-void face_columns_kernel(const double *faces, int64_t n_f, double cx, double cy, double fx,
+static void face_columns_kernel(const double *faces, int64_t n_f, double cx, double cy, double fx,
                          double fy, const double *ca, const double *sa, int64_t w,
                          const double *solid, double range_max, double eps, int64_t *face,
                          double *dist)
@@ -305,4 +310,84 @@ void face_columns_kernel(const double *faces, int64_t n_f, double cx, double cy,
             face[k] = -1;
             dist[k] = INFINITY;
         }
+}
+
+/* ---- entry points ------------------------------------------------------------------------ */
+
+struct space {  /* a geometry's arrays and a scan's scratch (ray_native._Space) */
+    const double *e, *ex, *ey, *nx, *ny, *length, *circles;
+    int64_t n_e, n_c;
+    double *xs, *ys, *ang, *dist, *half;  /* xs, ys, ang: n_c + 2 n_e; dist, half: n_c */
+    int64_t *kept;  /* n_e */
+    unsigned char *sel;  /* n_e */
+    double *cos_b, *sin_b;  /* the widest scan's count */
+    int64_t n_kept;  /* set by rk_scan_prepare, read by rk_scan_beams */
+};
+
+struct scan_args {
+    double ox, oy, start, start_cos, start_sin, step, max_range;
+    int64_t count;
+    const double *tc, *ts;
+    double *best;
+};
+
+struct cast_args {
+    const double *ox, *oy, *ca, *sa;
+    int64_t n;
+    const double *lim;
+    int64_t n_lim, cull;
+    double mx, my, spread;
+    double *best;
+};
+
+struct face_args {
+    const double *faces;
+    int64_t n_f;
+    double cx, cy, fx, fy;
+    const double *ca, *sa;
+    int64_t w;
+    const double *solid;
+    double range_max, eps;
+    int64_t *face;
+    double *dist;
+};
+
+struct pixel_args {
+    int64_t c0, c1;
+    double ua, span, wa, wb, cv, f_top, f_bottom;
+    int64_t height;
+    double *out;
+};
+
+int64_t rk_scan_prepare(struct space *s, const struct scan_args *a)
+{
+    s->n_kept = scan_prepare(s->e, s->ex, s->ey, s->nx, s->ny, s->n_e, s->circles, s->n_c,
+                             a->ox, a->oy, a->max_range, s->ys, s->xs, s->kept);
+    return s->n_kept;
+}
+
+void rk_scan_beams(const struct space *s, const struct scan_args *a)
+{
+    scan_beams(s->e, s->ex, s->ey, s->circles, s->n_c, a->ox, a->oy, a->start, a->start_cos,
+               a->start_sin, a->step, a->count, a->max_range, a->tc, a->ts, s->kept, s->n_kept,
+               s->ang, s->dist, s->half, a->best, s->cos_b, s->sin_b);
+}
+
+void rk_cast_rays(const struct space *s, const struct cast_args *a)
+{
+    cast_rays_kernel(s->e, s->n_e, s->nx, s->ny, s->length, s->circles, s->n_c, a->ox, a->oy,
+                     a->ca, a->sa, a->n, a->lim, a->n_lim, (int)a->cull, a->mx, a->my,
+                     a->spread, a->best, s->sel);
+}
+
+void rk_face_columns(const struct face_args *a)
+{
+    face_columns_kernel(a->faces, a->n_f, a->cx, a->cy, a->fx, a->fy, a->ca, a->sa, a->w,
+                        a->solid, a->range_max, a->eps, a->face, a->dist);
+}
+
+void rk_pixel_columns(const struct pixel_args *a)
+{
+    pixel_columns(a->c0, a->c1, a->ua, a->span, a->wa, a->wb, a->cv, a->f_top, a->f_bottom,
+                  a->height, a->out);
 }

@@ -11,9 +11,10 @@ back to the numba kernels, then numpy); the failure is remembered for the proces
 The wrappers below are what RayGeometry and the camera call, with the argument lists of
 sim/ray_kernels.py. arctan2, hypot, arcsin, cos, sin and the cull's mean are evaluated by
 numpy exactly as there, so the results are the numpy reference's bit for bit
-(test/test_sim_kernels.py). A geometry's fixed arrays are passed as addresses computed once
-per geometry (`_Space`, rebuilt when the geometry changes); its scratch arrays are reused by
-calls from the thread that made them.
+(test/test_sim_kernels.py). A call's arguments are packed into a struct (SCAN_ARGS...) and
+passed by address: ctypes' conversion of each argument costs more than a kernel's work. A
+geometry's arrays are described once (`_Space`, the C `struct space`, made again when the
+geometry changes); its scratch arrays are reused by calls from the thread that made them.
 """
 
 from __future__ import annotations
@@ -22,9 +23,10 @@ import ctypes
 import hashlib
 import math
 import platform
+import struct
 import sys
 import threading
-from ctypes import c_double, c_int, c_int64, c_void_p
+from ctypes import c_int64, c_void_p
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -42,18 +44,22 @@ CACHE_KIND = "native"
 LAYOUT_VERSION = 1  # the functions' signatures below; bump when one changes
 COMPILE_TIMEOUT_S = 120.0
 
-_P, _I, _D = c_void_p, c_int64, c_double
-SIGNATURES = {  # name: (result, argument types)
-    "scan_prepare": (_I, (_P, _P, _P, _P, _P, _I, _P, _I, _D, _D, _D, _P, _P, _P)),
-    "scan_beams": (None, (_P, _P, _P, _P, _I, _D, _D, _D, _D, _D, _D, _I, _D, _P, _P, _P, _I,
-                          _P, _P, _P, _P, _P, _P)),
-    "cast_rays_kernel": (None, (_P, _I, _P, _P, _P, _P, _I, _P, _P, _P, _P, _I, _P, _I, c_int,
-                                _D, _D, _D, _P, _P)),
-    "pixel_columns": (None, (_I, _I, _D, _D, _D, _D, _D, _D, _D, _I, _P)),
-    "face_columns_kernel": (None, (_P, _I, _D, _D, _D, _D, _P, _P, _I, _P, _D, _D, _P, _P)),
+# The C structs, field for field (P: a pointer, q: int64_t, d: double; 8 bytes each, no padding)
+SPACE = struct.Struct("@" + "P" * 7 + "qq" + "P" * 9 + "q")
+SCAN_ARGS = struct.Struct("@" + "d" * 7 + "q" + "PPP")
+CAST_ARGS = struct.Struct("@PPPPqPqqdddP")
+FACE_ARGS = struct.Struct("@PqddddPPqPddPP")
+PIXEL_ARGS = struct.Struct("@qqdddddddqP")
+SIGNATURES = {  # name: (result, argument types): the structs' addresses
+    "rk_scan_prepare": (c_int64, (c_void_p, c_void_p)),
+    "rk_scan_beams": (None, (c_void_p, c_void_p)),
+    "rk_cast_rays": (None, (c_void_p, c_void_p)),
+    "rk_face_columns": (None, (c_void_p,)),
+    "rk_pixel_columns": (None, (c_void_p,)),
 }
 _buffer = ctypes.c_char.from_buffer
 _address = ctypes.addressof
+_sum, _max = np.add.reduce, np.maximum.reduce  # what ndarray.mean() and .max() call
 
 
 def library_key(source: bytes, compiler: str, flags: tuple[str, ...]) -> str:
@@ -94,12 +100,20 @@ def _loaded() -> ctypes.PyDLL | ImportError:
     return lib
 
 
+_lib: list[ctypes.PyDLL] = []  # the library once loaded (what the wrappers call)
+
+
 def load() -> ctypes.PyDLL:
     """The compiled kernels (compiling them on first use); ImportError when unavailable."""
     lib = _loaded()
     if isinstance(lib, ImportError):
         raise lib
+    _lib[:] = [lib]
     return lib
+
+
+def _library() -> ctypes.PyDLL:
+    return _lib[0] if _lib else load()
 
 
 def _compile_and_load(compiler: str, flags: tuple[str, ...], path: Path) -> ctypes.PyDLL:
@@ -150,45 +164,69 @@ def _open(path: str) -> ctypes.PyDLL:
         raise ImportError(f"{Path(path).name}: {exc}") from None
 
 
-def _array(a: object) -> tuple[np.ndarray, int | None]:
-    """`a` as a C-contiguous, writable float64 array and its data address (None if empty)."""
+def _array(a: object) -> tuple[np.ndarray, int]:
+    """`a` as a C-contiguous, writable float64 array and its data address (0 if empty)."""
     arr = np.asarray(a, dtype=np.float64)
     try:
         return arr, _address(_buffer(arr))
     except (TypeError, ValueError, BufferError):  # read-only, strided or empty: a copy
         arr = np.array(arr, dtype=np.float64)
-        return arr, (_address(_buffer(arr)) if arr.size else None)
+        return arr, (_address(_buffer(arr)) if arr.size else 0)
 
 
-def _out(n: int, dtype: type = np.float64) -> tuple[np.ndarray, int | None]:
+def _out(n: int, dtype: type = np.float64) -> tuple[np.ndarray, int]:
     arr = np.empty(n, dtype=dtype)
-    return arr, (_address(_buffer(arr)) if n else None)
+    return arr, (_address(_buffer(arr)) if n else 0)
+
+
+class _Args:
+    """One argument struct of ray_kernels.c: a buffer the call's values are packed into."""
+
+    def __init__(self, layout: struct.Struct) -> None:
+        self.pack = layout.pack_into
+        self.buffer = (ctypes.c_char * layout.size)()
+        self.address = _address(self.buffer)
 
 
 class _Space:
-    """A geometry's fixed arrays as addresses, and scratch arrays for its scans."""
+    """A geometry's fixed arrays and a scan's scratch, as ray_kernels.c's `struct space`."""
 
     def __init__(self, g: RayGeometry) -> None:
         self.thread = threading.get_ident()
         self.e, self.c = g.e, g.c
-        self.n_e, self.n_c = len(g.e), len(g.c)
-        # kept alive here: the addresses below point into these arrays
+        self.n_e, n_c = len(g.e), len(g.c)
+        self.n_c = n_c
+        # kept alive here: the struct points into these arrays
         self.fixed = [_array(a) for a in (g.e, g.ex, g.ey, g.nx, g.ny, g.length, g.c)]
-        (self.p_e, self.p_ex, self.p_ey, self.p_nx, self.p_ny, self.p_len,
-         self.p_c) = (p for _, p in self.fixed)
+        size = n_c + 2 * self.n_e
+        self.xs, p_xs = _out(size)
+        self.ys, p_ys = _out(size)
+        self.ang, p_ang = _out(size)
+        # the circles' part of a scan, in arrays of their own (numpy writes them in place)
         self.r = np.ascontiguousarray(g.c[:, 2])
-        size = self.n_c + 2 * self.n_e
-        self.xs, self.p_xs = _out(size)
-        self.ys, self.p_ys = _out(size)
-        self.kept, self.p_kept = _out(self.n_e, np.int64)
-        self.sel, self.p_sel = _out(self.n_e, np.uint8)
-        self.tables: dict[tuple[float, int], tuple[int | None, int | None, object]] = {}
+        self.xs_c, self.ys_c = self.xs[:n_c], self.ys[:n_c]
+        self.dist, p_dist = _out(n_c)
+        self.half, p_half = _out(n_c)
+        self.ratio = np.empty(n_c)
+        self.kept, p_kept = _out(self.n_e, np.int64)
+        self.sel, p_sel = _out(self.n_e, np.uint8)
+        self.struct = _Args(SPACE)
+        self._fields = [*(p for _, p in self.fixed[:6]), self.fixed[6][1], self.n_e, n_c,
+                        p_xs, p_ys, p_ang, p_dist, p_half, p_kept, p_sel]
         self.width = 0
-        self.p_cos = self.p_sin = None
-        self.scratch: tuple[np.ndarray, ...] = ()
+        self._widen(1)
+        self.scan_args = _Args(SCAN_ARGS)
+        self.cast_args = _Args(CAST_ARGS)
+        self.tables: dict[tuple[float, int], tuple[int, int, tuple]] = {}
 
-    def table(self, g: RayGeometry, step: float, count: int) -> tuple[int | None, int | None]:
-        """Addresses of the geometry's beam table for (step, count), and cos/sin scratch."""
+    def _widen(self, count: int) -> None:
+        """cos/sin scratch for scans of `count` beams."""
+        (cos_b, p_cos), (sin_b, p_sin) = _out(count), _out(count)
+        self.scratch, self.width = (cos_b, sin_b), count
+        SPACE.pack_into(self.struct.buffer, 0, *self._fields, p_cos, p_sin, 0)
+
+    def table(self, g: RayGeometry, step: float, count: int) -> tuple[int, int]:
+        """Addresses of the geometry's beam table for (step, count) (scratch widened to it)."""
         key = (step, count)
         found = self.tables.get(key)
         if found is None:
@@ -197,9 +235,8 @@ class _Space:
             if len(self.tables) >= TABLES_KEPT:
                 self.tables.pop(next(iter(self.tables)))
             found = self.tables[key] = (p_tc, p_ts, (tc, ts))
-        if count > self.width:
-            (cos_b, self.p_cos), (sin_b, self.p_sin) = _out(count), _out(count)
-            self.scratch, self.width = (cos_b, sin_b), count
+            if count > self.width:
+                self._widen(count)
         return found[0], found[1]
 
 
@@ -209,9 +246,21 @@ def _space(g: RayGeometry) -> _Space:
     space = g.native
     if space is None or space.e is not g.e or space.c is not g.c:
         space = g.native = _Space(g)
-    if space.thread != threading.get_ident():
+    if space.thread != _thread():
         return _Space(g)
     return space
+
+
+_thread = threading.get_ident
+_local = threading.local()  # the argument structs of calls without a geometry, per thread
+
+
+def _args(name: str, layout: struct.Struct) -> _Args:
+    args = getattr(_local, name, None)
+    if args is None:
+        args = _Args(layout)
+        setattr(_local, name, args)
+    return args
 
 
 # ---- what RayGeometry calls ---------------------------------------------------------------
@@ -220,29 +269,29 @@ def _space(g: RayGeometry) -> _Space:
 def scan(g: RayGeometry, ox: float, oy: float, start: float, step: float, count: int,
          max_range: float) -> np.ndarray:
     """RayGeometry.scan: the kernels, with the arctan2/hypot/arcsin/cos/sin values from numpy."""
-    lib = load()
+    lib = _library()
     w = _space(g)
     n_c = w.n_c
-    n = lib.scan_prepare(w.p_e, w.p_ex, w.p_ey, w.p_nx, w.p_ny, w.n_e, w.p_c, n_c, ox, oy,
-                         max_range, w.p_ys, w.p_xs, w.p_kept)
-    m = n_c + 2 * n
-    _ang, p_ang = _array(np.arctan2(w.ys[:m], w.xs[:m]))  # (named: alive until the call)
-    p_dist = p_half = None
-    if n_c:
-        dist, p_dist = _array(np.hypot(w.xs[:n_c], w.ys[:n_c]))
-        _half, p_half = _array(np.arcsin(w.r / np.maximum(dist, w.r)))
     p_tc, p_ts = w.table(g, step, count)
     best, p_best = _out(count)
-    lib.scan_beams(w.p_e, w.p_ex, w.p_ey, w.p_c, n_c, ox, oy, start, math.cos(start),
-                   math.sin(start), step, count, max_range, p_tc, p_ts, w.p_kept, n, p_ang,
-                   p_dist, p_half, p_best, w.p_cos, w.p_sin)
+    args = w.scan_args
+    args.pack(args.buffer, 0, ox, oy, start, math.cos(start), math.sin(start), step, max_range,
+              count, p_tc, p_ts, p_best)
+    m = n_c + 2 * lib.rk_scan_prepare(w.struct.address, args.address)
+    np.arctan2(w.ys[:m], w.xs[:m], out=w.ang[:m])
+    if n_c:  # half = arcsin(r / max(dist, r)), as the numba wrapper computes it
+        np.hypot(w.xs_c, w.ys_c, out=w.dist)
+        np.maximum(w.dist, w.r, out=w.ratio)
+        np.divide(w.r, w.ratio, out=w.ratio)
+        np.arcsin(w.ratio, out=w.half)
+    lib.rk_scan_beams(w.struct.address, args.address)
     return best
 
 
 def cast_rays(g: RayGeometry, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray,
               max_range: float | np.ndarray, cull: bool = True) -> np.ndarray:
     """RayGeometry.cast_rays: the kernel, with cos/sin and the cull's centre from numpy."""
-    lib = load()
+    lib = _library()
     w = _space(g)
     ox, p_ox = _array(ox)
     oy, p_oy = _array(oy)
@@ -252,13 +301,15 @@ def cast_rays(g: RayGeometry, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray
     _sa, p_sa = _array(np.sin(angles))
     mx = my = spread = 0.0
     cull = bool(cull and w.n_e)
-    if cull:  # the reference's centre and spread, by the same numpy reductions
-        mx, my = float(ox.mean()), float(oy.mean())
-        spread = float(np.hypot(ox - mx, oy - my).max())
+    if cull:  # the reference's centre and spread: mean() and max() are these reductions
+        n = ox.size
+        mx, my = float(_sum(ox)) / n, float(_sum(oy)) / n
+        spread = float(_max(np.hypot(ox - mx, oy - my)))
     best, p_best = _out(angles.size)
-    lib.cast_rays_kernel(w.p_e, w.n_e, w.p_nx, w.p_ny, w.p_len, w.p_c, w.n_c, p_ox, p_oy, p_ca,
-                         p_sa, angles.size, p_lim, lim.size, cull, mx, my, spread, p_best,
-                         w.p_sel)
+    args = w.cast_args
+    args.pack(args.buffer, 0, p_ox, p_oy, p_ca, p_sa, angles.size, p_lim, lim.size, cull, mx,
+              my, spread, p_best)
+    lib.rk_cast_rays(w.struct.address, args.address)
     return best.reshape(angles.shape)
 
 
@@ -266,8 +317,11 @@ def pixel_columns(c0: int, c1: int, ua: float, span: float, wa: float, wb: float
                   f_top: float, f_bottom: float, height: int
                   ) -> tuple[int, float, float, int, int, int, int]:
     """ray_reference.pixel_columns through the kernel."""
+    lib = _library()
     out, p_out = _out(7)
-    load().pixel_columns(c0, c1, ua, span, wa, wb, cv, f_top, f_bottom, height, p_out)
+    args = _args("pixel", PIXEL_ARGS)
+    args.pack(args.buffer, 0, c0, c1, ua, span, wa, wb, cv, f_top, f_bottom, height, p_out)
+    lib.rk_pixel_columns(args.address)
     area, sum_x, sum_y, left, right, top, bottom = out.tolist()
     return (int(area), sum_x, sum_y, int(left), int(right), int(top), int(bottom))
 
@@ -276,6 +330,7 @@ def face_columns(faces: np.ndarray, cx: float, cy: float, fx: float, fy: float,
                  ca: np.ndarray, sa: np.ndarray, solid: np.ndarray, range_max: float,
                  eps: float) -> tuple[np.ndarray, np.ndarray]:
     """ray_reference.face_columns through the kernel."""
+    lib = _library()
     faces, p_faces = _array(faces)
     ca, p_ca = _array(ca)
     sa, p_sa = _array(sa)
@@ -283,6 +338,8 @@ def face_columns(faces: np.ndarray, cx: float, cy: float, fx: float, fy: float,
     w = ca.size
     face, p_face = _out(w, np.int64)
     dist, p_dist = _out(w)
-    load().face_columns_kernel(p_faces, faces.size // 6, cx, cy, fx, fy, p_ca, p_sa, w,
-                               p_solid, range_max, eps, p_face, p_dist)
+    args = _args("face", FACE_ARGS)
+    args.pack(args.buffer, 0, p_faces, faces.size // 6, cx, cy, fx, fy, p_ca, p_sa, w, p_solid,
+              range_max, eps, p_face, p_dist)
+    lib.rk_face_columns(args.address)
     return face, dist

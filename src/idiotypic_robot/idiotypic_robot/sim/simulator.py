@@ -64,6 +64,8 @@ class Simulator:
         self._sense_bits = np.random.Philox(key=self.seed, counter=0)
         self._sense_state = self._sense_bits.state
         self._sense_rng = np.random.Generator(self._sense_bits)
+        # Without sensor noise the draws are never used: none is made (the same frames).
+        self._noisy = p.laser_noise_std > 0.0 or p.sonar_noise_std > 0.0
         self._tick = 0
         self._dt_ns = round(p.control_dt * NS)  # stamps as the ROS clock counts them
         self._passed = 0
@@ -79,6 +81,8 @@ class Simulator:
         # camera_model stage: the coloured faces (doorway markers, then the whole goal line).
         faces = (*(d.marker for d in world.doorways), wmod.goal_face(world))
         self._faces = stage_blobs.face_segments(faces)
+        self._faces_key = -1  # doorways passed when _faces_now was made
+        self._faces_now = self._faces
         self._face_colors = tuple(f.color_value for f in faces)
         self._goal_face = len(faces) - 1
         self._stage_reach = stage_blobs.max_finish_range(p, world.finish_area)
@@ -217,9 +221,12 @@ class Simulator:
         key = (self._tick, self._passed)
         if self._blob_key == key:
             return self._blob_cache
-        faces = self._faces.copy()
-        faces[:self._passed] = np.nan  # passed doorways' markers are behind their lines
-        face, dist = stage_blobs.column_hits(self._camera_pose(), self.params, self._rays, faces)
+        if self._faces_key != self._passed:
+            faces = self._faces.copy()
+            faces[:self._passed] = np.nan  # passed doorways' markers are behind their lines
+            self._faces_now, self._faces_key = faces, self._passed
+        face, dist = stage_blobs.column_hits(self._camera_pose(), self.params, self._rays,
+                                             self._faces_now)
         self._blob_cache = stage_blobs.blobs_from_columns(face, dist, self._face_colors,
                                                           self.params)
         self._blob_key = key
@@ -276,10 +283,12 @@ class Simulator:
         p = self.params
         x, y, yaw = self.pose
         c, s = math.cos(yaw), math.sin(yaw)
-        # Counter-based generator keyed by the seed at counter = tick: the noise of a tick never
-        # depends on how often (or whether) earlier ticks were sensed.
-        self._sense_state["state"]["counter"][0] = self._tick
-        self._sense_bits.state = self._sense_state
+        noisy = self._noisy
+        if noisy:
+            # Counter-based generator keyed by the seed at counter = tick: the noise of a tick
+            # never depends on how often (or whether) earlier ticks were sensed.
+            self._sense_state["state"]["counter"][0] = self._tick
+            self._sense_bits.state = self._sense_state
         rng = self._sense_rng
         lx, ly = x + p.laser_x * c, y + p.laser_x * s
         if p.laser_fov_deg <= 180.0:
@@ -287,7 +296,8 @@ class Simulator:
                                      p.laser_beams, p.laser_range_max)
         else:
             ranges = self._rays.cast_fan(lx, ly, yaw + self._laser_rel, p.laser_range_max)
-        noise = rng.normal(0.0, 1.0, ranges.shape)  # always drawn: later draws stay aligned
+        if noisy:
+            noise = rng.normal(0.0, 1.0, ranges.shape)  # always drawn: later draws stay aligned
         if p.laser_noise_std > 0.0:
             finite = np.isfinite(ranges)
             ranges[finite] = np.clip(ranges[finite] + p.laser_noise_std * noise[finite],
@@ -304,9 +314,9 @@ class Simulator:
                 self._markers[self._passed:], self._camera_pose(), p, self._rays,
                 (ox, oy, yaw + self._sonar_rel, self._sonar_limit))
         echo[echo > p.sonar_range_max] = np.inf
-        rear = echo.reshape(self._n_sonar, -1).min(axis=1)
-        snoise = rng.normal(0.0, 1.0, rear.shape)
+        rear = _min_rows(echo.reshape(self._n_sonar, -1), axis=1)  # = .min(axis=1)
         if p.sonar_noise_std > 0.0:
+            snoise = rng.normal(0.0, 1.0, rear.shape)
             finite = np.isfinite(rear)
             rear[finite] = np.clip(rear[finite] + p.sonar_noise_std * snoise[finite], 0.0,
                                    p.sonar_range_max)
@@ -326,6 +336,9 @@ class Simulator:
     def closed_lines(self) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
         """Gaps of the doorways closed so far (for drawing)."""
         return tuple(g.gap for g in wmod.doorway_geometry(self.world)[:self._passed])
+
+
+_min_rows = np.minimum.reduce
 
 
 def _sorted_blobs(found: list[Blob | None]) -> tuple[Blob, ...]:

@@ -44,25 +44,29 @@ class Stage201Contacts(PlanarBase):
         self._stall = False
         self._boxes: dict[int, tuple[float, float, float, float]] = {}
         self._axes = _axes(self._foot)
-        self._cells: dict[tuple[int, int], list] = {}
+        self._cells: dict[tuple[int, int], list] = {}  # (item, its box or None: a circle)
 
     def add_polygon(self, poly: Sequence[Point]) -> None:
         self._obstacles.add_polygon(poly)
         self._cells.clear()
 
     def _near(self, x: float, y: float, reach: float) -> list:
-        """The obstacles whose boxes come within `reach` of (x, y): at most CELL_REACH from a
-        cached list per CELL square (a superset: every one is tested exactly), else the grid.
-        A point of the square is at most CELL / 2 from its centre along each axis, so the
-        centre's list within CELL_REACH holds every box within CELL_REACH - CELL / 2 of it."""
+        """The obstacles whose boxes come within `reach` of (x, y), each with its bounding box
+        (None for a circle): at most CELL_REACH from a cached list per CELL square (a superset:
+        every one is tested exactly), else the grid. A point of the square is at most CELL / 2
+        from its centre along each axis, so the centre's list within CELL_REACH holds every
+        box within CELL_REACH - CELL / 2 of it."""
         if reach > CELL_REACH - CELL / 2.0:
-            return self._obstacles.near(x, y, reach)
+            return self._entries(self._obstacles.near(x, y, reach))
         i, j = math.floor(x / CELL), math.floor(y / CELL)
         found = self._cells.get((i, j))
         if found is None:
             cx, cy = (i + 0.5) * CELL, (j + 0.5) * CELL
-            found = self._cells[(i, j)] = self._obstacles.near(cx, cy, CELL_REACH)
+            found = self._cells[(i, j)] = self._entries(self._obstacles.near(cx, cy, CELL_REACH))
         return found
+
+    def _entries(self, items: list) -> list:
+        return [(item, None if isinstance(item, tuple) else self._bounds(item)) for item in items]
 
     def step(self, v: float, w: float, dv: float = 0.0, dw: float = 0.0) -> bool:
         """One control tick at velocity (v, w) (dv, dw unused: no ramp); the stall flag."""
@@ -97,8 +101,8 @@ class Stage201Contacts(PlanarBase):
         c, s = math.cos(a), math.sin(a)
         body: tuple[Point, ...] | None = None
         r = self._radius
-        for item in near:
-            if isinstance(item, tuple):
+        for item, box in near:
+            if box is None:  # a circle
                 cx, cy, cr = item
                 if math.hypot(cx - x, cy - y) >= cr + r:
                     continue
@@ -106,7 +110,8 @@ class Stage201Contacts(PlanarBase):
                 if _disc_overlaps(cx, cy, cr, body):
                     return True
                 continue
-            if _box_distance(self._bounds(item), x, y) >= r:
+            x0, y0, x1, y1 = box  # the distance from the centre to the box
+            if math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)) >= r:
                 continue
             body = body or self._body(x, y, c, s)
             if self._overlaps(body, item, x, y, c, s):
@@ -173,11 +178,6 @@ def _axes(poly: Sequence[Point]) -> tuple[tuple[float, float, float, float], ...
 def _euler(x: float, y: float, a: float, v: float, w: float, dt: float
            ) -> tuple[float, float, float]:
     return x + v * math.cos(a) * dt, y + v * math.sin(a) * dt, a + w * dt
-
-
-def _box_distance(box: tuple[float, float, float, float], x: float, y: float) -> float:
-    x0, y0, x1, y1 = box
-    return math.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
 
 
 def _disc_overlaps(cx: float, cy: float, r: float, poly: Sequence[Point]) -> bool:
