@@ -1,10 +1,12 @@
-"""Headless Maze World S3 runs: ticks and simulated seconds per wall second (median of 3), peak
-memory.
+"""Headless Maze World S3 runs in-process: ticks and simulated seconds per wall second (median
+of 3), peak memory.
 
-Issue targets: at least 1000x real time, at most 300 MB peak per run process. Each run is its
-own process so its peak RSS is its own. The ray kernels are loaded (numba: compiled once, or read
-from its cache) before the clock starts, as an experiment worker has them after its first run;
-that one-off cost per process is printed beside the figures.
+The run is bench_whole's MEASURED_RUN (S3, P1, seed 3: the first seed from 1 whose run lasts
+the full 1200 s), three times, each in a process of its own so its peak RSS is its own. Issue
+targets: at least 2000x real time in-process, at most 300 MB peak per run process. The ray
+kernels are loaded (the C kernels: compiled once per content, else numba's) before the clock
+starts, as an experiment worker has them after its first run; that one-off cost per process is
+printed beside the figures.
 """
 
 import json
@@ -12,8 +14,8 @@ import statistics
 import subprocess
 import sys
 
-RUNS = ((2, 1), (3, 2), (5, 3))  # (paratope, seed)
-TARGET_RATIO = 1000.0
+RUNS = ((1, 3),) * 3  # (paratope, seed): the measured run, three processes
+TARGET_RATIO = 2000.0
 TARGET_MB = 300.0
 
 CHILD = r"""

@@ -2,16 +2,19 @@
 
 The other benchmarks time the work inside a warm process (the in-process figures); these time
 what a user waits for, start-up included, with warm caches (the world's derived data and
-numba's compiled kernels, as after the first use of a checkout):
+the compiled ray kernels, as after the first use of a checkout):
 
 - `idiotypic run` of a full 1200 s S3 Maze World run (issue target >= 1000x real time), and
-  its start-up: exec to the first tick (target <= 0.5 s), from the kernel's process start time;
-- `idiotypic launch --lockstep --sensor-rate decision --real-time-factor 0` of the same run
-  (target >= 80x), on a ROS domain of its own (a lock of nodes/isolation.py);
+  its start-up: exec to the first tick (target <= 0.5 s), from the kernel's process start time.
+  The run is MEASURED_RUN, fixed by a rule before any speed was looked at: the first seed from
+  1 whose S3 P1 Maze World run lasts the full 1200 s (seeds 1 and 2 finish the task earlier).
+  The issue's literal command (seed 1, file paths) is timed too, with its simulated time;
+- `idiotypic launch --lockstep --sensor-rate decision --real-time-factor 0` of the issue's
+  seed-1 run (RUN_ARGS, target >= 80x), on a ROS domain of its own (a lock of nodes/isolation.py);
 - `idiotypic experiment` of the 24-run protocol of bench_experiments.py, 2 workers.
 
 Medians of BENCH_WHOLE_REPEAT (default 3) runs of each; the load average is printed with each.
-Run: .venv/bin/python -m benchmarks whole
+Run: .venv/bin/python -m benchmarks whole [--parts run,launch,experiment]
 """
 
 from __future__ import annotations
@@ -31,11 +34,15 @@ from benchmarks.bench_experiments import SEEDS, TIMEOUT_S
 from idiotypic_robot.paths import config_path, world_path
 
 REPEAT = int(os.environ.get("BENCH_WHOLE_REPEAT", "3"))
-RUN_S = 1200.0
+RUN_S = 1200.0  # the default timeout (config/params/control.yaml) the measured run lasts
 TARGET_RUN_RATIO = 1000.0
 TARGET_START_S = 0.5
 TARGET_LAUNCH_RATIO = 80.0
 WORKERS = 2
+MEASURED_RUN = ["--world", "maze", "--system", "S3", "--paratope", "P1", "--seed", "3", "--json"]
+ISSUE_RUN = ["--world", str(world_path("maze.yaml")), "--system", "S3", "--paratope",
+             str(config_path("paratope", "P1.csv")), "--seed", "1", "--json"]
+# the launch's run (bench_launch)
 RUN_ARGS = ["--world", str(world_path("maze.yaml")), "--system", "S3", "--paratope",
             str(config_path("paratope", "P1.csv")), "--seed", "1", "--timeout", repr(RUN_S),
             "--json"]
@@ -83,23 +90,34 @@ def simulated(stdout: str) -> float:
 
 
 def bench_run() -> dict[str, float]:
-    timed([*IDIOTYPIC, "run", *RUN_ARGS])  # warms the caches (world, numba) if they are cold
+    # warms the caches (world, compiled kernels) if they are cold
+    _wall, out, _err = timed([*IDIOTYPIC, "run", *MEASURED_RUN])
+    if simulated(out) != RUN_S:
+        print(f"note: the measured run now ends at t = {simulated(out):g} s, not {RUN_S:g} s: "
+              f"the rule that chose it picks another seed now")
     walls, starts, plain = [], [], []
     for _ in range(REPEAT):
-        wall, out, _err = timed([*IDIOTYPIC, "run", *RUN_ARGS])
+        wall, out, _err = timed([*IDIOTYPIC, "run", *MEASURED_RUN])
         walls.append(wall)
         plain.append(simulated(out) / wall)
-        _wall, _out, err = timed([sys.executable, "-c", FIRST_TICK, "run", *RUN_ARGS])
+        _wall, _out, err = timed([sys.executable, "-c", FIRST_TICK, "run", *MEASURED_RUN])
         starts.append(float(err.rsplit("first-tick ", 1)[1].split()[0]))
     ratio, start, wall = statistics.median(plain), statistics.median(starts), \
         statistics.median(walls)
-    print(f"idiotypic run, {RUN_S:g} s S3 Maze World, whole process (median of {REPEAT}, load "
-          f"{load()}): {wall:.2f} s wall = {ratio:.0f}x real time (target >= "
+    print(f"idiotypic run {' '.join(MEASURED_RUN)} ({simulated(out):g} simulated s), whole "
+          f"process (median of {REPEAT}, load {load()}): {wall:.2f} s wall (all: "
+          f"{', '.join(f'{w:.2f}' for w in walls)}) = {ratio:.0f}x real time (target >= "
           f"{TARGET_RUN_RATIO:.0f}x: {'met' if ratio >= TARGET_RUN_RATIO else 'MISSED'}); exec "
           f"to first tick {start:.2f} s (target <= {TARGET_START_S} s: "
           f"{'met' if start <= TARGET_START_S else 'MISSED'}; all: "
           f"{', '.join(f'{s:.2f}' for s in starts)})")
+    issue = [timed([*IDIOTYPIC, "run", *ISSUE_RUN]) for _ in range(REPEAT)]
+    issue_wall = statistics.median(w for w, _, _ in issue)
+    issue_t = simulated(issue[0][1])
+    print(f"  the issue's command (seed 1, file paths): {issue_t:g} simulated s in "
+          f"{issue_wall:.2f} s wall = {issue_t / issue_wall:.0f}x (median of {REPEAT})")
     return {"whole-process run real-time factor": round(ratio),
+            "whole-process run wall s": round(wall, 2),
             "whole-process run start-up s": round(start, 2)}
 
 
@@ -150,12 +168,24 @@ def bench_experiment() -> dict[str, float]:
     return {f"whole-process experiment runs/min, {WORKERS} workers": round(rate, 1)}
 
 
-def main() -> dict[str, float]:
+PARTS = {"run": bench_run, "launch": bench_launch, "experiment": bench_experiment}
+
+
+def main(argv: list[str] | None = None) -> dict[str, float]:
+    """All parts, or those `--parts run,launch` names."""
+    args = list(argv or [])
+    names = list(PARTS)
+    if "--parts" in args:
+        names = args[args.index("--parts") + 1].split(",")
+        unknown = sorted(set(names) - set(PARTS))
+        if unknown:
+            raise SystemExit(f"bench_whole: --parts: {unknown[0]!r} is not one of "
+                             f"{', '.join(PARTS)}")
     figures = {}
-    for part in (bench_run, bench_launch, bench_experiment):
-        figures.update(part())
+    for name in names:
+        figures.update(PARTS[name]())
     return figures
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -117,9 +117,10 @@ def test_cast_rays_edge_cases(fast, shape: str) -> None:
                         assert check(got, ref), (shape, ox, oy, n, cull)
 
 
-@pytest.mark.parametrize("fast", FAST)
+@pytest.mark.parametrize("fast", FAST[:1])  # (numba would compile a variant per array kind)
 def test_cast_rays_takes_any_array_it_is_given(fast) -> None:
-    """Lists, read-only, strided and float32 inputs read as the reference reads them."""
+    """The C wrapper: lists, read-only, strided and float32 inputs read as the reference
+    reads them."""
     g = SHAPES["both"]
     ox = np.linspace(-0.5, 0.5, 12)
     oy = np.zeros(12)

@@ -93,7 +93,7 @@ def summarise(
     ranges = np.where(np.isfinite(ranges), ranges, frame.range_max)
     sector, counts = _sectors(ranges.size)
     means = np.bincount(sector, weights=ranges, minlength=N_SECTORS) / counts
-    low = int(np.argmin(ranges))
+    low = int(ranges.argmin())
     rear = np.asarray(frame.rear, dtype=float)
     if rear_sonars is not None:
         key = tuple(rear_sonars)
@@ -107,7 +107,7 @@ def summarise(
     return SensorSummary(
         min_range=float(ranges[low]),
         min_sector=int(sector[low]),
-        max_sector=int(np.argmax(means)),
+        max_sector=int(means.argmax()),
         average=float(_sum(ranges)) / ranges.size,
         rear_mean=float(_sum(rear)) / rear.size if rear.size else float(frame.sonar_max),
         stalled=bool(frame.stalled),

@@ -72,7 +72,7 @@ def column_hits(cam: tuple[float, float, float], params: SimParams, rays: RayGeo
     rng_max = params.camera_range_max
     # The solid world along each column (scan goes counter-clockwise: right to left); a scan's
     # ranges are finite or +inf.
-    solid = rays.scan(cx, cy, yaw + rightmost, step, w, rng_max)[::-1]
+    solid = rays.scan(cx, cy, yaw + rightmost, step, w, rng_max)[::-1].copy()  # contiguous
     heading = yaw + angles
     return kernels().face_columns(faces, cx, cy, math.cos(yaw), math.sin(yaw), np.cos(heading),
                                   np.sin(heading), solid, rng_max, FACE_EPS)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import math
-import platform
+import os
 import struct
 import sys
 import threading
@@ -65,7 +65,7 @@ _sum, _max = np.add.reduce, np.maximum.reduce  # what ndarray.mean() and .max() 
 def library_key(source: bytes, compiler: str, flags: tuple[str, ...]) -> str:
     """The cache name of the library built from `source` with `compiler` and `flags`."""
     h = hashlib.sha256()
-    h.update(f"ray kernels v{LAYOUT_VERSION}\0{sys.platform}\0{platform.machine()}\0"
+    h.update(f"ray kernels v{LAYOUT_VERSION}\0{sys.platform}\0{os.uname().machine}\0"
              f"{compiler}\0{chr(0).join(flags)}\0".encode())
     h.update(source)
     return h.hexdigest()
@@ -120,7 +120,6 @@ def _compile_and_load(compiler: str, flags: tuple[str, ...], path: Path) -> ctyp
     """Compile SOURCE to `path` (atomically: concurrent processes each write a file of their
     own and rename it), or into a temporary folder when the cache cannot be written."""
     import contextlib
-    import os
     import shutil
     import subprocess
     import tempfile
@@ -278,12 +277,12 @@ def scan(g: RayGeometry, ox: float, oy: float, start: float, step: float, count:
     args.pack(args.buffer, 0, ox, oy, start, math.cos(start), math.sin(start), step, max_range,
               count, p_tc, p_ts, p_best)
     m = n_c + 2 * lib.rk_scan_prepare(w.struct.address, args.address)
-    np.arctan2(w.ys[:m], w.xs[:m], out=w.ang[:m])
+    np.arctan2(w.ys[:m], w.xs[:m], w.ang[:m])  # (the last argument: out)
     if n_c:  # half = arcsin(r / max(dist, r)), as the numba wrapper computes it
-        np.hypot(w.xs_c, w.ys_c, out=w.dist)
+        np.hypot(w.xs_c, w.ys_c, w.dist)
         np.maximum(w.dist, w.r, out=w.ratio)
-        np.divide(w.r, w.ratio, out=w.ratio)
-        np.arcsin(w.ratio, out=w.half)
+        np.divide(w.r, w.ratio, w.ratio)
+        np.arcsin(w.ratio, w.half)
     lib.rk_scan_beams(w.struct.address, args.address)
     return best
 

@@ -308,12 +308,13 @@ class Simulator:
         oy = y + s * self._sonar_x + c * self._sonar_y
         if self._stage_camera:
             found = [b for b, _ in self._stage_blobs()]
+            # each ray's limit is sonar_range_max: farther echoes are inf already
             echo = self._rays.cast_rays(ox, oy, yaw + self._sonar_rel, self._sonar_limit)
         else:  # sonar rays and the camera's occlusion rays go to the ray caster in one batch
             found, echo = project_markers(
                 self._markers[self._passed:], self._camera_pose(), p, self._rays,
                 (ox, oy, yaw + self._sonar_rel, self._sonar_limit))
-        echo[echo > p.sonar_range_max] = np.inf
+            echo[echo > p.sonar_range_max] = np.inf
         rear = _min_rows(echo.reshape(self._n_sonar, -1), axis=1)  # = .min(axis=1)
         if p.sonar_noise_std > 0.0:
             snoise = rng.normal(0.0, 1.0, rear.shape)
