@@ -7,7 +7,7 @@ far cheaper than one physics-engine query per ray (see benchmarks/bench_sim.py).
 
 `scan` and `cast_rays` (and the camera's pixel counting) run in one of three kernel sets with
 bit-identical results: "c" (sim/ray_kernels.c through sim/ray_native.py: compiled once per
-content, then loaded in about a millisecond), "numba" (sim/ray_kernels.py: loading costs a
+content, then loaded in a few milliseconds), "numba" (sim/ray_kernels.py: loading costs a
 process about a second) and "numpy" (the reference, sim/ray_reference.py). `use_ray_kernels`
 picks one (default: config/kernels.yaml `kernels`, or $IDIOTYPIC_RAY_KERNELS); a set that
 cannot be loaded falls back to the next in RAY_KERNELS (a one-line note when it was asked

@@ -5,7 +5,7 @@ whatever is about to simulate `ticks` ticks (None: an unknown number), picks:
 
 - `$IDIOTYPIC_RAY_KERNELS` set: that set, as sim/geometry.py does (loaded up front);
 - config/kernels.yaml `kernels: c` (the default): the C kernels when they load (compiled once
-  per content, then about a millisecond to load); numba is then never imported. When they
+  per content, then a few milliseconds to load); numba is then never imported. When they
   cannot be had (no compiler), as for `kernels: numba`:
 - numba already loaded in this process (an experiment worker's later runs): nothing to do;
 - a simulation shorter than `numba_min_ticks` (config/kernels.yaml): numpy, numba never

@@ -4,7 +4,7 @@
 shared library stored under the derived-data cache (sim/derived.py's `cache_dir()`, folder
 `native/`), named by a hash of the source's bytes, the compiler, the flags and the platform:
 any edit to the source or the flags compiles again, a later process just loads the file
-(about a millisecond). A cache that cannot be written compiles into a temporary folder. No
+(a few milliseconds). A cache that cannot be written compiles into a temporary folder. No
 compiler, a failed compile or a missing source raises ImportError (sim/geometry.py then falls
 back to the numba kernels, then numpy); the failure is remembered for the process.
 
