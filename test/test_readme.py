@@ -1,6 +1,9 @@
 """The README's commands run as written: every `idiotypic` command of its shell blocks parses
 with the real parsers (sub-commands, options, values; no run), every venv tool it names exists,
-and a few short ones run: the worked example, a run drawn to PNG and the runs.csv example."""
+and a few short ones run: the worked example, a run drawn to PNG and its anatomy (the verdict
+the README quotes), and the runs.csv example. What a newcomer meets when following it top to
+bottom is checked too: no `ros2` outside its section, no bash-only syntax, only graph topics,
+no second new results folder of the same name."""
 
 from __future__ import annotations
 
@@ -25,39 +28,48 @@ FOR_ROS_INSTALL = {"ros2", "colcon", "pip", "source"}
 
 
 def shell_blocks(text: str) -> list[str]:
-    """Fenced ```sh blocks and indented blocks (after a blank line) of the README."""
+    """Fenced ```sh blocks and indented blocks (after a blank line; 4 spaces or more, as in a
+    list item) of the README."""
     blocks = re.findall(r"^```sh\n(.*?)^```", text, re.M | re.S)
-    for match in re.finditer(r"(?:^\n)((?:^    \S.*\n)(?:^    .*\n|^\n(?=    ))*)", text, re.M):
-        blocks.append("\n".join(line[4:] for line in match[1].splitlines()))
+    for match in re.finditer(r"(?:^\n)((^( {4,})\S.*\n)(?:^\3.*\n|^\n(?=\3))*)", text, re.M):
+        indent = len(match[3])
+        blocks.append("\n".join(line[indent:] for line in match[1].splitlines()))
     return blocks
 
 
 def commands(block: str) -> list[list[str]]:
     """Each simple command of a block: continuations joined, comments dropped, `for` loops
-    taken with their first value, split at && ; | & and redirections."""
+    taken once for each value, split at && ; | & and redirections."""
     out: list[list[str]] = []
     for line in block.replace("\\\n", " ").splitlines():
         lexer = shlex.shlex(line, posix=True, punctuation_chars=True)
         lexer.whitespace_split, lexer.commenters = True, "#"
         words = list(lexer)
-        loop = {}
         if words[:1] == ["for"] and "do" in words:
-            loop = {words[1]: words[3]}
-            words = words[words.index("do") + 1:]
-        current: list[str] = []
-        skip = False
-        for word in [*words, ";"]:
-            if word in OPERATORS:
-                if current and current != ["done"]:
-                    out.append(current)
-                current, skip = [], word in (">", ">>", "<")
-                continue
-            if skip:  # the file of a redirection
-                skip = False
-                continue
-            for name, value in loop.items():
-                word = word.replace(f"${name}", value)
-            current.append(word)
+            body = words[words.index("do") + 1:]
+            for value in words[3:words.index(";")]:
+                out += _split(body, {words[1]: value})
+        else:
+            out += _split(words, {})
+    return out
+
+
+def _split(words: list[str], loop: dict[str, str]) -> list[list[str]]:
+    out: list[list[str]] = []
+    current: list[str] = []
+    skip = False
+    for word in [*words, ";"]:
+        if word in OPERATORS:
+            if current and current != ["done"]:
+                out.append(current)
+            current, skip = [], word in (">", ">>", "<")
+            continue
+        if skip:  # the file of a redirection
+            skip = False
+            continue
+        for name, value in loop.items():
+            word = word.replace(f"${name}", value)
+        current.append(word)
     return out
 
 
@@ -83,6 +95,52 @@ def test_every_idiotypic_command_parses(argv: list[str], monkeypatch: pytest.Mon
         build_parser().parse_args(argv[1:])
     except SystemExit as exc:
         pytest.fail(f"{shlex.join(argv)}: {capsys.readouterr().err.strip()} ({exc.code})")
+
+
+def test_ros_install_commands_stay_in_their_section() -> None:
+    """`ros2` and `colcon` are not here: only the section for a ROS 2 install may use them."""
+    start = README.index("## With a ROS 2 Jazzy install")
+    outside = README[:start] + README[README.index("\n## ", start + 1):]
+    used = [c for block in shell_blocks(outside) for c in commands(block)
+            if c[0] in FOR_ROS_INSTALL]
+    assert not used, used
+
+
+def test_the_blocks_need_no_bash() -> None:
+    """The blocks are `sh`: no brace expansion (`/sonar/rear_{0..7}` is one literal word in
+    dash, a topic no bag has)."""
+    braced = [w for c in ALL for w in c if re.search(r"\{[^}]*(\.\.|,)[^}]*\}", w)]
+    assert not braced, braced
+
+
+def test_every_topic_it_plays_or_inspects_is_a_graph_topic() -> None:
+    from idiotypic_robot.nodes.common import TOPICS
+
+    named = []
+    for c in IDIOTYPIC:
+        if c[1:3] == ["bag", "play"] and "--topics" in c:
+            rest = c[c.index("--topics") + 1:]
+            named += rest[:next((i for i, w in enumerate(rest) if w.startswith("-")), len(rest))]
+        if c[1] == "topic" and c[2] in ("info", "hz", "echo"):
+            named.append(c[3])
+    assert "/sonar/rear_7" in named
+    assert set(named) <= set(TOPICS), sorted(set(named) - set(TOPICS))
+
+
+def _out(argv: list[str]) -> str | None:
+    return argv[argv.index("--out") + 1] if "--out" in argv else None
+
+
+def test_no_two_commands_start_results_in_the_same_folder() -> None:
+    """Followed top to bottom, a second new study or protocol into the same --out is refused
+    ("already holds results"/"a study is already there"): only --resume may reuse one."""
+    starts = [_out(c) for c in IDIOTYPIC
+              if c[1] in ("experiment", "calibrate", "evolve") and "--resume" not in c]
+    assert len(starts) >= 8
+    assert len(starts) == len(set(starts)), sorted(starts)
+    for c in IDIOTYPIC:
+        if "--resume" in c:
+            assert _out(c) in starts, shlex.join(c)
 
 
 def test_every_venv_tool_it_names_exists() -> None:
@@ -117,6 +175,13 @@ def test_the_render_example_makes_its_own_run_file(tmp_path: Path) -> None:
         assert out.returncode == 0, out.stderr
     assert (tmp_path / "run.png").stat().st_size > 10_000
     assert (tmp_path / "part.png").stat().st_size > 10_000
+    anatomy = subprocess.run([*CLI, *_one("anatomy run.json")[1:]], cwd=tmp_path,
+                             capture_output=True, text=True, timeout=120)
+    assert anatomy.returncode == 0, anatomy.stderr
+    assert (tmp_path / "anatomy.png").stat().st_size > 10_000
+    # the verdict the README quotes is this run's
+    quoted = README[README.index("    maze (S3 seed 1): "):].split("\n\n")[0]
+    assert " ".join(quoted.split()) == " ".join(anatomy.stdout.splitlines()[0].split())
 
 
 def test_the_runs_csv_example_gives_table_vii(tmp_path: Path, monkeypatch) -> None:

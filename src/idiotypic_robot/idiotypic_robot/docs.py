@@ -66,7 +66,7 @@ SUMMARY_FIELDS = {
     "final_concentrations": "the 16 concentrations at the end",
     "final_pose": "[x, y, yaw] of the robot at the end (m, rad; the calibration's progress "
                   "term reads it)",
-    "idiotope": "fixed or variable",
+    "idiotope": "`variable` (a fixed-idiotope summary has no `idiotope` key)",
     "final_idiotope": "the 16 x 8 idiotope at the end (variable idiotope only)",
 }
 
