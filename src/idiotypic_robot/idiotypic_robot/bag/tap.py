@@ -1,0 +1,271 @@
+"""The recorder's topic tap: every topic a node sees into a BagWriter (what recorder_node and
+foxglove_node share; plain rclpy calls on the node it is given, no node of its own).
+
+Like `ros2 bag record -a`: topics are discovered periodically, each is subscribed as raw CDR
+with QoS adapted to its publishers (reliable / transient local only when all offer it). Each
+message's log time is (`log_time`) its receive time on the node clock (sim time when
+use_sim_time), or the time it was published: with use_sim_time the simulated time then in
+force (bag.publication_time: the last /clock published before it), else its DDS source
+timestamp. No node of the graph publishes /tf, so /tf (odom -> base_link, from /odom) and
+/tf_static (the sensor frames) are written by the tap itself.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from idiotypic_robot.bag import qos as qosmod
+from idiotypic_robot.bag.publication_time import PublicationClock, clock_ns
+from idiotypic_robot.bag.tf import (
+    TF_STATIC_TOPIC,
+    TF_TOPIC,
+    TF_TYPE,
+    Transform,
+    encode_tf,
+    static_transforms,
+    transform_from_odom,
+)
+from idiotypic_robot.bag.writer import BagWriter
+from idiotypic_robot.errors import InputError
+from idiotypic_robot.params.table import LOG_TIMES
+
+QUIET_S = 0.1  # wall s with no new message after which the shutdown drain stops
+CLOCK_TOPIC = "/clock"
+LOG_RECEIVE, LOG_PUBLICATION = LOG_TIMES  # recorder.yaml `log_time`
+
+
+@dataclass
+class RecorderOptions:
+    """What to record and how (the node's parameters, usable without ROS parameters)."""
+
+    all_topics: bool = True
+    topics: list[str] = field(default_factory=list)
+    exclude: list[str] = field(default_factory=lambda: ["/parameter_events"])
+    include_hidden: bool = False
+    qos_depth: int = 1000
+    tf_from_odom: bool = True
+    odom_topic: str = "/odom"
+    base_frame: str = "base_link"
+    static_frames: dict[str, list[float]] = field(default_factory=dict)  # child: [x, y, z, yaw]
+    action: str = "recording"  # the verb of the log lines ("forwarding" for foxglove_node)
+    log_time: str = LOG_RECEIVE  # or LOG_PUBLICATION (see the module docstring)
+    hold_limit: float = 0.5  # wall s a message may wait for its /clock (publication, sim time)
+
+
+def sensor_frames(sim_params: dict[str, Any], laser_frame: str, camera_frame: str,
+                  sonar_prefix: str, laser_z: float, sonar_z: float) -> dict[str, list[float]]:
+    """base_link -> sensor poses [x, y, z, yaw] from the simulator's parameters."""
+    try:
+        frames = {laser_frame: [float(sim_params.get("laser_x", 0.0)), 0.0, laser_z, 0.0]}
+        xs, ys = sim_params["sonar_x"], sim_params["sonar_y"]
+        headings = sim_params["sonar_heading_deg"]
+        if not len(xs) == len(ys) == len(headings):
+            raise InputError("sim params: sonar_x, sonar_y, sonar_heading_deg differ in length")
+        for i, (x, y, h) in enumerate(zip(xs, ys, headings, strict=True)):
+            frames[f"{sonar_prefix}{i}"] = [float(x), float(y), sonar_z, math.radians(float(h))]
+        frames[camera_frame] = [float(sim_params["camera_x"]), 0.0,
+                                float(sim_params["camera_z"]), 0.0]
+    except KeyError as exc:
+        raise InputError(f"sim params: missing key {exc.args[0]!r} for the sensor frames") \
+            from None
+    return frames
+
+
+def load_sim_params(path: str) -> dict[str, Any]:
+    """The simulator values of a params file (default config/params/sim.yaml), checked."""
+    from idiotypic_robot.params import table
+
+    return table.SIM.load(path or None)
+
+
+class Recorder:
+    """Records topics seen by `node` into `writer`; usable in-process on any rclpy node.
+
+    Call `discover()` periodically (the node does it on a wall timer), `tick()` at least once
+    per flush period, and `close()` at the end.
+    """
+
+    def __init__(self, node: Any, writer: BagWriter, options: RecorderOptions) -> None:
+        self.node = node
+        self.writer = writer
+        self.options = options
+        self.subscriptions: dict[str, Any] = {}
+        self.received: dict[str, int] = {}
+        self._skipped: set[str] = set()
+        self._clock = node.get_clock()
+        self._sim_time = bool(node.get_parameter("use_sim_time").value) \
+            if node.has_parameter("use_sim_time") else False
+        self._pending: list[tuple[str, bytes, int]] = []  # received before the first /clock
+        self._static_written = False
+        self._odom_type: type | None = None
+        self._deserialize: Callable[..., Any] | None = None
+        self._excluded = set(options.exclude)
+        self._by_publication = options.log_time == LOG_PUBLICATION
+        # Simulated publication times need the /clock messages themselves.
+        self._publication = PublicationClock(options.hold_limit) \
+            if self._by_publication and self._sim_time and self.wanted(CLOCK_TOPIC) else None
+        if options.tf_from_odom:
+            self._excluded |= {TF_TOPIC, TF_STATIC_TOPIC}
+            tf_offer = [qosmod.default_profile(100)]
+            static_offer = [qosmod.default_profile(1, durability="transient_local")]
+            writer.add_topic(TF_TOPIC, TF_TYPE, tf_offer)
+            writer.add_topic(TF_STATIC_TOPIC, TF_TYPE, static_offer)
+
+    # -- discovery ----------------------------------------------------------------------------
+    def wanted(self, topic: str) -> bool:
+        if topic in self._excluded:
+            return False
+        if topic in self.options.topics:
+            return True
+        if not self.options.all_topics:
+            return False
+        if not self.options.include_hidden:
+            from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
+
+            if topic_or_service_is_hidden(topic):
+                return False
+        return True
+
+    def discover(self) -> int:
+        """Subscribe to new matching topics that have a publisher; returns how many."""
+        added = 0
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self.subscriptions or topic in self._skipped or not self.wanted(topic):
+                continue
+            if len(types) != 1:
+                self._skip(topic, f"has several types {types}")
+                continue
+            offers = self.node.get_publishers_info_by_topic(topic)
+            offers = [o for o in offers if o.node_name != self.node.get_name()
+                      or o.node_namespace != self.node.get_namespace()]
+            if not offers:
+                continue  # wait for a publisher, so the QoS can match its offer
+            if self._subscribe(topic, types[0], offers):
+                added += 1
+        return added
+
+    def _skip(self, topic: str, why: str) -> None:
+        self._skipped.add(topic)
+        self.node.get_logger().warning(f"not {self.options.action} {topic}: {why}")
+
+    def _subscribe(self, topic: str, type_name: str, offers: Sequence[Any]) -> bool:
+        from idiotypic_robot.bag.msgdefs import resolve_message_type
+
+        try:
+            msg_type = resolve_message_type(type_name)
+        except InputError as exc:
+            self._skip(topic, str(exc))
+            return False
+        profiles = [qosmod.profile_from_rclpy(o.qos_profile) for o in offers]
+        type_hash = str(offers[0].topic_type_hash) if offers else ""
+        request = qosmod.request_for_offers(profiles, self.options.qos_depth)
+        self.writer.add_topic(topic, type_name, profiles, type_hash)
+        self.received[topic] = 0
+        is_odom = self.options.tf_from_odom and topic == self.options.odom_topic
+        if is_odom:
+            self._odom_type = msg_type
+
+        def callback(data: bytes, info: dict[str, Any]) -> None:
+            self.on_message(topic, data, info.get("source_timestamp", 0), is_odom)
+
+        self.subscriptions[topic] = self.node.create_subscription(
+            msg_type, topic, callback, qosmod.to_rclpy(request), raw=True)
+        self.node.get_logger().info(
+            f"{self.options.action} {topic} [{type_name}] ({qosmod.short(request)})")
+        return True
+
+    # -- data ---------------------------------------------------------------------------------
+    def on_message(self, topic: str, data: bytes, source_ns: int, is_odom: bool = False) -> None:
+        self.received[topic] += 1
+        if self._publication is not None:
+            source = source_ns or time.time_ns()
+            if topic == CLOCK_TOPIC:
+                self._publication.on_clock(source, clock_ns(data))
+            self._publication.hold((topic, data, source_ns, is_odom), source, time.monotonic())
+            self._release()
+            return
+        if self._by_publication and not self._sim_time and source_ns:
+            self._write(topic, data, source_ns, source_ns, is_odom)
+            return
+        now = self._clock.now().nanoseconds
+        if self._sim_time and now == 0:
+            # No /clock yet: keep the message and stamp it with the first clock time we get.
+            self._pending.append((topic, data, source_ns))
+            return
+        if self._pending:
+            pending, self._pending = self._pending, []
+            for p_topic, p_data, p_source in pending:
+                self._write(p_topic, p_data, now, p_source, p_topic == self.options.odom_topic)
+        self._write(topic, data, now, source_ns, is_odom)
+
+    def _write(self, topic: str, data: bytes, now: int, source_ns: int, is_odom: bool) -> None:
+        if self.options.tf_from_odom and not self._static_written:
+            self._static_written = True
+            frames = static_transforms(self.options.static_frames, self.options.base_frame, now)
+            self.writer.write(TF_STATIC_TOPIC, encode_tf(frames), now)
+        self.writer.write(topic, data, now, source_ns or now)
+        if is_odom and self._odom_type is not None:
+            self._write_tf(data, now)
+
+    def _write_tf(self, data: bytes, now: int) -> None:
+        if self._deserialize is None:
+            from rclpy.serialization import deserialize_message
+
+            self._deserialize = deserialize_message
+        try:
+            odom = self._deserialize(data, self._odom_type)
+            transform: Transform = transform_from_odom(odom)
+        except Exception as exc:  # a malformed odom must not stop the recording
+            self.node.get_logger().warning(f"cannot derive /tf from odometry: {exc}")
+            return
+        self.writer.write(TF_TOPIC, encode_tf([transform]), now)
+
+    def _release(self) -> None:
+        """Write the held messages whose simulated publication time is known."""
+        assert self._publication is not None
+        for (topic, data, source, is_odom), log_ns in self._publication.ready(time.monotonic()):
+            self._write(topic, data, log_ns, source, is_odom)
+
+    def tick(self) -> None:
+        if self._publication is not None:
+            self._release()
+        self.writer.tick()
+
+    @property
+    def total_received(self) -> int:
+        return sum(self.received.values())
+
+    def close(self) -> None:
+        """Write anything held back (stamped 0 if no clock ever came) and finalise the file."""
+        if self._pending:
+            pending, self._pending = self._pending, []
+            for topic, data, source in pending:
+                self._write(topic, data, 0, source, topic == self.options.odom_topic)
+        if self._publication is not None:
+            for (topic, data, source, is_odom), log_ns in self._publication.drain():
+                self._write(topic, data, log_ns or 0, source, is_odom)
+        for sub in self.subscriptions.values():
+            self.node.destroy_subscription(sub)
+        self.subscriptions.clear()
+        self.writer.close()
+
+
+
+def parse_run_metadata(text: str) -> dict[str, str]:
+    """The `run_metadata` parameter: a JSON object, values kept as strings."""
+    import json
+
+    if not text:
+        return {}
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"parameter 'run_metadata': not JSON ({exc.msg})") from None
+    if not isinstance(data, dict):
+        raise InputError("parameter 'run_metadata': must be a JSON object")
+    return {str(k): v if isinstance(v, str) else json.dumps(v) for k, v in data.items()}
+
