@@ -201,12 +201,14 @@ def test_log_time_is_the_simulated_time_of_publication(recorded: Recorded) -> No
 
 
 def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str]) -> None:
-    """Played at rate 1, /odom (one per 0.1 s tick) arrives every 0.1 s, within 20 ms.
+    """Played at rate 1, /odom (one per 0.1 s tick) arrives every 0.1 s within 5 ms, and the
+    player sends it every 0.1 s within 5 ms (the DDS source timestamps: the player's own part).
 
-    Issue 21 asks for 5 ms; that is not met here (largest deviation 8.6 ms measured at load
-    average 3 with the suite on two workers, this Python receiver's own jitter included), so
-    this holds replay to 20 ms: far from the bursty replay of receive-time logging it
-    replaced (gaps of 0-400 ms)."""
+    The gaps are DDS receive timestamps, taken by the middleware's receive thread, so this
+    Python receiver's executor does not add to them. The player reads the bag on a thread of
+    its own and keeps the garbage collector out of its deadlines (bag/pacing.py); without
+    that, a chunk parsed or a full collection on the playing thread made /odom up to 0.25-0.6
+    s late at load average 5-12."""
     import rclpy
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
@@ -220,9 +222,13 @@ def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     received: list[int] = []
-    node.create_subscription(Odometry, "/odom",
-                             lambda _m, i: received.append(i["received_timestamp"]), 100,
-                             raw=True)
+    sent: list[int] = []
+
+    def on_odom(_raw: bytes, info: dict[str, int]) -> None:
+        received.append(info["received_timestamp"])
+        sent.append(info["source_timestamp"])
+
+    node.create_subscription(Odometry, "/odom", on_odom, 100, raw=True)
     try:
         play = subprocess.Popen(
             [str(BIN / "idiotypic"), "bag", "play", str(recorded.bag), "--topics", "/odom",
@@ -241,8 +247,10 @@ def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str
         rclpy.try_shutdown(context=context)
     assert play.returncode == 0, err
     gaps = [(b - a) / 1e9 for a, b in itertools.pairwise(received)]
+    sent_gaps = [(b - a) / 1e9 for a, b in itertools.pairwise(sent)]
     assert len(gaps) >= 20, err
-    assert max(abs(g - 0.1) for g in gaps) < 0.02, gaps
+    assert max(abs(g - 0.1) for g in sent_gaps) < 0.005, (sent_gaps, os.getloadavg())
+    assert max(abs(g - 0.1) for g in gaps) < 0.005, (gaps, os.getloadavg())
 
 
 def _state_key(m: Any) -> tuple[Any, ...]:

@@ -3,6 +3,9 @@
 Timing: message i is due at wall time start + (t_i - t_first - offset) / rate, plus the time
 spent paused. The loop sleeps until ~1.5 ms before the deadline and busy-waits the rest, so
 each message leaves within a fraction of a millisecond of its schedule on an idle machine.
+The bag is read on a thread of its own, ahead of playing, and the garbage collector runs only
+in waits long enough for it (bag.pacing: a chunk parsed or a full collection on the playing
+thread would make every message due meanwhile late).
 `--clock HZ` publishes /clock with the bag time at HZ (wall) for nodes with use_sim_time; the
 bag's own /clock is then not replayed, so the two cannot disagree. `--pace TOPIC` holds each
 message until the live graph has answered on TOPIC as often as it had when the message was
@@ -25,7 +28,13 @@ from typing import Any
 
 from idiotypic_robot.bag import qos as qosmod
 from idiotypic_robot.bag.compat import transcoder
-from idiotypic_robot.bag.pacing import Pacer, reorder
+from idiotypic_robot.bag.pacing import (
+    Pacer,
+    ReadAhead,
+    collect_if_due,
+    quiet_interpreter,
+    reorder,
+)
 from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.bag.reader_types import RawMessage
 from idiotypic_robot.errors import InputError
@@ -244,7 +253,7 @@ class Player:
         self._wait_for_subscribers(opts.wait_subscribers)
         time.sleep(opts.delay)
         try:
-            with _Keyboard(interactive) as keys:
+            with _Keyboard(interactive) as keys, quiet_interpreter():
                 while True:
                     self._play_once(keys)
                     self.result.loops += 1
@@ -280,13 +289,16 @@ class Player:
                       file=sys.stderr)
 
     def _play_once(self, keys: _Keyboard) -> None:
+        with ReadAhead(self._messages()) as reading:
+            self._play_messages(iter(reading), keys)
+
+    def _play_messages(self, messages: Iterator[RawMessage], keys: _Keyboard) -> None:
         opts = self.options
         first_ns = self.info.start_ns + int(opts.start_offset * 1e9)
         end_ns = self.info.end_ns
         span = max(1, end_ns - first_ns)
         # The first message read before the clock starts: skipping to --start-offset scans
         # the file, and that time must not make every message late.
-        messages = self._messages()
         first = next(messages, None)
         t0 = self.now()
         paused_at: float | None = None
@@ -329,6 +341,7 @@ class Player:
                 remaining = due - wall
                 if remaining <= 0:
                     break
+                collect_if_due(remaining)
                 wake = min(due, next_clock if clock_period else due, next_progress)
                 sleep_for = wake - wall - SPIN_MARGIN
                 if sleep_for > 0:
