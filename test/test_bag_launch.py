@@ -213,7 +213,7 @@ def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str
     its deadlines (bag/pacing.py); before that, a chunk parsed or a full collection on the
     playing thread made /odom 0.25-0.6 s late at load average 5-12. Measured with this
     change (pytest under nice 10 on the 2 shared cores; largest sent / received deviation):
-    load 2.8-3.7: 0.04-0.06 / 0.12-2.88 ms (3 runs); load 4.0-4.2: 0.46 / 5.33, 4.18 / 7.84
+    load 1.7-3.7: 0.04-0.13 / 0.10-3.07 ms (7 runs); load 4.0-4.2: 0.46 / 5.33, 4.18 / 7.84
     and 40.45 / 33.96 ms: the receiver's and the player's wake-ups wait for the CPU."""
     import rclpy
     from nav_msgs.msg import Odometry
