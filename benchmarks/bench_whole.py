@@ -9,8 +9,8 @@ the compiled ray kernels, as after the first use of a checkout):
   The run is MEASURED_RUN, fixed by a rule before any speed was looked at: the first seed from
   1 whose S3 P1 Maze World run lasts the full 1200 s (seeds 1 and 2 finish the task earlier).
   The issue's literal command (seed 1, file paths) is timed too, with its simulated time;
-- `idiotypic launch --lockstep --sensor-rate decision --real-time-factor 0` of the issue's
-  seed-1 run (RUN_ARGS, target >= 80x), on a ROS domain of its own (a lock of nodes/isolation.py);
+- `idiotypic launch --lockstep --sensor-rate decision --real-time-factor 0` of the same
+  MEASURED_RUN (target >= 80x), on a ROS domain of its own (a lock of nodes/isolation.py);
 - `idiotypic experiment` of the 24-run protocol of bench_experiments.py, 2 workers.
 
 Medians of BENCH_WHOLE_REPEAT (default 3) runs of each; the load average is printed with each.
@@ -42,10 +42,6 @@ WORKERS = 2
 MEASURED_RUN = ["--world", "maze", "--system", "S3", "--paratope", "P1", "--seed", "3", "--json"]
 ISSUE_RUN = ["--world", str(world_path("maze.yaml")), "--system", "S3", "--paratope",
              str(config_path("paratope", "P1.csv")), "--seed", "1", "--json"]
-# the launch's run (bench_launch)
-RUN_ARGS = ["--world", str(world_path("maze.yaml")), "--system", "S3", "--paratope",
-            str(config_path("paratope", "P1.csv")), "--seed", "1", "--timeout", repr(RUN_S),
-            "--json"]
 IDIOTYPIC = [sys.executable, "-m", "idiotypic_robot.cli.main"]
 
 # `idiotypic run` in a process of its own, which notes the moment of its first tick.
@@ -129,21 +125,24 @@ def bench_launch() -> dict[str, float]:
         raise RuntimeError("no free ROS domain id")
     env = dict(os.environ, ROS_DOMAIN_ID=str(lock.domain))
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    args = [*IDIOTYPIC, "launch", *RUN_ARGS, "--lockstep", "--sensor-rate", "decision",
+    args = [*IDIOTYPIC, "launch", *MEASURED_RUN, "--lockstep", "--sensor-rate", "decision",
             "--real-time-factor", "0"]
-    ratios, walls = [], []
+    ratios, walls, outs = [], [], []
     try:
         for _ in range(REPEAT):
             wall, out, _err = timed(args, env)
+            outs.append(out)
             walls.append(wall)
             ratios.append(simulated(out) / wall)
     finally:
         lock.close()
     ratio, wall = statistics.median(ratios), statistics.median(walls)
-    print(f"idiotypic launch --lockstep --sensor-rate decision --real-time-factor 0, "
-          f"{RUN_S:g} s, whole process (median of {REPEAT}, load {load()}): {wall:.1f} s wall "
-          f"= {ratio:.1f}x (target >= {TARGET_LAUNCH_RATIO:.0f}x: "
-          f"{'met' if ratio >= TARGET_LAUNCH_RATIO else 'MISSED'})")
+    sim_s = statistics.median(simulated(o) for o in outs)
+    print(f"idiotypic launch {' '.join(MEASURED_RUN)} --lockstep --sensor-rate decision "
+          f"--real-time-factor 0 ({sim_s:g} simulated s), whole process (median of {REPEAT}, "
+          f"load {load()}): {wall:.1f} s wall = {ratio:.1f}x (target >= "
+          f"{TARGET_LAUNCH_RATIO:.0f}x: {'met' if ratio >= TARGET_LAUNCH_RATIO else 'MISSED'}; "
+          f"all: {', '.join(f'{w:.1f}' for w in walls)} s)")
     return {"whole-process lockstep launch real-time factor": round(ratio, 1)}
 
 
