@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -20,6 +21,13 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+# A suite started in the background (`nohup make test &`, a non-interactive shell's `&`)
+# inherits SIGINT ignored, and so would every command a test starts: the tests that stop a
+# command with SIGINT need it delivered. A Python handler is reset to the default at exec, so
+# the children get the default disposition (pytest and its workers load this file).
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # Domain ids 1..100: every id maps to its own UDP port range; above ~101 ports collide with
 # the ephemeral range on Linux (RTPS port formula), so stay well inside.
