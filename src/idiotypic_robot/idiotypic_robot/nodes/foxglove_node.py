@@ -16,6 +16,7 @@ the run is the same with or without the bridge and with or without a client.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections.abc import Sequence
 
@@ -31,7 +32,6 @@ from idiotypic_robot.nodes.common import (
     TOPICS,
     ManagedNode,
     ParamSpec,
-    exit_process,
     run_node,
 )
 from idiotypic_robot.nodes.recorder_node import (
@@ -112,4 +112,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    exit_process(main())
+    # A normal exit, not exit_process: the WebSocket server's native threads finish sending
+    # what the node forwarded while it closed (a live client once missed the run's last 5 s).
+    sys.exit(main())
