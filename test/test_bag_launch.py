@@ -207,7 +207,8 @@ RECEIVED_SLACK = 4.0  # arrivals: the player's bound times this (the receiver's 
 def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str]) -> None:
     """Played at rate 1, /odom (one per 0.1 s tick) is sent (DDS source timestamps: the
     player's part) every 0.1 s within 5 ms while the machine is not otherwise busy (1-minute
-    load average at most QUIET_LOAD before and after), else 50 ms; it arrives (DDS receive
+    load average at most QUIET_LOAD before and after, and no other suite worker), 20 ms beside
+    another worker, else 50 ms; it arrives (DDS receive
     timestamps, taken by the middleware's receive thread) within RECEIVED_SLACK times that.
 
     The player reads the bag on a thread of its own and keeps the garbage collector out of
@@ -258,7 +259,10 @@ def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str
     sent_gaps = [(b - a) / 1e9 for a, b in itertools.pairwise(sent)]
     assert len(gaps) >= 20, err
     load = max(load_before, os.getloadavg()[0])
-    bound = 0.005 if load <= QUIET_LOAD else 0.05
+    # Alone on a quiet machine: 5 ms. Beside another suite worker (pytest-xdist, both cores
+    # busy with tests) a sent gap of 6.3 ms was seen at load average 3.0: 20 ms there.
+    shared = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) > 1
+    bound = 0.05 if load > QUIET_LOAD else 0.02 if shared else 0.005
     # What arrives also waits for this receiver's process to be scheduled: within the suite the
     # other worker keeps a core busy, and one received gap of 9.0 ms (sent: within 5 ms) was
     # seen at load average 3.0, so arrivals are held to RECEIVED_SLACK times the bound.
