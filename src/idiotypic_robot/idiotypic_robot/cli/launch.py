@@ -107,16 +107,20 @@ def _check_inputs(args: argparse.Namespace) -> None:
 
 
 def stop_recorder(group: ProcessGroup, timeout: float = RECORDER_DRAIN + 10.0) -> None:
-    """SIGINT the recorder alone and wait for it to finalise the file while the graph's
-    writers are still alive (so nothing they sent is lost before it is acknowledged)."""
-    proc = group.procs.get(RECORDER)
-    if proc is None or proc.poll() is not None:
-        return
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        group.log(f"[launch] {RECORDER} did not stop within {timeout:.0f} s", error=True)
+    """SIGINT the recorder and the Foxglove bridge alone and wait for them to take what is
+    queued (the file finalised, the clients sent their messages) while the graph's writers are
+    still alive (so nothing they sent is lost before it is acknowledged)."""
+    from idiotypic_robot.cli.foxglove_options import BRIDGE
+
+    procs = {name: group.procs.get(name) for name in (RECORDER, BRIDGE)}
+    running = {name: p for name, p in procs.items() if p is not None and p.poll() is None}
+    for proc in running.values():
+        proc.send_signal(signal.SIGINT)
+    for name, proc in running.items():
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            group.log(f"[launch] {name} did not stop within {timeout:.0f} s", error=True)
 
 
 def launch(args: argparse.Namespace) -> int:
