@@ -16,7 +16,7 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
     from rosgraph_msgs.msg import Clock
 
     sim = ["-p", f"world:={ROOT / 'worlds' / 'maze.yaml'}", "-p", "real_time_factor:=5.0",
-           "-p", "lockstep:=true", "-p", "timeout:=20.0", "-p", "start_subscribers:=/clock:3"]
+           "-p", "lockstep:=true", "-p", "timeout:=60.0", "-p", "start_subscribers:=/clock:3"]
     specs = [
         ProcessSpec("sim_node", node_command("sim_node", ros_args=sim)),
         ProcessSpec("antigen_node", node_command("antigen_node",
@@ -24,13 +24,15 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
         ProcessSpec("arbiter_node", node_command("arbiter_node", ros_args=[
             "-p", "use_sim_time:=true", "-p", f"paratope_file:={PARATOPE}"])),
     ]
-    devnull = open(os.devnull, "w")  # noqa: SIM115
-    group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
-    group.start()
+    # Subscribed before the nodes start: the sim's gate then cannot open before this
+    # subscriber exists, whichever three /clock readers it counts first.
     ctx, node, ex = ros_node("inspect")
     clocks: list[int] = []
     node.create_subscription(Clock, "/clock", lambda m: clocks.append(
         m.clock.sec * 10**9 + m.clock.nanosec), 1000)
+    devnull = open(os.devnull, "w")  # noqa: SIM115
+    group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
+    group.start()
     try:
         want = set(TOPICS)
         have = lambda: {n for n, _ in node.get_topic_names_and_types()}  # noqa: E731
