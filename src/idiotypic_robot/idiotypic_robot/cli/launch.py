@@ -106,7 +106,7 @@ def _check_inputs(args: argparse.Namespace) -> None:
         raise InputError(f"--sensor-rate {rate}: needs --lockstep")
 
 
-def stop_recorder(group: ProcessGroup, timeout: float = RECORDER_DRAIN + 10.0) -> None:
+def stop_drains(group: ProcessGroup, timeout: float = RECORDER_DRAIN + 10.0) -> None:
     """SIGINT the recorder and the Foxglove bridge alone and wait for them to take what is
     queued (the file finalised, the clients sent their messages) while the graph's writers are
     still alive (so nothing they sent is lost before it is acknowledged)."""
@@ -228,7 +228,7 @@ def run_graph(args: argparse.Namespace, group: ProcessGroup) -> int:
             group.log("[launch] warning: some /odom or /arbiter/state messages of the run "
                       "never reached the launcher; the summary is incomplete", error=True)
         if outcome.reason == "condition":
-            stop_recorder(group)
+            stop_drains(group)
     finally:
         if monitor is not None:
             monitor.stop_spinning()
