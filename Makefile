@@ -3,7 +3,8 @@
 PYTHON ?= python3.11
 PIP_VERSION := 26.3
 # `make test` workers (pytest-xdist; each test's ROS graph leases its own domain, test/conftest.py);
-# auto = one per core, 0 = none.
+# auto = one per core, 0 = none. Tests marked `alone` (timing that needs the machine to itself)
+# run after the others, one at a time.
 TEST_WORKERS ?= auto
 VENV   := .venv
 PY     := $(VENV)/bin/python
@@ -37,7 +38,8 @@ demo: setup
 test: setup
 	$(PY) -m ruff check src test benchmarks
 	$(VENV)/bin/lint-imports --config .importlinter
-	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not alone"
+	$(PY) -m pytest -q -m alone
 
 bench: setup
 	$(PY) -m benchmarks

@@ -92,7 +92,7 @@ def ros_env(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
 
 
 def fastdds_shm_clean() -> None:
-    """Remove Fast DDS shared-memory segments left by killed processes (live ones are kept)."""
+    """Remove Fast DDS shared-memory segments left by killed processes."""
     tool = VENV_BIN / "fastdds"
     command = [str(tool)] if tool.exists() else ["fastdds"]
     with contextlib.suppress(OSError, subprocess.SubprocessError):
@@ -101,8 +101,11 @@ def fastdds_shm_clean() -> None:
         )
 
 
-@pytest.fixture
-def shm_clean() -> Iterator[None]:
-    """Use in tests that SIGKILL nodes: cleans Fast DDS shared memory afterwards."""
-    yield
-    fastdds_shm_clean()
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Tests SIGKILL nodes, whose shared memory stays behind: it is removed once, when no test
+    is running. Never during the suite: `fastdds shm clean` beside a graph that is starting
+    can take a segment the graph has just made (another worker's sim then lost every /clock
+    reader's data at tick 0: reproduced by running it in a loop beside
+    test_graph_topics.py)."""
+    if not hasattr(session.config, "workerinput"):  # the xdist controller, or a plain run
+        fastdds_shm_clean()

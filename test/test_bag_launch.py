@@ -201,15 +201,32 @@ def test_log_time_is_the_simulated_time_of_publication(recorded: Recorded) -> No
 
 
 QUIET_LOAD = 3.0  # 1-minute load average up to which replay holds 5 ms on 2 cores (measured)
+# Share of the playback's wall time in which some task of the machine waited for a CPU (Linux
+# pressure stall information) up to which the machine counts as quiet. Measured on the 2 cores:
+# 0.004-0.006 with nothing else running (6 plays), 0.32 beside two busy loops.
+QUIET_PRESSURE = 0.05
 RECEIVED_SLACK = 4.0  # arrivals: the player's bound times this (the receiver's scheduling)
+CPU_PRESSURE = Path("/proc/pressure/cpu")
 
 
+def cpu_waited_us() -> int | None:
+    """Microseconds for which some task has waited for a CPU since boot; None without PSI."""
+    try:
+        some = CPU_PRESSURE.read_text().splitlines()[0]
+    except OSError:
+        return None
+    return int(some.rsplit("total=", 1)[1])
+
+
+@pytest.mark.alone
 def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str]) -> None:
     """Played at rate 1, /odom (one per 0.1 s tick) is sent (DDS source timestamps: the
-    player's part) every 0.1 s within 5 ms while the machine is not otherwise busy (1-minute
-    load average at most QUIET_LOAD before and after, and no other suite worker), 20 ms beside
-    another worker, else 50 ms; it arrives (DDS receive
-    timestamps, taken by the middleware's receive thread) within RECEIVED_SLACK times that.
+    player's part) every 0.1 s within 5 ms while the machine is otherwise quiet, else 50 ms;
+    it arrives (DDS receive timestamps, taken by the middleware's receive thread) within
+    RECEIVED_SLACK times that. Quiet: tasks waited for a CPU at most QUIET_PRESSURE of the
+    playback's time (where the kernel says: /proc/pressure/cpu; else the 1-minute load average
+    at most QUIET_LOAD). `make test` runs this test alone, after the others (marker `alone`):
+    beside another suite worker a sent gap of 6.3 ms was seen.
 
     The player reads the bag on a thread of its own and keeps the garbage collector out of
     its deadlines (bag/pacing.py); before that, a chunk parsed or a full collection on the
@@ -238,6 +255,7 @@ def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str
         sent.append(info["source_timestamp"])
 
     node.create_subscription(Odometry, "/odom", on_odom, 100, raw=True)
+    waited_before, wall_before = cpu_waited_us(), time.monotonic()
     try:
         play = subprocess.Popen(
             [str(BIN / "idiotypic"), "bag", "play", str(recorded.bag), "--topics", "/odom",
@@ -254,24 +272,26 @@ def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+    waited_after, wall_after = cpu_waited_us(), time.monotonic()
     assert play.returncode == 0, err
     gaps = [(b - a) / 1e9 for a, b in itertools.pairwise(received)]
     sent_gaps = [(b - a) / 1e9 for a, b in itertools.pairwise(sent)]
     assert len(gaps) >= 20, err
-    load = max(load_before, os.getloadavg()[0])
-    # Alone on a quiet machine: 5 ms. Beside another suite worker (pytest-xdist, both cores
-    # busy with tests) a sent gap of 6.3 ms was seen at load average 3.0: 20 ms there.
-    shared = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")) > 1
-    bound = 0.05 if load > QUIET_LOAD else 0.02 if shared else 0.005
-    # What arrives also waits for this receiver's process to be scheduled: within the suite the
-    # other worker keeps a core busy, and one received gap of 9.0 ms (sent: within 5 ms) was
-    # seen at load average 3.0, so arrivals are held to RECEIVED_SLACK times the bound.
+    if waited_before is not None and waited_after is not None:
+        pressure = (waited_after - waited_before) / 1e6 / (wall_after - wall_before)
+        busy, why = pressure > QUIET_PRESSURE, f"CPU pressure {pressure:.3f}"
+    else:
+        load = max(load_before, os.getloadavg()[0])
+        busy, why = load > QUIET_LOAD, f"load average {load:.2f}"
+    bound = 0.05 if busy else 0.005
+    # What arrives also waits for this receiver's process to be scheduled (one received gap of
+    # 9.0 ms with every sent gap within 5 ms was seen beside another suite worker).
     received_bound = bound * RECEIVED_SLACK
     print(f"/odom gaps - 0.1 s, largest: sent {max(abs(g - 0.1) for g in sent_gaps) * 1e3:.2f} ms,"
-          f" received {max(abs(g - 0.1) for g in gaps) * 1e3:.2f} ms ({len(gaps)} gaps, load "
-          f"average {load:.2f}, bound {bound * 1e3:g} ms)")
-    assert max(abs(g - 0.1) for g in sent_gaps) < bound, (sent_gaps, load)
-    assert max(abs(g - 0.1) for g in gaps) < received_bound, (gaps, load)
+          f" received {max(abs(g - 0.1) for g in gaps) * 1e3:.2f} ms ({len(gaps)} gaps, {why}, "
+          f"bound {bound * 1e3:g} ms)")
+    assert max(abs(g - 0.1) for g in sent_gaps) < bound, (sent_gaps, why)
+    assert max(abs(g - 0.1) for g in gaps) < received_bound, (gaps, why)
 
 
 def _state_key(m: Any) -> tuple[Any, ...]:

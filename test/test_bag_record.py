@@ -215,7 +215,7 @@ def test_record_read_back_info_and_play(
 
 
 def test_sigkill_loses_at_most_the_last_second(
-    ros_env: dict[str, str], tmp_path: Path, shm_clean: None
+    ros_env: dict[str, str], tmp_path: Path
 ) -> None:
     from std_msgs.msg import String
 

@@ -36,7 +36,9 @@ CLI = [sys.executable, "-m", "idiotypic_robot.cli.main"]
 HOST = "127.0.0.1"
 DASK_RUNS = 8  # S3 in Maze World, seeds 0-7
 DASK_RUN_S = 60.0  # simulated s a run (about half a second of wall time)
-CALIBRATION_RUN_S = 4.0  # simulated s a calibration run: a trial of 20 takes a few s
+# Simulated s a calibration run: long enough that trial 0's 20 runs outlast the 0.1 s poll that
+# kills it mid-trial (at 4 s a whole trial took 0.35 s and once ended between two polls).
+CALIBRATION_RUN_S = 600.0
 # Each test takes well under a minute on an idle machine; the limits leave room for a loaded
 # one (a slow step is still bounded, and a hang fails).
 LIMIT_S = 240.0
@@ -158,6 +160,7 @@ def test_calibrate_killed_mid_trial_resumes_to_the_same_study(tmp_path: Path) ->
     left, _ = stop_when(proc, lambda: len(_results(first)) >= 3, "SIGKILL", LIMIT_S)
     assert not left, f"left running after SIGKILL: {sorted(left)}"
     cut = len(read_records(first))
+    print(f"killed with {cut} of trial 0's 20 runs recorded")
     assert 3 <= cut < 20, cut  # killed mid-trial: some of trial 0's runs are recorded
     assert [state for _, state, *_ in _study(out)] == ["RUNNING"]
     resumed = subprocess.run([*cmd, "--out", str(out), "--resume"], capture_output=True,
@@ -171,7 +174,6 @@ def test_calibrate_killed_mid_trial_resumes_to_the_same_study(tmp_path: Path) ->
 @pytest.mark.ros
 @pytest.mark.timeout(600)
 def test_recorder_then_sim_killed_mid_run(ros_env: dict[str, str], tmp_path: Path,
-                                          shm_clean: None,
                                           capsys: pytest.CaptureFixture[str]) -> None:
     bag = tmp_path / "killed.mcap"
     launch = Launch([*RUN, "--lockstep", "--real-time-factor", "1", "--timeout", "120",

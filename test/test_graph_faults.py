@@ -53,7 +53,7 @@ def _graph(extra_sim: list[str]) -> list[ProcessSpec]:
 
 @pytest.mark.parametrize("victim", ["arbiter_node", "antigen_node"])
 def test_killing_a_node_stops_the_robot_within_half_a_second(
-    ros_env: dict[str, str], shm_clean: None, victim: str
+    ros_env: dict[str, str], victim: str
 ) -> None:
     from nav_msgs.msg import Odometry
 
@@ -91,7 +91,7 @@ def test_killing_a_node_stops_the_robot_within_half_a_second(
         devnull.close()
 
 
-def test_launch_reports_the_dead_node(ros_env: dict[str, str], shm_clean: None) -> None:
+def test_launch_reports_the_dead_node(ros_env: dict[str, str]) -> None:
     cmd = [sys.executable, "-m", "idiotypic_robot.cli.main", "launch", "--world",
            str(ROOT / "worlds" / "maze.yaml"), "--paratope", PARATOPE, "--timeout", "300"]
     proc = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 
 from graph_helpers import PARATOPE, ROOT, ros_node, spin_until
 
@@ -12,7 +13,7 @@ from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, node_comma
 from idiotypic_robot.nodes.common import TOPICS
 
 
-def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
+def test_topics_types_qos_and_clock(ros_env: dict[str, str], tmp_path: Path) -> None:
     from rosgraph_msgs.msg import Clock
 
     sim = ["-p", f"world:={ROOT / 'worlds' / 'maze.yaml'}", "-p", "real_time_factor:=5.0",
@@ -30,15 +31,17 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
     clocks: list[int] = []
     node.create_subscription(Clock, "/clock", lambda m: clocks.append(
         m.clock.sec * 10**9 + m.clock.nanosec), 1000)
-    devnull = open(os.devnull, "w")  # noqa: SIM115
-    group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
+    log_path = tmp_path / "nodes.log"
+    log = log_path.open("w")
+    group = ProcessGroup(specs, env=ros_env, stdout=log, stderr=log)
     group.start()
     try:
         want = set(TOPICS)
         have = lambda: {n for n, _ in node.get_topic_names_and_types()}  # noqa: E731
-        published = lambda: all(node.count_publishers(t) for t in want)  # noqa: E731
-        assert spin_until(ex, lambda: want <= have() and published() and len(clocks) > 20,
-                           60), sorted(want - have())
+        unpublished = lambda: sorted(t for t in want if not node.count_publishers(t))  # noqa: E731
+        ok = spin_until(ex, lambda: want <= have() and not unpublished() and len(clocks) > 20, 60)
+        assert ok, (f"missing {sorted(want - have())}, no publisher {unpublished()}, "
+                    f"{len(clocks)} /clock received; nodes' log:\n{log_path.read_text()[-3000:]}")
         types = dict(node.get_topic_names_and_types())
         for name, spec in TOPICS.items():
             assert types[name] == [spec.type_name], name
@@ -55,7 +58,7 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str]) -> None:
         node.destroy_node()
         ctx.try_shutdown()
         group.stop()
-        devnull.close()
+        log.close()
 
 
 def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:

@@ -117,7 +117,7 @@ def _wait_for_sim_time(launch: Launch, seconds: float, timeout: float) -> None:
 
 @pytest.mark.timeout(240)
 def test_a_second_launch_on_the_same_domain_is_refused_and_the_first_is_undisturbed(
-    ros_env: dict[str, str], shm_clean: None
+    ros_env: dict[str, str]
 ) -> None:
     from nav_msgs.msg import Odometry
 
@@ -148,7 +148,7 @@ def test_a_second_launch_on_the_same_domain_is_refused_and_the_first_is_undistur
 
 @pytest.mark.timeout(240)
 def test_a_stray_publisher_on_cmd_vel_ends_the_run_with_an_error(
-    ros_env: dict[str, str], shm_clean: None
+    ros_env: dict[str, str]
 ) -> None:
     from geometry_msgs.msg import Twist
 
@@ -196,7 +196,7 @@ def test_domain_auto_picks_a_free_domain_and_records_it(
 @pytest.mark.timeout(240)
 @pytest.mark.parametrize("victim", ["arbiter_node", "antigen_node"])
 def test_a_silent_node_in_lockstep_ends_the_run_naming_it(
-    ros_env: dict[str, str], tmp_path: Path, shm_clean: None, victim: str
+    ros_env: dict[str, str], tmp_path: Path, victim: str
 ) -> None:
     params = tmp_path / "sync.yaml"
     params.write_text("sim_node:\n  ros__parameters:\n    sync_timeout: 3.0\n")
@@ -240,7 +240,7 @@ def test_a_recorder_stopped_mid_run_is_reported_incomplete(
 
 @pytest.mark.timeout(240)
 def test_two_launches_started_together_never_both_report_a_run(
-    ros_env: dict[str, str], shm_clean: None
+    ros_env: dict[str, str]
 ) -> None:
     """Started at the same moment, neither sees the other in its domain check: the run-time
     guards (publisher identity, foreign publishers) must still stop a mixed run. Each launch
