@@ -1,8 +1,11 @@
 """Run every benchmark module (or those named: python -m benchmarks core sim).
 
 Options after the names (`python -m benchmarks soak --launches 5`) go to the named modules'
-`main(argv)`; a module whose main takes no argument is given none."""
+`main(argv)`; a module whose main takes no argument is given none. What the run prints is
+also kept in build/bench/last.json (benchmarks/record.py), from which
+`python -m benchmarks.speed_table` writes the README's speed table."""
 
+import contextlib
 import importlib
 import inspect
 import os
@@ -11,6 +14,7 @@ import sys
 import time
 
 import benchmarks
+from benchmarks import record
 
 
 def main(argv: list[str]) -> int:
@@ -22,17 +26,24 @@ def main(argv: list[str]) -> int:
     wanted = [f"bench_{a}" for a in argv] or names
     failed = 0
     figures: dict[str, object] = {}
+    run = record.start(complete=set(wanted) == set(names) and not options)
     for name in wanted:
         print(f"== {name}", flush=True)
         start = time.perf_counter()
-        try:
-            entry = importlib.import_module(f"benchmarks.{name}").main
-            takes = bool(inspect.signature(entry).parameters)
-            figures.update((entry(options) if takes else entry()) or {})
-        except Exception as exc:  # report and go on with the other benchmarks
-            failed += 1
-            print(f"{name} FAILED: {type(exc).__name__}: {exc}", flush=True)
-        print(f"   ({time.perf_counter() - start:.1f} s)", flush=True)
+        kept, tee = record.section(run, name.removeprefix("bench_"))
+        with contextlib.redirect_stdout(tee):
+            try:
+                entry = importlib.import_module(f"benchmarks.{name}").main
+                takes = bool(inspect.signature(entry).parameters)
+                figures.update((entry(options) if takes else entry()) or {})
+            except Exception as exc:  # report and go on with the other benchmarks
+                failed += 1
+                kept.failed = True
+                print(f"{name} FAILED: {type(exc).__name__}: {exc}", flush=True)
+        kept.seconds = round(time.perf_counter() - start, 1)
+        print(f"   ({kept.seconds:.1f} s)", flush=True)
+    run.summary = {k: v for k, v in figures.items()}
+    print(f"kept in {record.finish(run).relative_to(record.ROOT)}", flush=True)
     if figures:  # the headline figures of this one run, side by side
         print(f"== summary ({time.strftime('%Y-%m-%d %H:%M')}, load average "
               f"{' '.join(f'{v:.1f}' for v in os.getloadavg())} on {os.cpu_count()} cores)")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from pathlib import Path
 
 from graph_helpers import PARATOPE, ROOT, ros_node, spin_until
@@ -87,24 +88,32 @@ def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
     try:
         assert spin_until(ex, lambda: antigens.get_subscription_count() > 0
                            and clock.get_subscription_count() > 0, 30)
-        set_clock(10.0)
-        ex.spin_once(timeout_sec=0.2)
         msg = Antigens(dominant=3, min_range=5.0, min_sector=3, max_sector=4, average=5.0,
                        rear_mean=5.0, image_width=80, image_height=60, period=0,
                        phase=Antigens.PHASE_ARBITRATE)
         msg.presenting = [False, False, False, True, False, False, False, False]
         msg.header.stamp.sec = 10
-        antigens.publish(msg)
-        assert spin_until(ex, lambda: len(cmds) >= 1, 10)
+        # Sent again until answered: the first /clock (best effort) or /antigens can be lost
+        # while the arbiter's readers are still matching this node's writers (seen in-suite).
+        deadline = time.monotonic() + 10
+        while not cmds and time.monotonic() < deadline:
+            set_clock(10.0)
+            ex.spin_once(timeout_sec=0.05)
+            antigens.publish(msg)
+            spin_until(ex, lambda: len(cmds) >= 1, 0.5)
+        assert cmds, "no /cmd_vel for /antigens"
         assert math.hypot(cmds[0].linear.x, cmds[0].angular.z) > 0  # antibody acting
+        spin_until(ex, lambda: False, 0.3)  # answers to a repeated /antigens, if any
+        answered = len(cmds)
         for t in (10.5, 11.0, 11.5, 11.9):  # < 2 periods of sim time: no stop
             set_clock(t)
             spin_until(ex, lambda: False, 0.3)
-        assert len(cmds) == 1, "stopped on wall time"
-        for t in (12.5, 13.0):
+        assert len(cmds) == answered, "stopped on wall time"
+        for t in (12.5, 13.0, 13.0, 13.0):
             set_clock(t)
-            spin_until(ex, lambda: False, 0.3)
-        assert len(cmds) >= 2 and cmds[-1].linear.x == 0.0 and cmds[-1].angular.z == 0.0
+            if spin_until(ex, lambda: len(cmds) > answered, 0.3):
+                break
+        assert len(cmds) > answered and cmds[-1].linear.x == 0.0 and cmds[-1].angular.z == 0.0
     finally:
         ex.shutdown()
         node.destroy_node()
