@@ -19,7 +19,7 @@ TARGET_RATIO = 2000.0
 TARGET_MB = 300.0
 
 CHILD = r"""
-import json, resource, sys, time
+import json, sys, time
 from idiotypic_robot.headless.runner import run_headless
 p, seed = int(sys.argv[1]), int(sys.argv[2])
 start = time.perf_counter()
@@ -39,7 +39,9 @@ start = time.perf_counter()
 r = run_headless({"world": "worlds/maze.yaml", "system": "S3",
                   "paratope": f"config/paratope/P{p}.csv", "seed": seed})
 wall = time.perf_counter() - start
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+# VmHWM: this process's own peak (ru_maxrss also counts the parent's memory at the fork)
+hwm = next(ln for ln in open("/proc/self/status") if ln.startswith("VmHWM:"))
+peak = int(hwm.split()[1]) / 1024
 print(json.dumps({"t": r["t"], "ticks": len(r["trajectory"]), "wall": wall, "peak_mb": peak,
                   "finished": r["finished"], "kernels": kernels, "load": load}))
 """

@@ -41,10 +41,12 @@ class Record:
     cpu: str
     load_before: list[float]
     complete: bool  # every benchmark module ran (not only those named)
+    reference_ms_before: float  # REFERENCE_LOOP's time: the machine's speed at the start
     sections: list[Section] = field(default_factory=list)
     summary: dict[str, Any] = field(default_factory=dict)
     finished: str = ""
     load_after: list[float] = field(default_factory=list)
+    reference_ms_after: float = 0.0
 
 
 class Tee(io.TextIOBase):
@@ -61,6 +63,23 @@ class Tee(io.TextIOBase):
 
     def flush(self) -> None:
         self.out.flush()
+
+
+REFERENCE_LOOP = 300_000  # iterations of a fixed pure-Python loop, timed before and after
+REFERENCE_REPEAT = 5
+
+
+def reference_ms() -> float:
+    """Median wall ms of REFERENCE_LOOP iterations of a fixed loop: the same code on the same
+    machine takes the same time unless the machine itself got slower (a shared host's CPU)."""
+    times = []
+    for _ in range(REFERENCE_REPEAT):
+        started = time.perf_counter()
+        total = 0
+        for i in range(REFERENCE_LOOP):
+            total += i * i % 7
+        times.append(time.perf_counter() - started)
+    return round(sorted(times)[REFERENCE_REPEAT // 2] * 1e3, 1)
 
 
 def _commit() -> str:
@@ -88,7 +107,8 @@ def _cpu() -> str:
 def start(complete: bool) -> Record:
     return Record(started=time.strftime("%Y-%m-%d %H:%M"), commit=_commit(),
                   cores=os.cpu_count(), cpu=_cpu(),
-                  load_before=[round(v, 2) for v in os.getloadavg()], complete=complete)
+                  load_before=[round(v, 2) for v in os.getloadavg()], complete=complete,
+                  reference_ms_before=reference_ms())
 
 
 def section(record: Record, name: str) -> tuple[Section, Tee]:
@@ -102,6 +122,7 @@ def finish(record: Record, path: Path | None = None) -> Path:
     path = path or (LAST if record.complete else PARTIAL)
     record.finished = time.strftime("%Y-%m-%d %H:%M")
     record.load_after = [round(v, 2) for v in os.getloadavg()]
+    record.reference_ms_after = reference_ms()
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(asdict(record), indent=1, default=str) + "\n")

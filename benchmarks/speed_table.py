@@ -27,7 +27,10 @@ def render(record: Record, source: str) -> str:
     load_after = " ".join(f"{v:.1f}" for v in record.load_after)
     head = (f"One `make bench` run, {record.started} to {record.finished}, commit "
             f"{record.commit}, {record.cores} cores ({record.cpu}); load average {load_before} "
-            f"before and {load_after} after (1, 5, 15 min). Every line it printed, as printed "
+            f"before and {load_after} after (1, 5, 15 min); a fixed pure-Python loop "
+            f"(benchmarks/record.py) took {record.reference_ms_before:g} ms before and "
+            f"{record.reference_ms_after:g} ms after (the same loop gives this shared machine's "
+            f"speed at other times). Every line the run printed, as printed "
             f"(kept in `{source}`):")
     rows = ["| benchmark | wall s | what it printed |", "|---|---|---|"]
     for section in record.sections:
