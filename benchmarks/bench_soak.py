@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.argparsing import Parser
+from idiotypic_robot.lifetime import die_with_parent
 from idiotypic_robot.paths import config_path, world_path
 
 LAUNCHES = 50
@@ -95,7 +96,8 @@ def _start_load(folder: Path, env: dict[str, str], n: int = 0) -> subprocess.Pop
     protocol.write_text(json.dumps(doc))
     return subprocess.Popen([*CLI, "experiment", str(protocol), "--out", str(folder / f"load{n}"),
                              "--workers", "1", "--no-progress"], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            preexec_fn=lambda: die_with_parent(watchdog=False))  # killed with us
 
 
 def _stop(proc: subprocess.Popen) -> None:
