@@ -241,3 +241,28 @@ def test_runs_csv_is_one_tidy_row_per_run_and_regroups_to_table_vii(main_results
         assert float(row["change_pct"]) == pytest.approx(change)
         assert row["world"] in ("maze", "mirror") and row["phi_s"] == repr(PHI)
         assert row["depends_on"] == (run["spec"]["depends_on"] or "")
+
+
+def test_report_of_an_interrupted_protocol_says_what_is_not_run(tmp_path, capsys):
+    """`experiment --max-runs 2` of 4 runs, then `report`: the 2 missing runs are named in
+    report.md, report.json and a warning; after `--resume` the warning is gone."""
+    doc = {"name": "cut", "phi": 9.0, "groups": [
+        {"id": "g", "system": "S1", "world": "maze.yaml", "paratopes": ["P1", "P2"],
+         "seeds": [1, 2], "timeout": 3.0}]}
+    protocol = tmp_path / "cut.yaml"
+    protocol.write_text(json.dumps(doc))
+    out = tmp_path / "results"
+    run = ["experiment", str(protocol), "--out", str(out), "--workers", "1", "--no-progress"]
+    assert cli_main([*run, "--max-runs", "2"]) == 0
+    capsys.readouterr()
+    assert cli_main(["report", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "warning: 2 of the 4 planned runs are not in the results yet" in err, err
+    assert "not run yet: 2 of the 4 planned" in (out / "report.md").read_text()
+    data = json.loads((out / "report.json").read_text())
+    assert (data["runs_planned"], data["runs_not_run"]) == (4, 2)
+    assert cli_main([*run, "--resume"]) == 0
+    capsys.readouterr()
+    assert cli_main(["report", str(out)]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert json.loads((out / "report.json").read_text())["runs_not_run"] == 0

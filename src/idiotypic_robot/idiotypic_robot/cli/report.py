@@ -26,6 +26,10 @@ def run(args: argparse.Namespace) -> int:
     from idiotypic_robot.experiments.protocol import load_settings
     from idiotypic_robot.experiments.report import build_report
 
-    path = build_report(args.results, args.out, load_settings())
+    path, data = build_report(args.results, args.out, load_settings())
+    if data["runs_not_run"]:
+        print(f"report: warning: {data['runs_not_run']} of the {data['runs_planned']} planned "
+              "runs are not in the results yet (an interrupted protocol: `idiotypic experiment "
+              "... --resume` runs them); the tables cover the runs recorded", file=sys.stderr)
     print(path, file=sys.stderr)
     return 0

@@ -76,16 +76,28 @@ class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, 
         by_parent = {r.spec.get("depends_on"): r for r in self.runs if r.spec["stage"] == "mirror"}
         return [Pair(r, by_parent[r.run_id]) for r in runs_first if r.run_id in by_parent]
 
+    def not_run(self) -> int:
+        """Planned runs (results dirs' n_runs) with no record yet: an interrupted protocol."""
+        planned = sum(int(m.get("n_runs", 0)) for m in self.metas)
+        return max(0, planned - len(self.runs) - len(self.failed))
+
+    def _not_run_note(self) -> str:
+        n = self.not_run()
+        return (f", not run yet: {n} of the {self.data['runs_planned']} planned (an interrupted "
+                "protocol: `idiotypic experiment ... --resume` runs them)") if n else ""
+
     def write(self, out: Path) -> Path:
         output_dir(out)
         return self._write(out)
 
     def _write(self, out: Path) -> Path:
+        self.data["runs_planned"] = sum(int(m.get("n_runs", 0)) for m in self.metas)
+        self.data["runs_not_run"] = self.not_run()
         phis = ", ".join(sorted({format(m["phi"], "g") for m in self.metas}))
         self.md = ["# Experiment report", "",
                    f"Sources: {', '.join(self.data['sources'])}. Protocols: "
                    f"{', '.join(self.protocols())}. Runs ok: {len(self.runs)}, failed: "
-                   f"{len(self.failed)}. S = (phi n_s + t) / 2 with phi "
+                   f"{len(self.failed)}{self._not_run_note()}. S = (phi n_s + t) / 2 with phi "
                    f"{phis}; good S < "
                    f"{self.settings['good_score']:g}, bad S > {self.settings['bad_score']:g}.", ""]
         self._fig7_groups = []
@@ -122,10 +134,12 @@ class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, 
         return out / "report.md"
 
 
-def build_report(folders: Sequence[Path], out: Path | None, settings: dict[str, Any]) -> Path:
+def build_report(folders: Sequence[Path], out: Path | None, settings: dict[str, Any]
+                 ) -> tuple[Path, dict[str, Any]]:
+    """Write the report; its report.md and the numbers of report.json."""
     if not folders:
         raise InputError("report: give at least one results dir")
     report = Report(folders, settings)
     if not report.runs and not report.failed:
         raise InputError(f"{folders[0]}: no runs recorded yet")
-    return report.write(out or folders[0])
+    return report.write(out or folders[0]), report.data
