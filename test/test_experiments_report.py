@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import random
+import shutil
 import statistics
 from pathlib import Path
 
@@ -266,3 +267,23 @@ def test_report_of_an_interrupted_protocol_says_what_is_not_run(tmp_path, capsys
     assert cli_main(["report", str(out)]) == 0
     assert "warning" not in capsys.readouterr().err
     assert json.loads((out / "report.json").read_text())["runs_not_run"] == 0
+
+
+def test_report_is_the_same_whatever_order_the_runs_finished_in(main_results, tmp_path):
+    """Workers finish in any order: the runs are taken in one order, so every sum is the same
+    (a mean of S once printed 16.2 in one rerun of a protocol and 16.3 in another)."""
+    folder, _ = main_results
+    shuffled = tmp_path / "shuffled"
+    shutil.copytree(folder, shuffled)
+    lines = (folder / "results.jsonl").read_text().splitlines()
+    random.Random(1).shuffle(lines)
+    (shuffled / "results.jsonl").write_text("\n".join(lines) + "\n")
+    outs = []
+    for source in (folder, shuffled):
+        out = tmp_path / f"report-{source.name}"
+        assert cli_main(["report", str(source), "--out", str(out)]) == 0
+        data = json.loads((out / "report.json").read_text())
+        data.pop("sources")
+        md = (out / "report.md").read_text().splitlines()
+        outs.append((data, md[3:], (out / "runs.csv").read_text()))
+    assert outs[0] == outs[1]

@@ -38,7 +38,13 @@ class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, 
         for folder in folders:
             meta = read_meta(folder)
             self.metas.append(meta)
-            for rid, rec in read_records(folder).items():
+            records = read_records(folder)
+            # In the protocol's order, not the order the workers finished in: every sum and
+            # mean of the report is then the same whichever order the runs ended in.
+            planned = {rid: i for i, rid in enumerate(meta.get("run_ids", []))}
+            order = sorted(records, key=lambda rid: (planned.get(rid, len(planned)), rid))
+            for rid in order:
+                rec = records[rid]
                 if rec["status"] == "ok" and rec.get("result"):
                     self.runs.append(Run(rid, rec["spec"], rec["result"]))
                 else:
