@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import math
 import os
+import subprocess
 import time
 from pathlib import Path
 
+import pytest
 from graph_helpers import PARATOPE, ROOT, ros_node, spin_until
 
 from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, node_command
@@ -41,6 +43,7 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str], tmp_path: Path) -> 
         have = lambda: {n for n, _ in node.get_topic_names_and_types()}  # noqa: E731
         unpublished = lambda: sorted(t for t in want if not node.count_publishers(t))  # noqa: E731
         ok = spin_until(ex, lambda: want <= have() and not unpublished() and len(clocks) > 20, 60)
+        log.flush()  # the group's reader threads write through this file object
         assert ok, (f"missing {sorted(want - have())}, no publisher {unpublished()}, "
                     f"{len(clocks)} /clock received; nodes' log:\n{log_path.read_text()[-3000:]}")
         types = dict(node.get_topic_names_and_types())
@@ -120,3 +123,34 @@ def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
         ctx.try_shutdown()
         group.stop()
         devnull.close()
+
+
+@pytest.mark.parametrize(("settle", "lo", "hi"), [(3.0, 2.0, 10.0), (0.0, 0.0, 1.5)])
+def test_tick_0_waits_for_the_start_settle(ros_env: dict[str, str], settle: float, lo: float,
+                                           hi: float) -> None:
+    """The first /clock comes `start_settle` wall s after the sim's start conditions hold (here:
+    this node reading every sensor stream), give or take discovery's asymmetry."""
+    from idiotypic_robot.bag.msgdefs import resolve_message_type as get_message
+
+    ctx, node, ex = ros_node("settle_probe")
+    first: list[float] = []
+    subs = [node.create_subscription(
+        get_message(spec.type_name), name,
+        (lambda _m: first.append(time.monotonic())) if name == "/clock" else (lambda _m: None),
+        spec.qos) for name, spec in TOPICS.items() if spec.publisher == "sim_node"]
+    sim = ["-p", f"world:={ROOT / 'worlds' / 'maze.yaml'}", "-p", "timeout:=5.0",
+           "-p", f"start_settle:={settle}"]
+    group = ProcessGroup([ProcessSpec("sim_node", node_command("sim_node", ros_args=sim))],
+                         env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    group.start()
+    try:
+        assert spin_until(ex, lambda: all(s.get_publisher_count() > 0 for s in subs), 30)
+        matched = time.monotonic()
+        assert spin_until(ex, lambda: bool(first), 30)
+        print(f"first /clock {first[0] - matched:.2f} s after this node saw the sim's writers")
+        assert lo <= first[0] - matched <= hi, first[0] - matched
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+        group.stop()

@@ -15,6 +15,7 @@ sim_node:
     cmd_timeout: 0.15          # simulated s: a /cmd_vel older than this is replaced by zero (1.5 ticks)
     sync_timeout: 10.0         # wall s to wait for the arbiter in lockstep; then the run ends with an error
     start_timeout: 30.0        # wall s to wait for the graph's subscribers before tick 0
+    start_settle: 0.5          # wall s the start conditions must hold before tick 0 (the others see one another)
     start_subscribers: ""      # also wait for TOPIC:N subscribers before tick 0 (comma-separated)
     ready_topic: ""            # also wait for a true std_msgs/Bool here (launch's monitor)
     sim_params_file: ""        # "" = config/params/sim.yaml (physics and sensors)

@@ -127,6 +127,7 @@ class SimNode(ManagedNode):
         self.started = False
         self.done = False
         self.start_wall = time.monotonic()
+        self.ready_since: float | None = None  # when the start conditions last began to hold
         self.next_wall = 0.0
         self._publish_world()
         self.get_logger().info(
@@ -234,7 +235,12 @@ class SimNode(ManagedNode):
                         f"/arbiter/state at the start ({', '.join(nodes)}): another graph is on "
                         "this ROS_DOMAIN_ID")
             return
-        waited = time.monotonic() - self.start_wall
+        now = time.monotonic()
+        waited = now - self.start_wall
+        self.ready_since = (self.ready_since or now) if ready else None
+        if ready and now - self.ready_since < self.params["start_settle"]:
+            executor.spin_once(timeout_sec=0.05)
+            return
         if not ready and waited < self.params["start_timeout"]:
             executor.spin_once(timeout_sec=0.05)
             return

@@ -168,6 +168,9 @@ SIM_GRAPH = Group("graph.yaml", SIM_NODE, (SIM_NODE,), (
        "error naming the silent node", 0.01, 1e6),
     _d("start_timeout",
        "wall s to wait for subscribers (and, in lockstep, the arbiter) before tick 0", 0.0, 1e6),
+    _d("start_settle", "wall s the start conditions must hold before tick 0: discovery is not "
+       "symmetric in time, so the other nodes see one another a moment later (in lockstep a "
+       "first /antigens sent before the arbiter's reader matched was lost)", 0.0, 60.0),
     _s("start_subscribers", "comma-separated TOPIC:N, e.g. '/odom:2': tick 0 also waits until "
        "TOPIC has N subscribers (a monitor that must see the whole run)"),
     _s("ready_topic", "if set, tick 0 also waits for a std_msgs/Bool true on this (latched) "
