@@ -42,7 +42,7 @@ def main(argv: list[str]) -> int:
                 print(f"{name} FAILED: {type(exc).__name__}: {exc}", flush=True)
         kept.seconds = round(time.perf_counter() - start, 1)
         print(f"   ({kept.seconds:.1f} s)", flush=True)
-    run.summary = {k: v for k, v in figures.items()}
+    run.summary = dict(figures)
     print(f"kept in {record.finish(run).relative_to(record.ROOT)}", flush=True)
     if figures:  # the headline figures of this one run, side by side
         print(f"== summary ({time.strftime('%Y-%m-%d %H:%M')}, load average "

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import os
-import subprocess
 import time
 from pathlib import Path
 
@@ -130,18 +129,19 @@ def test_tick_0_waits_for_the_start_settle(ros_env: dict[str, str], settle: floa
                                            hi: float) -> None:
     """The first /clock comes `start_settle` wall s after the sim's start conditions hold (here:
     this node reading every sensor stream), give or take discovery's asymmetry."""
-    from idiotypic_robot.bag.msgdefs import resolve_message_type as get_message
+    from idiotypic_robot.bag.msgdefs import resolve_message_type
 
     ctx, node, ex = ros_node("settle_probe")
     first: list[float] = []
     subs = [node.create_subscription(
-        get_message(spec.type_name), name,
+        resolve_message_type(spec.type_name), name,
         (lambda _m: first.append(time.monotonic())) if name == "/clock" else (lambda _m: None),
         spec.qos) for name, spec in TOPICS.items() if spec.publisher == "sim_node"]
     sim = ["-p", f"world:={ROOT / 'worlds' / 'maze.yaml'}", "-p", "timeout:=5.0",
            "-p", f"start_settle:={settle}"]
+    devnull = open(os.devnull, "w")  # noqa: SIM115
     group = ProcessGroup([ProcessSpec("sim_node", node_command("sim_node", ros_args=sim))],
-                         env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                         env=ros_env, stdout=devnull, stderr=devnull)
     group.start()
     try:
         assert spin_until(ex, lambda: all(s.get_publisher_count() > 0 for s in subs), 30)
@@ -154,3 +154,4 @@ def test_tick_0_waits_for_the_start_settle(ros_env: dict[str, str], settle: floa
         node.destroy_node()
         ctx.try_shutdown()
         group.stop()
+        devnull.close()

@@ -82,28 +82,26 @@ class Report(ReportTables, ReportFigures, ReportGeneralisation, ReportIdiotope, 
         by_parent = {r.spec.get("depends_on"): r for r in self.runs if r.spec["stage"] == "mirror"}
         return [Pair(r, by_parent[r.run_id]) for r in runs_first if r.run_id in by_parent]
 
-    def not_run(self) -> int:
-        """Planned runs (results dirs' n_runs) with no record yet: an interrupted protocol."""
+    def _count_not_run(self) -> str:
+        """report.json's runs_planned (the results dirs' n_runs) and runs_not_run (planned runs
+        with no record yet: an interrupted protocol); the report.md note on them, if any."""
         planned = sum(int(m.get("n_runs", 0)) for m in self.metas)
-        return max(0, planned - len(self.runs) - len(self.failed))
-
-    def _not_run_note(self) -> str:
-        n = self.not_run()
-        return (f", not run yet: {n} of the {self.data['runs_planned']} planned (an interrupted "
-                "protocol: `idiotypic experiment ... --resume` runs them)") if n else ""
+        missing = max(0, planned - len(self.runs) - len(self.failed))
+        self.data["runs_planned"], self.data["runs_not_run"] = planned, missing
+        return (f", not run yet: {missing} of the {planned} planned (an interrupted protocol: "
+                "`idiotypic experiment ... --resume` runs them)") if missing else ""
 
     def write(self, out: Path) -> Path:
         output_dir(out)
         return self._write(out)
 
     def _write(self, out: Path) -> Path:
-        self.data["runs_planned"] = sum(int(m.get("n_runs", 0)) for m in self.metas)
-        self.data["runs_not_run"] = self.not_run()
+        not_run = self._count_not_run()
         phis = ", ".join(sorted({format(m["phi"], "g") for m in self.metas}))
         self.md = ["# Experiment report", "",
                    f"Sources: {', '.join(self.data['sources'])}. Protocols: "
                    f"{', '.join(self.protocols())}. Runs ok: {len(self.runs)}, failed: "
-                   f"{len(self.failed)}{self._not_run_note()}. S = (phi n_s + t) / 2 with phi "
+                   f"{len(self.failed)}{not_run}. S = (phi n_s + t) / 2 with phi "
                    f"{phis}; good S < "
                    f"{self.settings['good_score']:g}, bad S > {self.settings['bad_score']:g}.", ""]
         self._fig7_groups = []
