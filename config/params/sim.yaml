@@ -16,12 +16,20 @@ sim_node:
     # One control tick lasts 1 / control_rate of control.yaml (0.1 s at 10 Hz).
     # One Stage update per control tick (Stage's default interval_sim, 100 ms).
     substeps: 1                # motion substeps per tick
-    # How the robot meets walls, obstacles and closed doorways: stage-2.0.1 | stage | physics.
-    # stage-2.0.1 (default): Stage 2.0.1's position model (src/model.c, model_position.c): the
-    #   command is the velocity (no clamp, no ramp); one Euler step per update; a move whose
-    #   new pose overlaps anything is redone in fifths of the step, the last free fifth kept,
-    #   velocity zeroed, stall set; a free move clears stall, a zero command leaves it.
+    # How the robot meets walls, obstacles and closed doorways:
+    #   stage-2.0.1 | stage-2.0.1-exact | stage | physics.
+    # stage-2.0.1 (default): Stage 2.0.1's position model (src/model.c, model_position.c) on
+    #   Stage's occupancy raster: every obstacle's outline is rendered into square cells of the
+    #   world file's `resolution` (0.02 m unless given, Stage's default) and each edge of the
+    #   body is traced through them at the new pose, a hit being any traced cell holding an
+    #   outline (model.c stg_model_test_collision); the laser and sonars trace their rays
+    #   through the same cells. The command is the velocity (no clamp, no ramp); one Euler step
+    #   per update; a move that hits is redone in fifths of the step until one hits (Stage:
+    #   no limit; here creep_max_steps), the last free fifth kept, velocity zeroed, stall set;
+    #   a free move clears stall, a zero command leaves it.
     #   max_linear_speed ... stop_angular_decel below do not apply.
+    # stage-2.0.1-exact: the same position model testing the exact polygons (areas) and
+    #   casting exact rays.
     # stage: ramped substeps, as Stage's position model, a substep whose result would make the
     #   footprint overlap anything solid is not taken: the pose stays, the wheels stop, the
     #   stall flag is set; no sliding. The rest of that tick the robot stands; it can turn or
@@ -29,6 +37,7 @@ sim_node:
     # physics: pymunk's contact solver (mass, friction, the robot slides along walls);
     #   robot_mass, wall_friction and the stall_* values below apply to it only.
     contact_model: stage-2.0.1
+    creep_max_steps: 1000      # fifth-steps at most in one refused move (stage-2.0.1)
     # Stage 2.0.1 has no P3DX: its Pioneer is pioneer2dx (worlds/pioneer.inc), size 0.44 x
     # 0.33 m, an 8-point chamfered outline stretched to that size and drawn at origin
     # [-0.04 0 0], i.e. 0.04 m behind the rotation centre. mass 15 kg (unused by Stage).
@@ -45,16 +54,24 @@ sim_node:
     # P3DX controller's stop deceleration: 2 m/s to rest within one 0.1 s tick.
     stop_linear_decel: 20.0    # m/s^2
     stop_angular_decel: 30.0   # rad/s^2
-    # Stage adds no noise; the paper's runs differed because its Player clients ran in real
-    # time against the free-running simulator: a command took effect at whichever 100 ms
-    # update came next. realtime_standin says what stands in for that here, drawn from the
-    # run's seed so that runs with different seeds differ:
+    # Stage adds no noise: it executes every command exactly. The paper's runs differed
+    # because its Player clients ran in real time against the free-running simulator: a
+    # command took effect at whichever 100 ms update came next, and the sensors were read
+    # whenever the client's loop got to them. realtime_standin says what stands in for that
+    # here (SPEC section 9: timing, never the commands), drawn from the run's seed so that
+    # runs with different seeds differ:
+    #   none: every command starts on its tick and the sensors are read on time;
     #   jitter: each new command starts 0..command_jitter_ticks ticks late (uniform), the
-    #     previous one running meanwhile;
-    #   actuation: every tick the commanded speed is scaled by (1 + N(0, motion_noise_std))
-    #     and N(0, turn_noise_std) rad/s is added to the yaw rate.
+    #     previous one running meanwhile (so a command lasts 10 updates, give or take the
+    #     difference of two delays);
+    #   timing: jitter, and each tick's readings (laser, sonars, blobs, stall, pose) are those
+    #     of 0..sensor_lag_ticks ticks earlier (uniform, drawn per tick);
+    #   actuation (the aria-p3dx profile's, not Stage's): every tick the commanded speed is
+    #     scaled by (1 + N(0, motion_noise_std)) and N(0, turn_noise_std) rad/s is added to
+    #     the yaw rate.
     realtime_standin: actuation
     command_jitter_ticks: 3
+    sensor_lag_ticks: 1
     motion_noise_std: 0.0956189
     turn_noise_std: 0.0956189  # rad/s
     wall_friction: 0.5         # Coulomb friction robot/wall (how much it slides along walls)

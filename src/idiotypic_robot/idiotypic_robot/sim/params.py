@@ -31,6 +31,7 @@ class SimParams:
     control_dt: float
     substeps: int
     contact_model: str
+    creep_max_steps: int
     robot_length: float
     robot_width: float
     footprint_x: tuple[float, ...]
@@ -72,6 +73,7 @@ class SimParams:
     blob_object_height: float
     realtime_standin: str
     command_jitter_ticks: int
+    sensor_lag_ticks: int
     marker_samples: int
     plan_resolution: float
     colors: tuple[tuple[str, int], ...]

@@ -116,9 +116,11 @@ def _library() -> ctypes.PyDLL:
     return _lib[0] if _lib else load()
 
 
-def _compile_and_load(compiler: str, flags: tuple[str, ...], path: Path) -> ctypes.PyDLL:
-    """Compile SOURCE to `path` (atomically: concurrent processes each write a file of their
-    own and rename it), or into a temporary folder when the cache cannot be written."""
+def _compile_and_load(compiler: str, flags: tuple[str, ...], path: Path,
+                      source: Path = SOURCE) -> ctypes.PyDLL:
+    """Compile `source` (default SOURCE) to `path` (atomically: concurrent processes each write a
+    file of their own and rename it), or into a temporary folder when the cache cannot be
+    written."""
     import contextlib
     import shutil
     import subprocess
@@ -130,13 +132,13 @@ def _compile_and_load(compiler: str, flags: tuple[str, ...], path: Path) -> ctyp
 
     def build(out: str) -> None:
         try:
-            proc = subprocess.run([exe, *flags, "-o", out, str(SOURCE)], capture_output=True,
+            proc = subprocess.run([exe, *flags, "-o", out, str(source)], capture_output=True,
                                   text=True, timeout=COMPILE_TIMEOUT_S, check=False)
         except (OSError, subprocess.TimeoutExpired) as exc:
             raise ImportError(f"{compiler}: {exc}") from None
         if proc.returncode != 0:
             last = (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]
-            raise ImportError(f"{compiler} failed on {SOURCE.name}: {last}")
+            raise ImportError(f"{compiler} failed on {source.name}: {last}")
 
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -25,15 +25,17 @@ from idiotypic_robot.sim.camera import (
 from idiotypic_robot.sim.geometry import point_in_polygon
 from idiotypic_robot.sim.params import SimParams
 from idiotypic_robot.sim.physics_contacts import PhysicsContacts
+from idiotypic_robot.sim.raster_contacts import RasterContacts
 from idiotypic_robot.sim.stage201_contacts import Stage201Contacts
 from idiotypic_robot.sim.stage_contacts import StageContacts
 from idiotypic_robot.sim.world import World
 from idiotypic_robot.sim.world_file import load_world
 
 MOTION_NOISE_BATCH = 1024  # actuation-noise draws made at a time
+LAG_BATCH = 1024  # sensor-lag draws made at a time
 NS = 1_000_000_000
-CONTACTS = {"stage-2.0.1": Stage201Contacts, "stage": StageContacts,
-            "physics": PhysicsContacts}  # by sim.yaml contact_model
+CONTACTS = {"stage-2.0.1": RasterContacts, "stage-2.0.1-exact": Stage201Contacts,
+            "stage": StageContacts, "physics": PhysicsContacts}  # by sim.yaml contact_model
 
 
 class Simulator:
@@ -47,6 +49,9 @@ class Simulator:
             raise ValueError("seed must be >= 0")
         self._base = CONTACTS[p.contact_model](world, p)
         self._rays = wmod.build_ray_geometry(world, 0)
+        # The laser and sonars: Stage's raster where the contacts use it, else exact rays (the
+        # blob finder's rays are exact either way).
+        self._ranges = getattr(self._base, "raster", self._rays)
         # Actuation noise: one draw per tick from a stream of the seed (step runs once a tick).
         self._motion_rng = np.random.Generator(np.random.Philox(key=seed, counter=[0, 1, 0, 0]))
         self._motion_noise = np.empty((0, 2))
@@ -56,6 +61,13 @@ class Simulator:
         self._pending: tuple[float, float] | None = None
         self._delay = 0
         self._last_command = (0.0, 0.0)
+        # Sensor lag (realtime_standin timing): tick k's readings are those of tick k - lag_k,
+        # lag_k uniform in 0..sensor_lag_ticks from a counter-based stream of the seed (one
+        # block of draws per LAG_BATCH ticks), so it depends only on (seed, k).
+        self._lag_max = p.sensor_lag_ticks if p.realtime_standin == "timing" else 0
+        self._lags = np.zeros(LAG_BATCH, dtype=np.int64)
+        self._lag_block = -1
+        self._history: list[tuple[float, float, float, bool]] = []  # (x, y, yaw, stall)
         self._limits = getattr(self._base, "limits", True)
         self._robot_radius = p.robot_radius
         self._stage_camera = p.camera_model == "stage"
@@ -70,6 +82,7 @@ class Simulator:
         self._dt_ns = round(p.control_dt * NS)  # stamps as the ROS clock counts them
         self._passed = 0
         self._stalled = False
+        self._refused = False
         self._finished = False
         order = world.room_order
         self._room = order[0]
@@ -86,7 +99,7 @@ class Simulator:
         self._face_colors = tuple(f.color_value for f in faces)
         self._goal_face = len(faces) - 1
         self._stage_reach = stage_blobs.max_finish_range(p, world.finish_area)
-        self._blob_key: tuple[int, int] | None = None
+        self._blob_key: tuple[tuple[float, float, float], int] | None = None
         self._blob_cache: list[tuple[Blob, frozenset[int]]] = []
         half = math.radians(p.laser_fov_deg) / 2.0
         self._laser_rel = np.linspace(-half, half, p.laser_beams)
@@ -136,6 +149,12 @@ class Simulator:
         return self._stalled
 
     @property
+    def refused(self) -> bool:
+        """Whether the contact model refused (part of) the last tick's move: a colliding step
+        was redone by creeping or not taken. Unlike `stalled`, a zero command clears it."""
+        return self._refused
+
+    @property
     def room(self) -> str:
         """Room the robot centre is in (the previous one while it is on a room boundary)."""
         return self._room
@@ -153,9 +172,10 @@ class Simulator:
     def step(self, v: float, w: float) -> None:
         """Advance one control tick at commanded forward speed v (m/s) and yaw rate w (rad/s)."""
         p = self.params
-        if p.realtime_standin == "jitter":
+        if p.realtime_standin in ("jitter", "timing"):
             v, w = self._jittered(float(v), float(w))
-        elif p.motion_noise_std > 0.0 or p.turn_noise_std > 0.0:
+        elif p.realtime_standin == "actuation" and (p.motion_noise_std > 0.0
+                                                    or p.turn_noise_std > 0.0):
             k = self._tick % MOTION_NOISE_BATCH
             if k == 0:  # drawn every batch whatever the commands: the stream stays aligned
                 self._motion_noise = self._motion_rng.normal(0.0, 1.0, (MOTION_NOISE_BATCH, 2))
@@ -173,6 +193,11 @@ class Simulator:
             else:
                 dv, dw = p.max_linear_accel * dt, p.max_angular_accel * dt
             self._stalled = self._base.step(v, w, dv, dw)
+        self._refused = bool(getattr(self._base, "refused", self._stalled))
+        if self._lag_max:
+            if len(self._history) > self._lag_max:
+                del self._history[0]
+            self._history.append((*self.pose, self._stalled))
         self._tick += 1
         self._frame = None
         self._update_task()
@@ -210,22 +235,41 @@ class Simulator:
             self._finished = self._goal_exceeds(world.finish_area)
 
     # ---- sensing ------------------------------------------------------------------------
-    def _camera_pose(self) -> tuple[float, float, float]:
-        x, y, yaw = self.pose
+    def _read_state(self) -> tuple[float, float, float, bool]:
+        """Pose and stall flag the sensors read at this tick: now, or with realtime_standin
+        timing those of tick - lag (the lag drawn for this tick; the first ticks read the
+        oldest state kept)."""
+        if not self._lag_max:
+            return (*self.pose, self._stalled)
+        block, k = divmod(self._tick, LAG_BATCH)
+        if block != self._lag_block:
+            rng = np.random.Generator(np.random.Philox(key=self.seed, counter=[block, 3, 0, 0]))
+            self._lags = rng.integers(0, self._lag_max + 1, LAG_BATCH)
+            self._lag_block = block
+        lag = int(self._lags[k])
+        if lag == 0 or not self._history:
+            return (*self.pose, self._stalled)
+        return self._history[max(len(self._history) - 1 - lag, 0)]
+
+    def _camera_pose(self, sensed: bool = False) -> tuple[float, float, float]:
+        """The camera's pose now, or (`sensed`) at the pose the sensors read this tick."""
+        x, y, yaw = self._read_state()[:3] if sensed else self.pose
         cx = self.params.camera_x
         return x + cx * math.cos(yaw), y + cx * math.sin(yaw), yaw
 
-    def _stage_blobs(self) -> list[tuple[Blob, frozenset[int]]]:
-        """The blob finder's image now, computed once per (tick, doorways passed): the finish
-        test after a step and the next tick's sense see the same pose."""
-        key = (self._tick, self._passed)
+    def _stage_blobs(self, sensed: bool = False) -> list[tuple[Blob, frozenset[int]]]:
+        """The blob finder's image now (or, `sensed`, at the pose the sensors read), computed
+        once per (camera pose, doorways passed): the finish test after a step and the next
+        tick's sense see the same pose."""
+        cam = self._camera_pose(sensed)
+        key = (cam, self._passed)
         if self._blob_key == key:
             return self._blob_cache
         if self._faces_key != self._passed:
             faces = self._faces.copy()
             faces[:self._passed] = np.nan  # passed doorways' markers are behind their lines
             self._faces_now, self._faces_key = faces, self._passed
-        face, dist = stage_blobs.column_hits(self._camera_pose(), self.params, self._rays,
+        face, dist = stage_blobs.column_hits(cam, self.params, self._rays,
                                              self._faces_now)
         self._blob_cache = stage_blobs.blobs_from_columns(face, dist, self._face_colors,
                                                           self.params)
@@ -281,7 +325,7 @@ class Simulator:
         if self._frame is not None:
             return self._frame
         p = self.params
-        x, y, yaw = self.pose
+        x, y, yaw, stalled = self._read_state()
         c, s = math.cos(yaw), math.sin(yaw)
         noisy = self._noisy
         if noisy:
@@ -292,8 +336,12 @@ class Simulator:
         rng = self._sense_rng
         lx, ly = x + p.laser_x * c, y + p.laser_x * s
         if p.laser_fov_deg <= 180.0:
-            ranges = self._rays.scan(lx, ly, yaw + self._laser_rel[0], self._laser_step,
+            ranges = self._ranges.scan(lx, ly, yaw + self._laser_rel[0], self._laser_step,
                                      p.laser_beams, p.laser_range_max)
+        elif self._ranges is not self._rays:  # a wider fan on the raster
+            n = p.laser_beams
+            ranges = self._ranges.cast_rays(np.full(n, lx), np.full(n, ly),
+                                            yaw + self._laser_rel, p.laser_range_max)
         else:
             ranges = self._rays.cast_fan(lx, ly, yaw + self._laser_rel, p.laser_range_max)
         if noisy:
@@ -307,12 +355,12 @@ class Simulator:
         ox = x + c * self._sonar_x - s * self._sonar_y
         oy = y + s * self._sonar_x + c * self._sonar_y
         if self._stage_camera:
-            found = [b for b, _ in self._stage_blobs()]
+            found = [b for b, _ in self._stage_blobs(sensed=True)]
             # each ray's limit is sonar_range_max: farther echoes are inf already
-            echo = self._rays.cast_rays(ox, oy, yaw + self._sonar_rel, self._sonar_limit)
+            echo = self._ranges.cast_rays(ox, oy, yaw + self._sonar_rel, self._sonar_limit)
         else:  # sonar rays and the camera's occlusion rays go to the ray caster in one batch
             found, echo = project_markers(
-                self._markers[self._passed:], self._camera_pose(), p, self._rays,
+                self._markers[self._passed:], self._camera_pose(sensed=True), p, self._rays,
                 (ox, oy, yaw + self._sonar_rel, self._sonar_limit))
             echo[echo > p.sonar_range_max] = np.inf
         rear = _min_rows(echo.reshape(self._n_sonar, -1), axis=1)  # = .min(axis=1)
@@ -328,7 +376,7 @@ class Simulator:
         ranges.flags.writeable = False
         rear.flags.writeable = False
         self._frame = SensorFrame(
-            ranges=ranges, range_max=p.laser_range_max, rear=rear, stalled=self._stalled,
+            ranges=ranges, range_max=p.laser_range_max, rear=rear, stalled=stalled,
             blobs=_sorted_blobs(found), image_width=p.camera_width, image_height=p.camera_height_px,
             pose=(x, y, yaw), sonar_max=p.sonar_range_max, time_ns=self._tick * self._dt_ns)
         return self._frame

@@ -42,6 +42,7 @@ class Stage201Contacts(PlanarBase):
         self._obstacles = world_obstacles(world, params)
         self._start(world)
         self._stall = False
+        self.refused = False  # the last tick's move was refused (a step redone by creeping)
         self._boxes: dict[int, tuple[float, float, float, float]] = {}
         self._axes = _axes(self._foot)
         self._cells: dict[tuple[int, int], list] = {}  # (item, its box or None: a circle)
@@ -72,6 +73,7 @@ class Stage201Contacts(PlanarBase):
         """One control tick at velocity (v, w) (dv, dw unused: no ramp); the stall flag."""
         p = self.params
         dt = p.substep_dt
+        self.refused = False
         for _ in range(p.substeps):
             if v == 0.0 and w == 0.0:
                 self._v = self._w = 0.0
@@ -90,7 +92,7 @@ class Stage201Contacts(PlanarBase):
                 x, y, a = nx, ny, na
             self._x, self._y, self._a = x, y, a
             self._v = self._w = 0.0
-            self._stall = True
+            self._stall = self.refused = True
         return self._stall
 
     def _collides(self, x: float, y: float, a: float, reach: float) -> bool:

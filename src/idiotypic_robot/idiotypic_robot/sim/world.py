@@ -25,6 +25,10 @@ Point = tuple[float, float]
 MARKER_GAP = 0.01  # m between a wall face and the marker mounted on it
 
 
+# Stage 2.0.1's default raster cell (world.c STG_DEFAULT_RESOLUTION, 0.02 m): a world file
+# without `resolution` gets it.
+STAGE_RESOLUTION = 0.02
+
 @dataclass(frozen=True, slots=True)
 class Wall:
     start: Point
@@ -98,6 +102,8 @@ class World:
     start: Pose
     goal: Goal
     source: str = field(default="", compare=False)
+    # m, side of the cells of Stage's occupancy raster (world file `resolution`)
+    resolution: float = STAGE_RESOLUTION
 
     def room(self, name: str) -> Room:
         for room in self.rooms:

@@ -22,6 +22,7 @@ from idiotypic_robot.sim import geometry as geo
 from idiotypic_robot.sim.params import SimParams
 from idiotypic_robot.sim.world import (
     MARKER_GAP,
+    STAGE_RESOLUTION,
     Box,
     Cylinder,
     Doorway,
@@ -42,8 +43,9 @@ from idiotypic_robot.sim.world import (
 from idiotypic_robot.sim.world_scale import scaled_document
 
 TOP_KEYS = {"name", "finish_area", "doorway_width", "blocking_thickness", "marker_defaults",
-            "walls", "obstacles", "rooms", "doorways", "start", "goal", "scale", "obstacle_scale"}
-OPTIONAL_TOP = {"obstacles", "scale", "obstacle_scale"}
+            "walls", "obstacles", "rooms", "doorways", "start", "goal", "scale", "obstacle_scale",
+            "resolution"}
+OPTIONAL_TOP = {"obstacles", "scale", "obstacle_scale", "resolution"}
 
 
 _LOADED: dict[tuple[str, str], World] = {}  # (path, proof key) -> World, this process
@@ -189,7 +191,9 @@ class _Parser:
             doors.append(self.doorway(raw, i, proto, mdef, door_width, names))
             proto = replace(proto, doorways=tuple(doors))
         goal = self.goal(d["goal"], "goal", proto, mdef)
-        return replace(proto, goal=goal)
+        resolution = self.number(d.get("resolution", STAGE_RESOLUTION), "resolution",
+                                 positive=True)
+        return replace(proto, goal=goal, resolution=resolution)
 
     def wall(self, value: Any, key: str) -> Wall:
         w = self.mapping(value, key, {"from", "to", "thickness"})
@@ -367,6 +371,7 @@ def world_to_dict(world: World) -> dict[str, Any]:
     return {
         "name": world.name,
         "finish_area": world.finish_area,
+        "resolution": world.resolution,
         "doorway_width": world.doorways[0].width,
         "blocking_thickness": world.blocking_thickness,
         "marker_defaults": {"size": m0.size, "height": m0.height, "color": m0.color},
