@@ -10,7 +10,13 @@ import numpy as np
 from idiotypic_robot.core.behaviours import command
 from idiotypic_robot.core.idiotope import VARIABLE, IdiotopeRates, update_idiotope
 from idiotypic_robot.core.learning import RewardParams, score
-from idiotypic_robot.core.network import NetworkParams, Selection, reinforce, select
+from idiotypic_robot.core.network import (
+    NetworkParams,
+    Selection,
+    reinforce,
+    select,
+    zero_match_rng,
+)
 from idiotypic_robot.core.sensing import SensorSummary
 from idiotypic_robot.core.tables import N_ANTIBODIES, AntibodyTable
 
@@ -27,6 +33,8 @@ class Arbiter:
 
     With `params.idiotope` variable, `learn` also develops the idiotope (core.idiotope) at
     `idiotope_rates` (default config/params/idiotope.yaml); a fixed idiotope never changes.
+    `seed` (the run's) keys the zero-match draws' stream (core.network.zero_match_rng), so
+    runs of one seed draw alike, headless and graph.
     """
 
     def __init__(
@@ -37,6 +45,7 @@ class Arbiter:
         rewards: RewardParams,
         table: AntibodyTable,
         idiotope_rates: IdiotopeRates | None = None,
+        seed: int = 0,
     ) -> None:
         self.paratope = np.array(paratope, dtype=float)
         self.idiotope = idiotope
@@ -49,10 +58,12 @@ class Arbiter:
         self.table = table
         self.concentrations = np.ones(N_ANTIBODIES)
         self._pending: tuple[Selection, SensorSummary] | None = None
+        self.zero_match_rng = zero_match_rng(seed)
 
     def arbitrate(self, summary: SensorSummary, flags: np.ndarray, dominant: int) -> Decision:
         selection = select(
-            self.paratope, self.idiotope, flags, dominant, self.concentrations, self.params
+            self.paratope, self.idiotope, flags, dominant, self.concentrations, self.params,
+            self.zero_match_rng,
         )
         self.concentrations = selection.concentrations
         self._pending = (selection, summary)

@@ -17,11 +17,13 @@ def network_params(
     k2: float | None = None,
     weak: bool | None = None,
     idiotope: str | None = None,
+    zero_match: str | None = None,
 ) -> NetworkParams:
     """Values from the params file (keys it lacks: the project's network.yaml), overridden by
     whichever arguments are not None (`weak` only when true)."""
     values = table.NETWORK.load(path, partial=True, system=system, k1=k1, b=b, k2=k2,
-                                learning="weak" if weak else None, idiotope=idiotope)
+                                learning="weak" if weak else None, idiotope=idiotope,
+                                zero_match=zero_match)
     return NetworkParams(system=values["system"], k1=values["k1"], b=values["b"],
                          k2=values["k2"], weak=values["learning"] == "weak",
-                         idiotope=values["idiotope"])
+                         idiotope=values["idiotope"], zero_match=values["zero_match"])

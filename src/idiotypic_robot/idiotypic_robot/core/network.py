@@ -3,6 +3,10 @@
 One function per stage, all on a 16 x 8 paratope P, the fixed idiotope I and the
 concentrations C. S1 uses stage 1 only, S2 stages 1-2 with C held at 1, S3 all three.
 Ties break to the lowest index (np.argmax returns the first maximum).
+
+When every T1 is 0 (no antibody matches the dominant antigen; the text is silent), the
+stage-1 winner is chosen by `params.zero_match` (`zero_match_choice`), the same for all three
+systems; see `select`.
 """
 
 from dataclasses import dataclass, field
@@ -14,6 +18,10 @@ from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_fields
 
 SYSTEMS = table.SYSTEMS
+LOWEST, UNIFORM, OTHERS = table.ZERO_MATCH_READINGS
+# The spawn key of the zero-match draws' random stream (core.idiotope's is 1): SeedSequence
+# (seed) itself is np.random.default_rng(seed)'s, so these draws are independent of it.
+ZERO_MATCH_STREAM = 2
 DOMINANT_WEIGHT = 2.0  # G[i, d] (eq. 11)
 OTHER_WEIGHT = 0.25  # G[i, j] for the other presenting antigens
 
@@ -24,8 +32,8 @@ def _default(name: str) -> object:
 
 @dataclass(frozen=True, slots=True)
 class NetworkParams:
-    """System, k1, b, k2, the learning scheme and the idiotope mode; defaults and ranges from
-    params.table (values in config/params/network.yaml)."""
+    """System, k1, b, k2, the learning scheme, the idiotope mode and the zero-match reading;
+    defaults and ranges from params.table (values in config/params/network.yaml)."""
 
     system: str = _default("system")  # type: ignore[assignment]
     k1: float = _default("k1")  # type: ignore[assignment]
@@ -33,9 +41,10 @@ class NetworkParams:
     k2: float = _default("k2")  # type: ignore[assignment]
     weak: bool = field(default_factory=lambda: table.default("learning") == "weak")
     idiotope: str = _default("idiotope")  # type: ignore[assignment]
+    zero_match: str = _default("zero_match")  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        check_fields(self, table.NETWORK, ("system", "k1", "b", "k2", "idiotope"))
+        check_fields(self, table.NETWORK, ("system", "k1", "b", "k2", "idiotope", "zero_match"))
         if self.system == "S1" and self.idiotope != table.IDIOTOPE_MODES[0]:
             raise InputError(f"parameter 'idiotope' = {self.idiotope!r} needs S2 or S3: S1 has "
                              "no network, so no idiotope to vary")
@@ -104,6 +113,35 @@ def stage3(c: np.ndarray, tg: np.ndarray, b: float, k2: float) -> tuple[np.ndarr
     return updated, updated * tg
 
 
+def zero_match_rng(seed: int) -> np.random.Generator:
+    """The zero-match draws' own random stream of run seed `seed`."""
+    return np.random.default_rng(np.random.SeedSequence(int(seed),
+                                                        spawn_key=(ZERO_MATCH_STREAM,)))
+
+
+def zero_match_choice(
+    p: np.ndarray, presenting: np.ndarray, dominant: int, reading: str,
+    rng: np.random.Generator,
+) -> int:
+    """The stage-1 winner when every T1 is 0 (SPEC section 5, readings a-c).
+
+    lowest: antibody 0 (np.argmax of all zeros). uniform: one draw from `rng`, uniform over
+    all N antibodies. others: argmax of stage 1 over the other presenting antigens alone
+    (weights 1/4, the dominant's column left out; ties to the lowest index), and the uniform
+    draw when no other antigen presents or every antibody scores 0 there too.
+    """
+    if reading == LOWEST:
+        return 0
+    if reading == OTHERS:
+        others = np.array(presenting, dtype=bool)
+        others[dominant] = False
+        if others.any():
+            t1_others = p @ np.where(others, OTHER_WEIGHT, 0.0)
+            if (t1_others > 0.0).any():
+                return int(np.argmax(t1_others))
+    return int(rng.integers(p.shape[0]))
+
+
 def select(
     p: np.ndarray,
     idiotope: np.ndarray,
@@ -111,11 +149,27 @@ def select(
     dominant: int,
     concentrations: np.ndarray,
     params: NetworkParams,
+    rng: np.random.Generator | None = None,
 ) -> Selection:
-    """One arbitration: the stage-1 winner, the network's verdict and the new concentrations."""
+    """One arbitration: the stage-1 winner, the network's verdict and the new concentrations.
+
+    Every T1 = 0: the stage-1 winner w1 is `zero_match_choice` (reading params.zero_match;
+    `rng` its stream, which the Arbiter keeps for the run; None = a fresh stream of seed 0,
+    for one-off selections). It is the winner of every system. S1: w1. S2/S3: H is 0 for
+    every antibody (H needs T1 > 0), so T2 = T3 = 0 and Tg = 0 everywhere (Tg = 0 where
+    T1 = 0, and Tg(w1) = T1(w1) = 0): the network has nothing to weigh, so argmax Tg or
+    argmax A (all 0) would only restate antibody 0, and the winner is w1. S3 still applies
+    eq. 8 with Tg = 0 (C' = (1 - k2) C, renormalised: C unchanged up to rounding).
+    Reinforcement (eq. 15) then scores that winner as usual.
+    """
     presenting = np.asarray(presenting, dtype=bool)
     t1 = stage1(p, presenting, dominant, params.weak)
-    w1 = int(np.argmax(t1))
+    zero = not (t1 > 0.0).any()
+    if zero:
+        w1 = zero_match_choice(p, presenting, dominant, params.zero_match,
+                               zero_match_rng(0) if rng is None else rng)
+    else:
+        w1 = int(np.argmax(t1))
     if params.system == "S1":
         zeros = np.zeros_like(t1)
         ones = np.ones_like(t1)
@@ -139,6 +193,8 @@ def select(
     else:
         new_c, activation = stage3(c, tg, params.b, params.k2)
         winner = int(np.argmax(activation))
+    if zero:
+        winner = w1
     return Selection(
         dominant,
         tuple(np.flatnonzero(presenting).tolist()),

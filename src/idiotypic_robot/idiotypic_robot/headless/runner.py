@@ -116,6 +116,7 @@ class HeadlessRun:
             params,
             RewardParams.from_yaml(),
             read_antibodies(),
+            seed=int(config.seed),
         )
         self.classifier = Classifier(Thresholds.from_yaml())
         self.selections: list[dict[str, Any]] = []

@@ -55,14 +55,17 @@ class ArbiterNode(ManagedNode):
         p = self.params
         check_timing(p)
         params = NetworkParams(system=p["system"], k1=p["k1"], b=p["b"], k2=p["k2"],
-                               weak=p["learning"] == "weak", idiotope=p["idiotope"])
+                               weak=p["learning"] == "weak", idiotope=p["idiotope"],
+                               zero_match=p["zero_match"])
         rewards = RewardParams(**{name: p[name] for name in table.LEARNING.names})
         rates = IdiotopeRates(**{name: p[name] for name in table.IDIOTOPE.names})
         paratope = read_paratope(graph.resolve_file(p["paratope_file"]))
         idiotope_file = p["idiotope_file"]  # '' = Table IV (fixed) or a random start (variable)
         idiotope = initial_idiotope(params.idiotope, graph.resolve_file(idiotope_file)
                                     if idiotope_file else None, p["seed"])
-        self.arbiter = Arbiter(paratope, idiotope, params, rewards, read_antibodies(), rates)
+        # The run seed (idiotypic launch passes sim_node's): the zero-match draws as headless.
+        self.arbiter = Arbiter(paratope, idiotope, params, rewards, read_antibodies(), rates,
+                               seed=p["seed"])
         self.period_s = p["arbitration_every"] / p["control_rate"]
         self.stale_ns = int(p["stale_periods"] * self.period_s * graph.NS)
         self.save_to = p["save_paratope_to"]
@@ -89,7 +92,8 @@ class ArbiterNode(ManagedNode):
         self.create_timer(self.period_s / 2.0, self._check_stale)
         self.get_logger().info(
             f"{params.system}, {p['learning']} learning, k1 {params.k1}, b {params.b}, "
-            f"k2 {params.k2}, {params.idiotope} idiotope, paratope {p['paratope_file']}")
+            f"k2 {params.k2}, {params.idiotope} idiotope, zero match {params.zero_match}, "
+            f"paratope {p['paratope_file']}")
 
     def _on_antigens(self, msg: Any) -> None:
         # The stamp (sim time of the tick), not the arrival time: the node clock may still be

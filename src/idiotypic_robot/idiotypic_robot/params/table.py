@@ -23,6 +23,9 @@ SEED_MAX = 2**31 - 1
 SEED_RANGE = (0, SEED_MAX)
 SYSTEMS = ("S1", "S2", "S3")  # S1 RL only, S2 simplified network, S3 full network
 LEARNING_SCHEMES = ("strong", "weak")  # SPEC section 6
+# SPEC section 5, every T1 = 0: the lowest index, a seeded uniform choice, or stage 1 over the
+# other presenting antigens alone (uniform if that is all zeros too): core.network.
+ZERO_MATCH_READINGS = ("lowest", "uniform", "others")
 # The idiotope: Table IV's fixed matrix (the paper), or the variable one of VII-B (S4).
 IDIOTOPE_MODES = ("fixed", "variable")
 SIM_NODE, ANTIGEN_NODE, ARBITER_NODE, RECORDER_NODE, FOXGLOVE_NODE = (
@@ -92,6 +95,9 @@ NETWORK = Group("network.yaml", ARBITER_NODE, (ARBITER_NODE,), (
     _d("k2", "death rate (eq. 8)", 0.0, 1.0, "[)"),
     _s("idiotope", "fixed = Table IV (config/idiotope.csv or idiotope_file); variable = "
        "random start developed by negative scores (paper VII-B; S2/S3 only)", IDIOTOPE_MODES),
+    _s("zero_match", "every T1 = 0: lowest = antibody 0; uniform = a uniform draw (stream of "
+       "the run seed); others = stage 1 over the other presenting antigens, else uniform",
+       ZERO_MATCH_READINGS),
 ))
 
 # The variable idiotope's rates (core/idiotope.py; config/params/idiotope.yaml quotes VII-B).

@@ -56,8 +56,11 @@ OPTIONAL_OBJECTIVE_KEYS = {"finish_gate", "gate_offset"}
 # obstacle_scale, doorway_width, ...); each trial's world is written content-addressed.
 WORLD_FILE = "world"
 SAMPLERS = ("tpe", "random")
-NOT_CALIBRATED = {"params/network.yaml": "the network (system, k1, b, k2, learning) is not "
-                  "calibrated: S1 does not use it and S2/S3 are never run here"}
+NOT_CALIBRATED = {"params/network.yaml": "the network (system, k1, b, k2, learning, idiotope) "
+                  "is not calibrated: S1 does not use it and S2/S3 are never run here (only "
+                  "its zero_match, which S1 uses too, may be searched)"}
+# Keys of a NOT_CALIBRATED file that may be searched: the every-T1 = 0 reading (SPEC section 5).
+CALIBRATED_KEYS = {"params/network.yaml": ("zero_match",)}
 
 
 @dataclass(frozen=True)
@@ -189,14 +192,16 @@ def _base_documents(source: str, entries: Mapping[str, Any], world: str) -> dict
     bases: dict[str, Any] = {}
     for name, entry in entries.items():
         file = entry.get("file") if isinstance(entry, Mapping) else None
-        if not isinstance(file, str) or file in bases or not entry.get("enabled", True):
+        if not isinstance(file, str) or not entry.get("enabled", True):
+            continue
+        if file in NOT_CALIBRATED and entry.get("key") not in CALIBRATED_KEYS.get(file, ()):
+            raise InputError(f"{source}: parameters.{name}.file: {file!r}: "
+                             f"{NOT_CALIBRATED[file]}")
+        if file in bases:
             continue
         if file == WORLD_FILE:
             bases[file] = read_yaml(resolve_world(world))
             continue
-        if file in NOT_CALIBRATED:
-            raise InputError(f"{source}: parameters.{name}.file: {file!r}: "
-                             f"{NOT_CALIBRATED[file]}")
         path = config_path(*Path(file).parts)
         if Path(file).is_absolute() or ".." in Path(file).parts or not path.is_file():
             continue  # parse_parameter names it as unknown
