@@ -35,7 +35,7 @@ def model(request):
 
 # The ramped models (wheel speeds ramp; a zero command clears stall once the wheels stop).
 # Stage 2.0.1's unramped model keeps stall under a zero command: test_sim_stage201.py.
-@pytest.fixture(params=[m for m in CONTACT_MODELS if m != "stage-2.0.1"])
+@pytest.fixture(params=[m for m in CONTACT_MODELS if not m.startswith("stage-2.0.1")])
 def ramped_model(request):
     return request.param
 
