@@ -23,7 +23,9 @@ from idiotypic_robot.sim.world_file import load_world
 ROOT = Path(__file__).resolve().parents[1]
 MAZE = ROOT / "worlds" / "maze.yaml"
 SETTINGS = AnatomySettings(stuck_distance=0.25, stuck_periods=10, cycle_max_period=3,
-                           cycle_min_repeats=5, table_rows=10)
+                           cycle_min_repeats=5, table_rows=10, wedged_periods=10,
+                           loop_periods=20, loop_min_antibodies=2, loop_max_antibodies=3,
+                           loop_min_turns=2, loop_progress_tolerance=0.25, wander_factor=2.0)
 NAMES = Names(tuple(f"ab{i}" for i in range(16)), tuple(f"ag{i}" for i in range(8)))
 # Winners of the two moving phases: no pattern of 1-3 repeats 5 times in a row.
 MOVING_1 = [0, 1, 2, 3, 4, 5, 0, 2, 1, 3, 5, 4, 0, 1, 3, 2, 4, 5, 1, 0]

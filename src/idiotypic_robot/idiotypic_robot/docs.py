@@ -61,7 +61,9 @@ SUMMARY_FIELDS = {
     "doorways_passed": "doorways the robot went through",
     "selections": "period, t, dominant, presenting, stage-1 winner, winner and reward of "
                   "each arbitration",
-    "trajectory": "[t, x, y, yaw, antibody] per tick",
+    "trajectory": "[t, x, y, yaw, antibody, refused] per tick (refused: 1 if the contact model "
+                  "refused part of the tick's move; a launch's or bag's summary has the first "
+                  "five)",
     "final_paratope": "the 16 x 8 paratope at the end (the start of a Mirror World run)",
     "final_concentrations": "the 16 concentrations at the end",
     "final_pose": "[x, y, yaw] of the robot at the end (m, rad; the calibration's progress "

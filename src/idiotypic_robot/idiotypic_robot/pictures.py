@@ -141,8 +141,8 @@ def _marker(ax: Any, m: Any) -> None:
 
 def draw_run(ax: Any, trajectory: Sequence[Sequence[float]], selections: Sequence[dict],
              names: Sequence[str]) -> int:
-    """A trajectory ([t, x, y, yaw, antibody] rows) coloured by the antibody in control, the
-    antibodies it used in the legend, its stalls (selections whose dominant antigen is a
+    """A trajectory ([t, x, y, yaw, antibody, ...] rows) coloured by the antibody in control,
+    the antibodies it used in the legend, its stalls (selections whose dominant antigen is a
     stall antigen) as crosses; the number of stalls drawn."""
     from matplotlib.collections import LineCollection
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -18,26 +19,27 @@ from idiotypic_robot.cli.argtypes import param_help, param_type
 from idiotypic_robot.errors import InputError
 
 MCAP_MAGIC = b"\x89MCAP"
-SETTINGS = ("stuck_distance", "stuck_periods", "cycle_max_period", "cycle_min_repeats",
-            "table_rows")
 TIME_COLOURS = "viridis"  # trajectory colour map: early dark, late yellow
+WANDER_COLOUR, WANDER_ALPHA = "gold", 0.25  # a wandering room's shade
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "anatomy", help="where a run's time went: rooms, stuck windows, antibody cycles, rewards",
+        "anatomy", help="where a run's time went: rooms, stuck windows, antibody cycles, "
+        "rewards, traps",
         description="Per room time and doorway times, stuck windows (where, how long, under "
         "which antigens and antibodies), repeated antibody cycles, reward statistics per "
-        "(antibody, antigen) and a one-line verdict, for a run summary JSON, a bag or a "
-        "results dir (aggregated). Settings: config/params/anatomy.yaml.")
+        "(antibody, antigen), traps (wedged windows, loops, wandering rooms, each with its "
+        "periods' rows) and a one-line verdict, for a run summary JSON, a bag or a results "
+        "dir (aggregated). Settings: config/params/anatomy.yaml.")
     p.add_argument("input", help="run JSON (`idiotypic run --json`), .mcap bag or results dir")
     p.add_argument("--world", help="world file (default: found from the summary's world name)")
     p.add_argument("--png", metavar="F", help="also draw the trajectory coloured by time with "
-                   "the stuck places marked (a results dir: every run's stuck places)")
+                   "the stuck places and traps marked (a results dir: every run's)")
     p.add_argument("--json", action="store_true", help="print the analysis as one JSON line")
     from idiotypic_robot.params import table
 
-    for name in SETTINGS:
+    for name in table.ANATOMY.names:
         p.add_argument("--" + name.replace("_", "-"), type=param_type(name), default=None,
                        metavar="M" if table.entry(name).type == "double" else "N",
                        help=f"{param_help(name)} (default {table.default(name)}, "
@@ -77,11 +79,12 @@ def run(args: argparse.Namespace) -> int:
     from idiotypic_robot.cli.render import png_path
     from idiotypic_robot.experiments.anatomy import AnatomySettings, Names, analyse_run
     from idiotypic_robot.experiments.anatomy_results import analyse_results, find_world
+    from idiotypic_robot.params import table
 
     path = Path(args.input)
     kind = input_kind(path)
     out = png_path(args.png, "--png") if args.png else None
-    settings = AnatomySettings.load(**{n: getattr(args, n) for n in SETTINGS})
+    settings = AnatomySettings.load(**{n: getattr(args, n) for n in table.ANATOMY.names})
     names = Names.from_config()
     summary: dict[str, Any] | None = None
     if kind == "results":
@@ -115,14 +118,15 @@ def _results_world(doc: dict[str, Any], explicit: str | None) -> Any:
 
     world = load_world_file(explicit or doc["world_files"][0]["file"])
     if not explicit:
-        doc["stuck_places"] = [p for p in doc["stuck_places"] if p["world_file"] == world.source]
+        for key in ("stuck_places", "trap_places"):
+            doc[key] = [p for p in doc[key] if p["world_file"] == world.source]
     return world
 
 
 def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
          summary: dict[str, Any] | None) -> None:
     """The world (pictures.py's map, as render draws it), the trajectory coloured by time,
-    stuck places."""
+    stuck places and traps."""
     import numpy as np
     from matplotlib.collections import LineCollection
 
@@ -149,10 +153,11 @@ def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
         for p in sorted(places, key=lambda p: -p["periods"])[:doc["settings"]["table_rows"]]:
             ax.annotate(f"{p['periods']}", (p["x"], p["y"]), xytext=(5, 5), fontsize=7,
                         textcoords="offset points", color="crimson", zorder=7)
+    draw_traps(ax, world, doc, kind)
     if kind == "results":
-        drawn = len({p["run_id"] for p in places})
+        drawn = len({p["run_id"] for p in [*places, *doc["trap_places"]]})
         title = (f"{world.name}: {doc['runs']} runs of {doc['results']} ({doc['finished']} "
-                 f"finished); stuck places of {drawn} runs in this world")
+                 f"finished); stuck places and traps of {drawn} runs in this world")
     else:
         nowhere = [c for c in doc["cycles"] if c["goes_nowhere"]]
         if nowhere:
@@ -160,8 +165,43 @@ def draw(world: Any, doc: dict[str, Any], out: Path, kind: str,
                        facecolors="none", edgecolors="darkorange", linewidths=1.2, zorder=6,
                        label=f"cycle going nowhere ({len(nowhere)})")
         state = "finished" if doc["finished"] else "did not finish"
+        t = doc["traps"]
+        wedged = "wedged n/a" if t["wedged"] is None else f"{len(t['wedged'])} wedged"
         title = (f"{world.name}: {state} at t = {doc['t']:.1f} s, {doc['stuck_periods']} of "
-                 f"{doc['periods']} periods stuck")
+                 f"{doc['periods']} periods stuck\n{wedged}, {len(t['loops'])} loop(s), "
+                 f"{len(t['wandering'])} wandering room(s)")
     ax.set_title(title)
     pictures.map_legend(ax)
     pictures.save(fig, out)
+
+
+TRAP_MARKERS = {"wedged": ("s", "black"), "loop": ("^", "darkviolet")}  # marker, edge colour
+
+
+def draw_traps(ax: Any, world: Any, doc: dict[str, Any], kind: str) -> None:
+    """Wedged windows (squares) and loops (triangles) where their rows were, sized by
+    periods; a run's wandering rooms shaded (a results dir: those of the runs drawn)."""
+    from matplotlib.patches import Polygon
+
+    if kind == "results":
+        places = doc["trap_places"]
+        wander = Counter(p["room"] for p in places if p["kind"] == "wandering")
+    else:
+        t = doc["traps"]
+        places = [*(t["wedged"] or []), *t["loops"]]
+        wander = Counter(f["room"] for f in t["wandering"])
+    for trap, (marker, edge) in TRAP_MARKERS.items():
+        mine = [p for p in places if p["kind"] == trap]
+        if mine:
+            longest = max(p["periods"] for p in mine)
+            ax.scatter([p["x"] for p in mine], [p["y"] for p in mine], marker=marker,
+                       s=[40 + 200 * p["periods"] / longest for p in mine], facecolors="none",
+                       edgecolors=edge, linewidths=1.4, zorder=6,
+                       label=f"{trap} ({len(mine)}; size: periods)")
+    for room in world.rooms:
+        if wander[room.name]:
+            ax.add_patch(Polygon(room.polygon, closed=True, fc=WANDER_COLOUR,
+                                 alpha=WANDER_ALPHA, zorder=1))
+    if wander:
+        ax.plot([], [], color=WANDER_COLOUR, lw=6, alpha=WANDER_ALPHA,
+                label="wandering room" + (" (runs)" if kind == "results" else ""))

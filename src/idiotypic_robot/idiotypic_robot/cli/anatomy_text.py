@@ -73,6 +73,7 @@ def run_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
                        "yes" if c["goes_nowhere"] else "no", _shares(c["antigens"]),
                        _num(c["mean_reward"], "+.4f")]
                       for c in doc["cycles"][:limit]])
+    out += ["", *trap_lines(doc["traps"], settings)]
     rewards = doc["rewards"]
     out += ["", _limited(f"rewards per (antibody, dominant antigen): {len(rewards)} pairs",
                          rewards, limit).replace("longest", "most selected")]
@@ -83,6 +84,69 @@ def run_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
                    "-" if r["positive"] is None else f"{100 * r['positive']:.0f}%"]
                   for r in rewards[:limit]])
     return "\n".join(out)
+
+
+def _evidence(rows: Sequence[dict[str, Any]], limit: int) -> list[str]:
+    """A finding's rows, period by period (the first `limit`; --json has every row and the
+    per-tick refused flags)."""
+    out = table(["period", "t (s)", "x", "y", "yaw (deg)", "room", "antibody", "antigen",
+                 "refused", "reward", "route left (m)"],
+                [[r["period"], _num(r["t"]), _num(r["x"], ".2f"), _num(r["y"], ".2f"),
+                  _num(r["yaw_deg"], ".0f"), r["room"], f"{r['winner']} {r['winner_name']}",
+                  f"{r['dominant']} {r['dominant_name']}",
+                  "-" if r["refused_ticks"] is None else f"{r['refused_ticks']}/{r['ticks']}",
+                  _num(r["reward"], "+.4f"), _num(r["route_left_m"], ".2f")]
+                 for r in rows[:limit]])
+    more = [f"(the first {limit} of {len(rows)} rows; --json has all)"] if len(rows) > limit \
+        else []
+    return ["    " + line for line in out + more]
+
+
+def _findings(title: str, found: list[dict[str, Any]] | None, limit: int) -> list[str]:
+    if found is None:
+        return [f"{title}: not available"]
+    out = [_limited(f"{title}: {len(found)}", found, limit)]
+    for i, f in enumerate(sorted(found, key=lambda f: -f["periods"])[:limit]):
+        out += [f"  {i + 1}. {f['explanation']}", *_evidence(f["rows"], limit)]
+    return out
+
+
+def trap_lines(traps: dict[str, Any], settings: AnatomySettings) -> list[str]:
+    """The three kinds of trap, each finding explained and its rows listed."""
+    s = settings
+    out = ["traps (each explained from the rows of its periods; refused ticks "
+           f"{'recorded' if traps['refused_recorded'] else 'not recorded'})"]
+    if traps["note"]:
+        out.append(f"note: {traps['note']}")
+    out += _findings(f"wedged windows (>= {s.wedged_periods} periods in a row, every tick's move "
+                     "refused)", traps["wedged"], s.table_rows)
+    out += _findings(f"loops (>= {s.loop_periods} periods cycling between "
+                     f"{s.loop_min_antibodies}-{s.loop_max_antibodies} antibodies, each winning "
+                     f">= {s.loop_min_turns} separate stretches, mean reward > 0, route_left "
+                     f"down by <= {s.loop_progress_tolerance:g} m)", traps["loops"], s.table_rows)
+    median = traps["median_room_time_s"]
+    out += _findings(f"wandering rooms (time > {s.wander_factor:g} x the median room time, "
+                     f"{_num(median)} s over the {traps['rooms_entered']} rooms entered)",
+                     traps["wandering"], s.table_rows)
+    return out
+
+
+def results_traps(traps: dict[str, Any], detailed: int, limit: int) -> list[str]:
+    """The traps of a results dir: per kind, the wandering rooms, the longest findings."""
+    out = ["traps (over the runs with detail; each finding's rows: the run's own anatomy):",
+           *table(["kind", "runs", "findings", "periods"],
+                  [[k["kind"], k["runs"], k["findings"], k["periods"]] for k in traps["kinds"]])]
+    if traps["refused_not_recorded"]:
+        out.append(f"wedged: not available for {traps['refused_not_recorded']} of {detailed} "
+                   "runs (their trajectories have no refused column)")
+    if traps["wandering_rooms"]:
+        out.append("wandering rooms (runs): " + ", ".join(
+            f"{r['room']} {r['runs']}" for r in traps["wandering_rooms"]))
+    found = traps["findings"]
+    if found:
+        out += [_limited("findings:", found, limit)] + [
+            f"  {f['run_id']} {f['kind']}: {f['explanation']}" for f in found[:limit]]
+    return out
 
 
 def results_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
@@ -119,6 +183,7 @@ def results_table(doc: dict[str, Any], settings: AnatomySettings) -> str:
                 [["/".join(map(str, c["pattern"])), "/".join(c["names"]), c["runs"],
                   c["cycles"], c["periods"], c["nowhere_periods"], c["longest"]]
                  for c in doc["cycles"][:limit]])]
+        out += ["", *results_traps(doc["traps"], doc["detailed"], limit)]
     out += counts("antibodies of the stall periods (the n_s of the runs):",
                   doc["stall_antibodies"])
     unfinished = [r for r in doc["run_list"] if not r["finished"]]

@@ -116,14 +116,9 @@ def read_run(path: str) -> dict[str, Any]:
     doc = read_json(path)
     if not isinstance(doc, dict):
         raise InputError(f"{path}: expected a JSON object, got {type(doc).__name__}")
-    traj = doc.get("trajectory")
-    if not isinstance(traj, list):
-        raise InputError(f"{path}: key 'trajectory' missing or not a list")
-    for i, row in enumerate(traj):
-        if (not isinstance(row, list) or len(row) != 5
-                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in row)):
-            raise InputError(f"{path}: key 'trajectory[{i}]' must be [t, x, y, yaw, antibody], "
-                             f"got {row!r}")
+    from idiotypic_robot.headless.metrics import check_trajectory
+
+    check_trajectory(doc.get("trajectory"), path, finite=False)
     sels = doc.get("selections", [])
     if not isinstance(sels, list):
         raise InputError(f"{path}: key 'selections' must be a list, got {sels!r}")

@@ -10,6 +10,9 @@ a bag's rebuilt summary, or a results record kept with --keep-trajectories).
 - cycles: patterns of 1 to `cycle_max_period` winners repeated at least `cycle_min_repeats`
   times in a row (6/7/6/7/...), with the displacement and path length over their span;
 - rewards per (antibody, dominant antigen) pair;
+- traps (experiments/anatomy_traps.py), each with its periods' rows as evidence: wedged
+  windows (every tick's move refused), loops (two or three antibodies cycling at a positive
+  mean reward without route progress) and wandering rooms (far beyond the median room time);
 - a one-line verdict: where the run ended, and the longest stuck window or cycle.
 
 Settings: config/params/anatomy.yaml (params.table ANATOMY). Plain Python and numpy: no ROS.
@@ -34,6 +37,8 @@ from idiotypic_robot.experiments.anatomy_spans import (
     make_track,
     stuck_windows,
 )
+from idiotypic_robot.experiments.anatomy_traps import traps
+from idiotypic_robot.headless.metrics import check_trajectory
 from idiotypic_robot.params import table
 from idiotypic_robot.sim.world import World
 
@@ -47,6 +52,18 @@ class AnatomySettings:
     cycle_max_period: int
     cycle_min_repeats: int
     table_rows: int
+    wedged_periods: int
+    loop_periods: int
+    loop_min_antibodies: int
+    loop_max_antibodies: int
+    loop_min_turns: int
+    loop_progress_tolerance: float
+    wander_factor: float
+
+    def __post_init__(self) -> None:
+        if self.loop_min_antibodies > self.loop_max_antibodies:
+            raise InputError(f"loop_min_antibodies {self.loop_min_antibodies} is more than "
+                             f"loop_max_antibodies {self.loop_max_antibodies}")
 
     @classmethod
     def load(cls, **overrides: Any) -> AnatomySettings:
@@ -80,17 +97,6 @@ def _number(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def check_trajectory(doc: Mapping[str, Any], source: str) -> list[list[float]]:
-    traj = doc.get("trajectory")
-    if not isinstance(traj, list):
-        raise InputError(f"{source}: key 'trajectory' missing or not a list")
-    for i, row in enumerate(traj):
-        if not isinstance(row, list) or len(row) != 5 or not all(_number(v) for v in row):
-            raise InputError(f"{source}: key 'trajectory[{i}]' must be [t, x, y, yaw, antibody], "
-                             f"got {row!r}")
-    return traj
-
-
 SELECTION_KEYS = ("period", "dominant", "winner")
 
 
@@ -99,7 +105,7 @@ def check_summary(doc: Any, source: str) -> dict[str, Any]:
     if not isinstance(doc, dict):
         raise InputError(f"{source}: expected a JSON object (a run summary), got "
                          f"{type(doc).__name__}")
-    check_trajectory(doc, source)
+    check_trajectory(doc.get("trajectory"), source)
     sels = doc.get("selections")
     if not isinstance(sels, list):
         raise InputError(f"{source}: key 'selections' missing or not a list")
@@ -277,5 +283,6 @@ def analyse_run(summary: Mapping[str, Any], world: World, settings: AnatomySetti
         "settings": asdict(settings), **place,
         "stuck": stuck, "stuck_periods": sum(s["periods"] for s in stuck),
         "cycles": sorted(found, key=lambda c: -c["periods"]),
-        "rewards": reward_stats(periods.sels, names), "verdict": line, "verdict_key": key,
+        "rewards": reward_stats(periods.sels, names),
+        "traps": traps(summary, periods, place, settings), "verdict": line, "verdict_key": key,
     }

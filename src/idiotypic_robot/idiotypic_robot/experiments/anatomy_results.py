@@ -2,7 +2,9 @@
 
 Runs stored with `idiotypic experiment --keep-trajectories` keep their trajectory and
 selections, and each gets the whole anatomy (experiments/anatomy.py); the aggregate sums the
-time per room, the stuck periods per antigen, antibody and room, and the cycles per pattern.
+time per room, the stuck periods per antigen, antibody and room, the cycles per pattern and the
+traps per kind (each finding listed with its run and explanation; its rows are in that run's
+own anatomy, `idiotypic anatomy` on the run's summary).
 Runs stored without them (the default, config/experiments/settings.yaml `drop_keys`) still say
 whether they finished, how many doorways they passed (so the room they ended in) and which
 antibodies won their stall periods; the report says which runs had what.
@@ -27,6 +29,8 @@ NO_DETAIL = ("trajectory and selections not stored (the experiment ran without "
              "--keep-trajectories): rooms from doorways_passed only; no room times, stuck "
              "windows or cycles")
 PLACE_KEYS = ("x", "y", "room", "periods", "t_start")  # of a stuck window, kept per run
+TRAP_KEYS = ("kind", "room", "start_period", "periods", "t_start", "x", "y", "explanation")
+TRAP_KINDS = (("wedged", "wedged"), ("loop", "loops"), ("wandering", "wandering"))
 
 
 def load_world_file(path: str | Path, cache: dict[str, World] | None = None) -> World:
@@ -107,6 +111,8 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
     order: list[str] = []
     places: list[dict[str, Any]] = []
     files: Counter = Counter()
+    found: list[dict[str, Any]] = []  # every trap of every detailed run, without its rows
+    unrecorded = 0  # detailed runs whose trajectory has no refused column
     for rec in records:
         result = rec.get("result")
         if rec.get("status") != "ok" or not isinstance(result, dict):
@@ -144,6 +150,11 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
                 entry["periods"] += c["periods"]
                 entry["nowhere_periods"] += c["periods"] if c["goes_nowhere"] else 0
                 entry["longest"] = max(entry["longest"], c["periods"])
+            traps = one["traps"]
+            unrecorded += not traps["refused_recorded"]
+            found += [{"run_id": rec["run_id"], "world_file": world.source,
+                       **{k: f[k] for k in TRAP_KEYS}}
+                      for _, key in TRAP_KINDS for f in traps[key] or []]
             row.update(detail=True, end_room=one["end"]["room"], verdict=one["verdict"],
                        verdict_key=one["verdict_key"], stuck_periods=one["stuck_periods"],
                        periods=one["periods"])
@@ -177,6 +188,17 @@ def analyse_results(folder: Path, settings: AnatomySettings, names: Names,
                          "antigen_name": names.antigen(ag), "periods": n}
                         for (ab, ag), n in stuck_pairs.most_common()],
         "cycles": cycle_rows, "stuck_places": places,
+        "traps": {
+            "kinds": [{"kind": kind, "runs": len({f["run_id"] for f in mine}),
+                       "findings": len(mine), "periods": sum(f["periods"] for f in mine)}
+                      for kind, _ in TRAP_KINDS
+                      for mine in [[f for f in found if f["kind"] == kind]]],
+            "wandering_rooms": [{"room": r, "runs": n} for r, n in Counter(
+                f["room"] for f in found if f["kind"] == "wandering").most_common()],
+            "refused_not_recorded": unrecorded,
+            "findings": sorted(found, key=lambda f: -f["periods"]),
+        },
+        "trap_places": found,
         "world_files": [{"file": f, "runs": n} for f, n in files.most_common()],
         "run_list": runs,
     }

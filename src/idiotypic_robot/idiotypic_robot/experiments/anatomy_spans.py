@@ -1,5 +1,6 @@
 """The spans of a run the anatomy reports (experiments/anatomy.py): the track, the periods,
-stuck windows and repeated antibody cycles. Plain Python and numpy: no ROS."""
+stuck windows and repeated antibody cycles (the traps: experiments/anatomy_traps.py). Plain
+Python and numpy: no ROS."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
+from idiotypic_robot.headless.metrics import TRAJECTORY_WIDTHS
 from idiotypic_robot.sim import geometry as geo
 from idiotypic_robot.sim.world import World
 
@@ -39,7 +41,9 @@ class Track:
 
 
 def make_track(summary: Mapping[str, Any], world: World) -> Track:
-    rows = np.asarray(summary["trajectory"], dtype=float).reshape(-1, 5)
+    traj = summary["trajectory"]
+    rows = np.asarray(traj, dtype=float).reshape(-1, len(traj[0]) if traj else
+                                                 TRAJECTORY_WIDTHS[0])
     start = world.start
     t = np.concatenate(([0.0], rows[:, 0]))
     x = np.concatenate(([start.x], rows[:, 1]))
@@ -123,12 +127,12 @@ def stuck_windows(p: Periods, settings: AnatomySettings) -> list[dict[str, Any]]
         if len(far) and far.max() < settings.stuck_distance:
             stuck[k:k + w] = True
     out = []
-    for a, b in _runs(stuck):
+    for a, b in true_runs(stuck):
         out.append(p.describe(a, b))
     return out
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) index of each run of True."""
     edges = np.diff(np.concatenate(([0], mask.astype(int), [0])))
     return [(int(a), int(b)) for a, b in

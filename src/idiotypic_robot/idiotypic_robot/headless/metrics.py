@@ -3,8 +3,10 @@
 A selection is a dict with at least: period, dominant, stage1_winner, winner, reward
 (reward None if the run ended before the action was scored). The same function serves the
 headless run, the node graph and bag reports, so their numbers agree by construction.
+The trajectory's rows (TRAJECTORY_COLUMNS) are described, checked and read here too.
 """
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from itertools import pairwise
@@ -20,6 +22,13 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.paths import config_path
 
 TRAJECTORY_DECIMALS = 4  # [t, x, y, yaw] of a trajectory point are rounded to this
+# A trajectory row per control tick: the pose after the tick's step, the antibody in control
+# and 1 if the contact model refused (part of) the step (Simulator.refused), else 0. Rows of a
+# graph run or a bag's rebuilt summary (the topics carry no refused flag), and of runs made
+# before the column, have the first five only: whether their moves were refused is unknown.
+TRAJECTORY_COLUMNS = ("t", "x", "y", "yaw", "antibody", "refused")
+REFUSED_COLUMN = TRAJECTORY_COLUMNS.index("refused")
+TRAJECTORY_WIDTHS = (REFUSED_COLUMN, len(TRAJECTORY_COLUMNS))  # without, with the refused flag
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +125,39 @@ def long_sequence(run: list[dict]) -> dict[str, Any]:
             ended_by_difference and untried and (last.get("reward") or 0.0) > 0.0
         ),
     }
+
+
+def _row_number(v: Any, finite: bool) -> bool:
+    return (isinstance(v, int | float) and not isinstance(v, bool)
+            and (not finite or math.isfinite(v)))
+
+
+def check_trajectory(traj: Any, source: str, *, finite: bool = True) -> list[list[float]]:
+    """A summary's `trajectory`, checked: rows of the five or six TRAJECTORY_COLUMNS, all of
+    one width, numbers (finite ones if `finite`), the refused flag 0 or 1 (one-line InputError).
+    """
+    if not isinstance(traj, list):
+        raise InputError(f"{source}: key 'trajectory' missing or not a list")
+    shape = " or ".join("[" + ", ".join(TRAJECTORY_COLUMNS[:n]) + "]" for n in TRAJECTORY_WIDTHS)
+    for i, row in enumerate(traj):
+        if (not isinstance(row, list) or len(row) not in TRAJECTORY_WIDTHS
+                or not all(_row_number(v, finite) for v in row)):
+            raise InputError(f"{source}: key 'trajectory[{i}]' must be {shape}, got {row!r}")
+        if len(row) != len(traj[0]):
+            raise InputError(f"{source}: key 'trajectory[{i}]' has {len(row)} columns, "
+                             f"'trajectory[0]' {len(traj[0])}: one width throughout")
+        if len(row) > REFUSED_COLUMN and row[REFUSED_COLUMN] not in (0, 1):
+            raise InputError(f"{source}: key 'trajectory[{i}]' refused flag must be 0 or 1, "
+                             f"got {row[REFUSED_COLUMN]!r}")
+    return traj
+
+
+def refused_flags(traj: Sequence[Sequence[float]]) -> list[int] | None:
+    """The refused flag (0/1) of every row, or None if the rows have no refused column (an
+    empty trajectory has none either: nothing says a flag was recorded)."""
+    if not traj or len(traj[0]) <= REFUSED_COLUMN:
+        return None
+    return [int(row[REFUSED_COLUMN]) for row in traj]
 
 
 def mean(values: Sequence[float]) -> float | None:

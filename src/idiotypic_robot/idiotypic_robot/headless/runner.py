@@ -154,8 +154,8 @@ class HeadlessRun:
         if self.config.keep_trajectory:
             x, y, yaw = sim.pose
             d = TRAJECTORY_DECIMALS
-            self.trajectory.append(
-                [round(sim.time, d), round(x, d), round(y, d), round(yaw, d), self.winner])
+            self.trajectory.append([round(sim.time, d), round(x, d), round(y, d),
+                                    round(yaw, d), self.winner, int(sim.refused)])
 
     def run(self, progress: Callable[[float], None] | None = None) -> dict[str, Any]:
         sim, tick, end = self.sim, self.tick, self.timeout - 1e-9

@@ -237,6 +237,15 @@ ANATOMY = Group("anatomy.yaml", ANATOMY_SECTION, (), (
        2, 1_000_000),
     _i("table_rows", "rows of each list in the text table (the JSON has every row)",
        1, 1_000_000),
+    # Traps (experiments/anatomy_traps.py): wedged windows, loops, wandering rooms.
+    _i("wedged_periods", "periods in a row with every tick's move refused: a wedged window", 1),
+    _i("loop_periods", "periods in a row a loop lasts at least", 2),
+    _i("loop_min_antibodies", "fewest antibodies a loop cycles between", 1),
+    _i("loop_max_antibodies", "most antibodies a loop cycles between", 1),
+    _i("loop_min_turns", "separate stretches each antibody of a loop wins at least", 1),
+    _non_negative("loop_progress_tolerance", "m: a loop's route_left falls by at most this"),
+    _d("wander_factor", "a room is wandering when its time exceeds this times the median "
+       "time of the rooms the run entered", 1.0, INF, "()"),
 ))
 
 _SIM = "simulator parameter, sim.yaml"

@@ -78,7 +78,8 @@ class RunTopics:
         return out
 
     def trajectory(self) -> list[list[float]]:
-        """[t, x, y, yaw, winner] after each step, as the headless run records it."""
+        """[t, x, y, yaw, winner] after each step, the first five columns of the headless run's
+        rows (the topics carry no refused flag: headless.metrics TRAJECTORY_COLUMNS)."""
         out = []
         dt = 1.0 / self.clock_rate()
         for k in sorted(self.poses):
