@@ -60,6 +60,16 @@ def test_measures_aggregate_runs_and_pool_sequences():
     assert measure(rate, [run(5.0, 0, False, None, [])]) is None
 
 
+def test_busy_pool_takes_the_runs_with_above_mean_stalls():
+    # stalls 40, 60, 20: mean 40, so only the second run (60) is above it, and it has no
+    # sequence; with the first at 41 it joins (41 > 40.33)
+    busy = target("a", "long_stall_sequences.length", "pooled_mean_busy", 1)
+    assert measure(busy, RUNS) is None
+    more = [run(200.0, 41, True, 80.0, [{"length": 4, "change_rate": 50.0}]), *RUNS[1:]]
+    assert measure(busy, more) == 4.0
+    assert measure(target("a", "long_stall_sequences.length", "pooled_mean", 1), more) == 7.0
+
+
 def test_distance_is_the_weighted_mean_relative_error():
     targets = [target("t", "t", "mean", 300.0, 2.0), target("n", "stalls", "mean", 50.0, 1.0),
                target("f", "finished", "mean", 1.0, 1.0, scale=1.0),

@@ -2,6 +2,7 @@
 # the exact mirror image of worlds/maze.yaml. Do not edit by hand; regenerate it.
 name: mirror
 finish_area: 1000.0
+resolution: 0.02
 doorway_width: 1.09074
 blocking_thickness: 0.05
 marker_defaults: {size: 0.25, height: 0.45, color: cyan}

@@ -166,8 +166,9 @@ targets:
   t_max:              {field: t, stat: max, value: 485, weight: 0.5}
   stalls_mean:        {field: stalls, stat: mean, value: 45, weight: 2}
   stalls_max:         {field: stalls, stat: max, value: 127, weight: 0.5}
-  long_stall_length:  {field: long_stall_sequences.length, stat: pooled_mean, value: 8.53, weight: 2}
-  long_stall_change:  {field: long_stall_sequences.change_rate, stat: pooled_mean, value: 19, weight: 2}
+  # the paper's long stall sequences come from its runs with above-mean n_s: pooled_mean_busy
+  long_stall_length:  {field: long_stall_sequences.length, stat: pooled_mean_busy, value: 8.53, weight: 2}
+  long_stall_change:  {field: long_stall_sequences.change_rate, stat: pooled_mean_busy, value: 19, weight: 2}
   success_overall:    {field: rates.overall.reinforcement_success, stat: mean, value: 48, weight: 1}
   success_stalls:     {field: rates.stalls.reinforcement_success, stat: mean, value: 46, weight: 1}
   change_overall:     {field: rates.overall.change, stat: mean, value: 66, weight: 1}

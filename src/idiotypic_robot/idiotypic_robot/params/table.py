@@ -47,7 +47,9 @@ LOG_TIMES = ("receive", "publication")
 ROS_BUILTIN_PARAMS = ("use_sim_time", "start_type_description_service")
 ROS_BUILTIN_PREFIXES = ("qos_overrides.",)
 # How the robot meets the world (sim.yaml `contact_model`).
-CONTACT_MODELS = ("stage-2.0.1", "stage", "physics")
+# stage-2.0.1: on Stage's occupancy raster (sim/raster.py); stage-2.0.1-exact: the same position
+# model testing the exact polygons.
+CONTACT_MODELS = ("stage-2.0.1", "stage-2.0.1-exact", "stage", "physics")
 # The dominant-3/7 rule's "faster antibodies": the speed the odometry measured between the two
 # readings, or the antibody's own signed speed of Table II (learning.yaml `speed_reading`).
 SPEED_READINGS = ("measured", "antibody")
@@ -55,8 +57,11 @@ SPEED_READINGS = ("measured", "antibody")
 # marker face, or Stage 2.0.1's column blob finder (heights for a fixed-size object).
 CAMERA_MODELS = ("pinhole", "stage")
 # What stands in for the real-time running of the paper's Player clients (sim.yaml
-# `realtime_standin`): actuation noise on every tick, or a random delay of each new command.
-REALTIME_STANDINS = ("actuation", "jitter")
+# `realtime_standin`): nothing (every command runs exactly, on time); a random delay of each new
+# command (jitter); that and sensors read a random number of ticks late (timing); or actuation
+# noise on every tick (actuation: it perturbs the commands themselves, so it belongs to the
+# aria-p3dx profile, not to Stage, which executes every command exactly).
+REALTIME_STANDINS = ("none", "jitter", "timing", "actuation")
 
 
 # --------------------------------------------------------------------------------------------
@@ -252,9 +257,13 @@ _SIM = "simulator parameter, sim.yaml"
 SIM = Group("sim.yaml", SIM_NODE, (SIM_NODE,), (
     _i("substeps", f"{_SIM}: motion substeps per control tick", 1),
     _s("contact_model", f"{_SIM}: stage-2.0.1 moves as Stage 2.0.1's position model (Euler "
-       "step, a colliding move redone in fifths, unclamped commands); stage refuses a ramped "
-       "substep that would overlap anything solid; physics lets pymunk's solver push back",
-       CONTACT_MODELS),
+       "step, a colliding move redone in fifths, unclamped commands) on Stage's occupancy "
+       "raster, which the laser and sonars also trace; stage-2.0.1-exact the same against the "
+       "exact polygons; stage refuses a ramped substep that would overlap anything solid; "
+       "physics lets pymunk's solver push back", CONTACT_MODELS),
+    _i("creep_max_steps", f"{_SIM}: stage-2.0.1: most fifth-steps a refused move creeps "
+       "(Stage's loop has no limit; a cap keeps a raster artefact from hanging a run)", 1,
+       1_000_000),
     _positive("robot_length", f"{_SIM}: m, footprint length (bounding box)"),
     _positive("robot_width", f"{_SIM}: m, footprint width (bounding box)"),
     Entry("footprint_x", "double[]", f"{_SIM}: m, body polygon x (forward) about the rotation "
@@ -298,11 +307,14 @@ SIM = Group("sim.yaml", SIM_NODE, (SIM_NODE,), (
        "2.0.1's column blob finder", CAMERA_MODELS),
     _positive("blob_object_height", f"{_SIM}: m, camera_model stage: the fixed object height "
               "every blob's rows are drawn for"),
-    _s("realtime_standin", f"{_SIM}: what stands in for real-time running: actuation noise "
-       "(motion/turn_noise_std) or jitter (each new command starts 0..command_jitter_ticks "
-       "ticks late)", REALTIME_STANDINS),
-    _i("command_jitter_ticks", f"{_SIM}: realtime_standin jitter: largest delay (ticks) of a "
-       "new command", 0, 1000),
+    _s("realtime_standin", f"{_SIM}: what stands in for real-time running: none; jitter (each "
+       "new command starts 0..command_jitter_ticks ticks late, the previous one running on); "
+       "timing (jitter, and each tick's readings are those of 0..sensor_lag_ticks ticks "
+       "earlier); actuation noise (motion/turn_noise_std, aria-p3dx)", REALTIME_STANDINS),
+    _i("command_jitter_ticks", f"{_SIM}: realtime_standin jitter or timing: largest delay "
+       "(ticks) of a new command", 0, 1000),
+    _i("sensor_lag_ticks", f"{_SIM}: realtime_standin timing: largest age (ticks) of the "
+       "readings a tick's sensors give", 0, 1000),
     _i("marker_samples", f"{_SIM}: points across a marker tested for occlusion", 1),
     _positive("plan_resolution", f"{_SIM}: m, grid of the solvability check"),
     Entry("colors", "string", "world colour name '{key}' (#RRGGBB)", nested=True),

@@ -17,6 +17,7 @@ tests compare them; a machine without a C compiler runs them, slowly).
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any
 
@@ -27,6 +28,8 @@ from idiotypic_robot.sim.geometry import Point
 from idiotypic_robot.sim.world import World, blocking_polygon, static_polygons
 
 MARGIN_CELLS = 2  # free cells kept around the world's walls
+DIST_MAX = 255  # the distance field's cap, cells (raster_kernels.c)
+SHARED_WORLDS = 2  # worlds whose rasters shared_raster keeps (a calibration trial has one)
 
 
 class Raster:
@@ -42,10 +45,19 @@ class Raster:
         self.nx = math.floor(x1 / res) + MARGIN_CELLS + 1 - self.i0
         self.ny = math.floor(y1 / res) + MARGIN_CELLS + 1 - self.j0
         self.occ = np.zeros((self.ny, self.nx), dtype=np.uint8)
-        self.dist = np.zeros((self.ny, self.nx), dtype=np.int32)
+        self.dist = np.zeros((self.ny, self.nx), dtype=np.uint8)  # capped at DIST_MAX
         self._native = _native()
         self._handle = self._native.grid(self) if self._native is not None else None
         self._dirty = True
+
+    def copy(self) -> Raster:
+        """A raster of its own with the same cells."""
+        r = Raster.__new__(Raster)
+        r.res, r.i0, r.j0, r.nx, r.ny = self.res, self.i0, self.j0, self.nx, self.ny
+        r.occ, r.dist = self.occ.copy(), self.dist.copy()
+        r._native, r._dirty = self._native, self._dirty
+        r._handle = r._native.grid(r) if self._handle is not None else None
+        return r
 
     # ---- rendering ----------------------------------------------------------------------
     def add_polygon(self, poly: Sequence[Point]) -> None:
@@ -99,11 +111,11 @@ class Raster:
                   max_range: float | np.ndarray, cull: bool = True) -> np.ndarray:
         """Rays with origins of their own (RayGeometry.cast_rays' arguments; `cull` unused)."""
         self._ready()
+        if self._handle is not None:
+            return self._native.ranges(self._handle, ox, oy, angles, max_range)
         ox, oy = np.broadcast_arrays(np.asarray(ox, float), np.asarray(oy, float))
         angles = np.asarray(angles, dtype=float)
         lim = np.broadcast_to(np.asarray(max_range, dtype=float), angles.shape)
-        if self._handle is not None:
-            return self._native.ranges(self._handle, ox, oy, angles, lim)
         return np.array([ref.ray(self, x, y, a, m) for x, y, a, m in
                          zip(ox.ravel(), oy.ravel(), angles.ravel(), lim.ravel(), strict=True)]
                         ).reshape(angles.shape)
@@ -120,10 +132,25 @@ class Raster:
                w: float, dt: float, max_creep: int) -> tuple[tuple[float, float, float], bool]:
         """One Stage position update (stg_model_update_pose): the new pose, and whether the
         move was refused (stall)."""
+        state = np.array([*pose, v, w, dt, max_creep, 0.0])
+        self.step(self.body(foot), state)
+        return (float(state[0]), float(state[1]), float(state[2])), bool(state[7])
+
+    def body(self, foot: Sequence[Point]) -> Any:
+        """A handle of the outline `foot` for step()."""
+        return self._native.body(foot) if self._handle is not None else tuple(foot)
+
+    def step(self, body: Any, state: np.ndarray) -> None:
+        """update() on a state array x, y, a, v, w, dt, max_creep, refused (float64, changed
+        in place): what the contacts call every tick."""
         self._ready()
         if self._handle is not None:
-            return self._native.update(self._handle, foot, pose, v, w, dt, max_creep)
-        return ref.update(self, foot, pose, v, w, dt, max_creep)
+            self._native.step(self._handle, body, state.ctypes.data)
+            return
+        pose, refused = ref.update(self, body, (state[0], state[1], state[2]), state[3],
+                                   state[4], state[5], int(state[6]))
+        state[0:3] = pose
+        state[7] = float(refused)
 
     def cells(self) -> set[tuple[int, int]]:
         """The marked cells as plane indices (i, j)."""
@@ -132,7 +159,8 @@ class Raster:
 
 
 def world_raster(world: World, closed: int = 0) -> Raster:
-    """The raster of `world` at its resolution, with the first `closed` doorways blocked."""
+    """The raster of `world` at its resolution, with the first `closed` doorways blocked. A
+    new Raster each call (callers may render into it); see shared_raster for the kept ones."""
     r = Raster(world.bounds, world.resolution)
     for poly in static_polygons(world):
         r.add_polygon(poly)
@@ -140,6 +168,28 @@ def world_raster(world: World, closed: int = 0) -> Raster:
         r.add_circle(cyl.center, cyl.radius)
     for i in range(closed):
         r.add_polygon(blocking_polygon(world, i))
+    return r
+
+
+_SHARED: OrderedDict[int, tuple[World, dict[int, Raster]]] = OrderedDict()
+
+
+def shared_raster(world: World, closed: int = 0) -> Raster:
+    """world_raster(world, closed), made once per process for the last SHARED_WORLDS worlds
+    and shared by every simulation of them: never render into it. A run that passes a doorway
+    moves on to the next one (each distance field is computed once, not once per run)."""
+    key = id(world)
+    found = _SHARED.get(key)
+    if found is None or found[0] is not world:
+        found = _SHARED[key] = (world, {})
+        while len(_SHARED) > SHARED_WORLDS:
+            _SHARED.popitem(last=False)
+    _SHARED.move_to_end(key)
+    rasters = found[1]
+    r = rasters.get(closed)
+    if r is None:
+        r = rasters[closed] = world_raster(world, closed)
+        r._ready()
     return r
 
 

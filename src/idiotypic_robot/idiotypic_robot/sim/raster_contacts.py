@@ -17,11 +17,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
 from idiotypic_robot.sim.geometry import Point
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.raster import Raster, world_raster
+from idiotypic_robot.sim.raster import Raster, shared_raster
 from idiotypic_robot.sim.stage_contacts import PlanarBase
-from idiotypic_robot.sim.world import World
+from idiotypic_robot.sim.world import World, blocking_polygon
 
 
 class RasterContacts(PlanarBase):
@@ -31,27 +33,47 @@ class RasterContacts(PlanarBase):
 
     def __init__(self, world: World, params: SimParams) -> None:
         self.params = params
-        self.raster: Raster = world_raster(world)
-        self._foot = tuple(params.footprint)
+        self._world = world
+        self._closed = 0  # doorways closed: the shared raster with them blocked is used
+        self.raster: Raster = shared_raster(world)
+        self._body = self.raster.body(params.footprint)
         self._start(world)
+        # what the C update reads and writes: x, y, a, v, w, dt, max_creep, refused
+        self._state = np.array([self._x, self._y, self._a, 0.0, 0.0, params.substep_dt,
+                                params.creep_max_steps, 0.0])
         self._stall = False
         self.refused = False  # the last tick's move was refused (redone by creeping)
 
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, yaw) with yaw unwrapped."""
+        x, y, a = self._state.tolist()[:3]
+        return x, y, a
+
     def add_polygon(self, poly: Sequence[Point]) -> None:
+        """Block a doorway (the next one's blocking line: the shared raster with it), or render
+        anything else into a private copy."""
+        if (self._closed < len(self._world.doorways)
+                and tuple(poly) == tuple(blocking_polygon(self._world, self._closed))):
+            self._closed += 1
+            self.raster = shared_raster(self._world, self._closed)
+            return
+        if self.raster is shared_raster(self._world, self._closed):
+            self.raster = self.raster.copy()
         self.raster.add_polygon(poly)
 
     def step(self, v: float, w: float, dv: float = 0.0, dw: float = 0.0) -> bool:
         """One control tick at velocity (v, w) (dv, dw unused: no ramp); the stall flag."""
-        p = self.params
-        dt, update, foot = p.substep_dt, self.raster.update, self._foot
+        st, step, body = self._state, self.raster.step, self._body
         self.refused = False
-        for _ in range(p.substeps):
+        for _ in range(self.params.substeps):
             if v == 0.0 and w == 0.0:
                 self._v = self._w = 0.0
                 continue  # Stage moves nothing and leaves the stall flag as it was
-            (self._x, self._y, self._a), refused = update(
-                foot, (self._x, self._y, self._a), v, w, dt, p.creep_max_steps)
-            if refused:
+            st[3] = v
+            st[4] = w
+            step(body, st)
+            if st[7]:
                 self._v = self._w = 0.0
                 self._stall = self.refused = True
             else:

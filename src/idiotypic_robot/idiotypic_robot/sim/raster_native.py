@@ -5,9 +5,10 @@ cannot be built; sim/raster.py then walks in Python (sim/raster_reference.py).""
 from __future__ import annotations
 
 import ctypes
+import math
 import sys
 from collections.abc import Sequence
-from ctypes import POINTER, c_double, c_int, c_int64, c_void_p
+from ctypes import c_double, c_int, c_int64, c_void_p
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -20,7 +21,6 @@ if TYPE_CHECKING:
     from idiotypic_robot.sim.raster import Raster
 
 SOURCE = Path(__file__).with_name("raster_kernels.c")
-_D = POINTER(c_double)
 
 
 class _Grid(ctypes.Structure):
@@ -28,15 +28,17 @@ class _Grid(ctypes.Structure):
                 ("i0", c_int64), ("j0", c_int64), ("res", c_double)]
 
 
+class _Body(ctypes.Structure):
+    _fields_ = [("fx", c_void_p), ("fy", c_void_p), ("n", c_int64), ("reach", c_double)]
+
+
 SIGNATURES = {
     "rs_render_line": (c_int64, (c_void_p, c_double, c_double, c_double, c_double)),
     "rs_ranges": (None, (c_void_p, c_void_p, c_void_p, c_void_p, c_void_p, c_int64, c_void_p)),
     "rs_scan": (None, (c_void_p, c_double, c_double, c_double, c_double, c_int64, c_double,
                        c_void_p)),
-    "rs_body_hits": (c_int, (c_void_p, c_void_p, c_void_p, c_int64, c_double, c_double,
-                             c_double)),
-    "rs_update": (c_int, (c_void_p, c_void_p, c_void_p, c_int64, c_void_p, c_double, c_double,
-                          c_double, c_int64)),
+    "rs_body_hits": (c_int, (c_void_p, c_void_p, c_double, c_double, c_double)),
+    "rs_update": (None, (c_void_p, c_void_p, c_void_p)),
     "rs_distance": (None, (c_void_p,)),
 }
 
@@ -76,9 +78,8 @@ class Native:
 
     def __init__(self, lib: ctypes.CDLL) -> None:
         self.lib = lib
-        self._feet: dict[tuple, tuple[np.ndarray, np.ndarray, int, int]] = {}
-        self._pose = np.zeros(3)
-        self._pose_p = _ptr(self._pose)
+        self._feet: dict[tuple, tuple[int, Any, np.ndarray, np.ndarray]] = {}
+        self._buffers: dict[int, tuple[np.ndarray, list[int]]] = {}
 
     def grid(self, r: Raster) -> Any:
         g = _Grid(_ptr(r.occ), _ptr(r.dist), r.nx, r.ny, r.i0, r.j0, r.res)
@@ -97,35 +98,39 @@ class Native:
         self.lib.rs_scan(h[0], ox, oy, start, step, count, max_range, _ptr(out))
         return out
 
-    def ranges(self, h: Any, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray,
-               lim: np.ndarray) -> np.ndarray:
-        arrays = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (ox, oy, angles, lim)]
-        out = np.empty(arrays[2].size)
-        self.lib.rs_ranges(h[0], *(_ptr(a) for a in arrays), out.size, _ptr(out))
-        return out.reshape(angles.shape)
+    def ranges(self, h: Any, ox: Any, oy: Any, angles: Any, lim: Any) -> np.ndarray:
+        """rs_ranges; the arguments broadcast to the shape of `angles` (copied into buffers
+        kept per ray count: the sonars call this twice a period)."""
+        angles = np.asarray(angles, dtype=np.float64)
+        buf = self._buffers.get(angles.size)
+        if buf is None:
+            arrays = np.empty((5, angles.size))
+            buf = self._buffers[angles.size] = (arrays, [_ptr(a) for a in arrays])
+        arrays, ptrs = buf
+        for k, a in enumerate((ox, oy, angles, lim)):
+            arrays[k].reshape(angles.shape)[...] = a
+        self.lib.rs_ranges(h[0], ptrs[0], ptrs[1], ptrs[2], ptrs[3], angles.size, ptrs[4])
+        return arrays[4].reshape(angles.shape).copy()
 
-    def _foot(self, foot: Sequence[tuple[float, float]]) -> tuple[int, int, int]:
+    def body(self, foot: Sequence[tuple[float, float]]) -> Any:
+        """The C body of an outline (kept per outline)."""
         key = tuple(foot)
         found = self._feet.get(key)
         if found is None:
             fx = np.array([p[0] for p in key], dtype=np.float64)
             fy = np.array([p[1] for p in key], dtype=np.float64)
-            found = self._feet[key] = (fx, fy, _ptr(fx), _ptr(fy))
-        return found[2], found[3], len(key)
+            reach = max(math.hypot(x, y) for x, y in key)
+            b = _Body(_ptr(fx), _ptr(fy), len(key), reach)
+            found = self._feet[key] = (ctypes.addressof(b), b, fx, fy)
+        return found[0]
 
     def body_hits(self, h: Any, foot: Sequence[tuple[float, float]], x: float, y: float,
                   a: float) -> bool:
-        px, py, n = self._foot(foot)
-        return bool(self.lib.rs_body_hits(h[0], px, py, n, x, y, a))
+        return bool(self.lib.rs_body_hits(h[0], self.body(foot), x, y, a))
 
-    def update(self, h: Any, foot: Sequence[tuple[float, float]],
-               pose: tuple[float, float, float], v: float, w: float, dt: float,
-               max_creep: int) -> tuple[tuple[float, float, float], bool]:
-        px, py, n = self._foot(foot)
-        p = self._pose
-        p[0], p[1], p[2] = pose
-        refused = self.lib.rs_update(h[0], px, py, n, self._pose_p, v, w, dt, max_creep)
-        return (float(p[0]), float(p[1]), float(p[2])), bool(refused)
+    def step(self, h: Any, body: int, state: int) -> None:
+        """rs_update on a state array's address (x, y, a, v, w, dt, max_creep, refused)."""
+        self.lib.rs_update(h[0], body, state)
 
 
 @cache

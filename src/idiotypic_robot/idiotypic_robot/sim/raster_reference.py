@@ -164,4 +164,4 @@ def distance(r: Raster) -> None:
         if np.array_equal(new, d):
             break
         d = new
-    r.dist[:] = d
+    r.dist[:] = np.minimum(d, 255)  # raster.DIST_MAX

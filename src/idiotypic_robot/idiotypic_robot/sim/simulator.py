@@ -229,6 +229,8 @@ class Simulator:
             poly = wmod.blocking_polygon(world, self._passed)
             self._base.add_polygon(poly)
             self._rays.add_polygon(poly)
+            if self._ranges is not self._rays:  # the raster with this doorway closed
+                self._ranges = self._base.raster
             self._passed += 1
         if (not self._finished and self._passed == len(world.doorways)
                 and self._room == self._last_room):

@@ -4,7 +4,9 @@ A target reads one field of the run summary (`idiotypic run --json`) and aggrega
 trial's runs: `mean`, `min` or `max` of a per-run field (`t`, `stalls`, `finished`,
 `rates.stalls.change`, ...; true/false count as 1/0, a missing value (null) is skipped), or
 `pooled_mean` of a field of every long stall sequence of every run
-(`long_stall_sequences.length`), as `idiotypic report` pools them. The distance is
+(`long_stall_sequences.length`), as `idiotypic report` pools them, or `pooled_mean_busy`: the
+same over the runs whose `stalls` exceed the trial's mean (the paper took its long stall
+sequences from such runs). The distance is
 
     D = sum_k w_k e_k / sum_k w_k,   e_k = |m_k - v_k| / s_k
 
@@ -27,7 +29,8 @@ from idiotypic_robot.experiments.calibration import checks
 
 TARGET_KEYS = {"field", "stat", "value", "weight", "scale", "note"}
 RUN_STATS = ("mean", "min", "max")  # over the runs of a trial
-SEQUENCE_STATS = ("pooled_mean",)  # over the long stall sequences of all runs of a trial
+# over the long stall sequences of all runs of a trial, or of its runs with above-mean stalls
+SEQUENCE_STATS = ("pooled_mean", "pooled_mean_busy")
 
 
 @dataclass(frozen=True)
@@ -127,10 +130,21 @@ def _as_number(value: Any) -> float | None:
     return float(value)
 
 
+def busy_runs(results: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The runs whose stall count is above the mean stall count of `results`."""
+    counts = [float(r.get("stalls") or 0) for r in results]
+    if not counts:
+        return []
+    mean = float(np.mean(counts))
+    return [r for r, n in zip(results, counts, strict=True) if n > mean]
+
+
 def measure(target: Target, results: Sequence[Mapping[str, Any]]) -> float | None:
     """The target's measure over a trial's run summaries (None: no value to aggregate)."""
     if target.stat in SEQUENCE_STATS:
         head, _, key = target.field.partition(".")
+        if target.stat == "pooled_mean_busy":
+            results = busy_runs(results)
         values = [_as_number(seq.get(key)) for r in results for seq in (r.get(head) or [])]
     else:
         values = [_as_number(_field(r, target.field)) for r in results]
