@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import os
 import socket
 import struct
 import threading
@@ -82,7 +83,11 @@ class ServerOptions:
 
 
 def check_port(host: str, port: int) -> None:
-    """InputError (one line) if `port` cannot be bound on `host`; port 0 always can."""
+    """InputError (one line) if `port` cannot be bound on `host`; port 0 always can.
+
+    The probe binds as the server does (SO_REUSEADDR on POSIX, as the SDK's listener sets
+    it), so a connection of an earlier session left in TIME-WAIT does not count as in use,
+    while a listening socket still does."""
     if not 0 <= port <= 65535:
         raise InputError(f"Foxglove port {port}: must be in 0..65535")
     if port == 0:
@@ -93,6 +98,8 @@ def check_port(host: str, port: int) -> None:
         raise InputError(f"Foxglove host {host!r}: {exc.strerror}") from None
     family, kind, proto, _name, address = infos[0]
     with socket.socket(family, kind, proto) as probe:
+        if os.name == "posix":  # (on Windows it would let the probe bind beside a listener)
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             probe.bind(address)
         except OSError as exc:
