@@ -146,6 +146,9 @@ def cmd_echo(args: argparse.Namespace) -> int:
     return 0
 
 
+NO_NEW_MESSAGES = "no new messages"
+
+
 class RateStats:
     """Intervals between arrivals over a sliding window, as `ros2 topic hz` reports them."""
 
@@ -153,6 +156,7 @@ class RateStats:
         self.intervals: deque[float] = deque(maxlen=window)
         self.last: float | None = None
         self.count = 0
+        self.reported_count = 0  # `count` when `report` last gave the statistics
 
     def add(self, stamp: float) -> None:
         if self.last is not None and stamp >= self.last:
@@ -183,6 +187,17 @@ class RateStats:
             f"window: {s['window']}"
         )
 
+    def report(self) -> str | None:
+        """What `hz` prints each second: the statistics, or "no new messages" when nothing
+        arrived since the last statistics (a dead topic's old rate is not repeated, as
+        `ros2 topic hz`); None until there is an interval to report."""
+        if self.reported_count and self.count == self.reported_count:
+            return NO_NEW_MESSAGES
+        line = self.line()
+        if line is not None:
+            self.reported_count = self.count
+        return line
+
 
 def cmd_hz(args: argparse.Namespace) -> int:
     topic = full_name(args.topic)
@@ -211,7 +226,7 @@ def cmd_hz(args: argparse.Namespace) -> int:
             node.executor_for_cli.spin_once(timeout_sec=0.05)
             if time.monotonic() >= next_report:
                 next_report += 1.0
-                line = stats.line()
+                line = stats.report()
                 if line:
                     print(line, flush=True)
                     printed = True
@@ -220,7 +235,7 @@ def cmd_hz(args: argparse.Namespace) -> int:
             if line:
                 print(line, flush=True)
             else:
-                print(f"no new messages on {topic}", flush=True)
+                print(f"{NO_NEW_MESSAGES} on {topic}", flush=True)
     return 0
 
 
