@@ -11,6 +11,8 @@ from typing import Any
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes import graph
 from idiotypic_robot.params import table
+from idiotypic_robot.params.files import resolve_named_parameter
+from idiotypic_robot.paths import WORLD_SUFFIX, world_path
 from idiotypic_robot.topics.names import N_REAR_SONARS
 
 
@@ -36,9 +38,8 @@ def simulator_inputs(p: Mapping[str, Any], given: set[str]) -> tuple[Any, Path]:
     if len(params.sonar_x) != N_REAR_SONARS:  # one /sonar/rear_<i> topic each
         raise InputError(f"parameter 'sonar_x': the graph publishes {N_REAR_SONARS} rear "
                          f"sonars, {params_file} gives {len(params.sonar_x)}")
-    world_file = graph.resolve_file(p["world"])
-    if not Path(world_file).exists():
-        raise InputError(f"parameter 'world': no such file {p['world']!r}")
+    # A file (the cwd, then share/) or a world's name as the CLI gives it (`maze`: worlds/).
+    world_file = resolve_named_parameter("world", p["world"], world_path(), WORLD_SUFFIX)
     return params, world_file
 
 

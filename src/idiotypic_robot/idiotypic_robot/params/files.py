@@ -197,6 +197,22 @@ def resolve_file(value: str, default: Path | None = None) -> Path:
     return shared if shared.exists() else path
 
 
+def resolve_named_parameter(parameter: str, value: str, folder: Path, suffix: str) -> Path:
+    """A node's file parameter that may also name the file as the CLI and protocols do
+    (`world:=maze` or `maze.yaml`: FOLDER/maze.yaml): `resolve_file` (the cwd, then share/)
+    when that finds a file, else `resolve_named`; InputError (one line, with FOLDER's names)
+    when neither is a file."""
+    path = resolve_file(value)
+    if path.is_file():
+        return path
+    named = resolve_named(value, folder, suffix)
+    if named.is_file():
+        return named
+    names = sorted(f.name.removesuffix(suffix) for f in folder.glob(f"*{suffix}"))
+    raise InputError(f"parameter {parameter!r}: no such file {value!r}, nor a name of "
+                     f"{folder} ({', '.join(names) or 'none'})")
+
+
 def read_mapping(path: str | Path, keys: set[str] | frozenset[str]) -> dict[str, Any]:
     """A YAML file holding exactly `keys` (unknown or missing key: one line naming it)."""
     doc = read_yaml(path)
