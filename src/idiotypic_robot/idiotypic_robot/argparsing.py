@@ -4,7 +4,9 @@ the `python -m` tools).
 - Bad options are one line and exit status 2, like every other bad input (no usage dump;
   `--help` shows it).
 - Abbreviated options are refused (`--time 5` is not taken as `--timeout 5`).
-- An unknown option names the closest known one (`--sytem`: did you mean --system?).
+- An unknown option names the closest known one (`--sytem`: did you mean --system?), also
+  when it left a required argument missing (`--wrold maze`: the error names --wrold and
+  suggests --world, not only that --world is required).
 
 Sub-command parsers made with `add_subparsers().add_parser` inherit the class and its rules.
 """
@@ -13,10 +15,14 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import sys
 from collections.abc import Sequence
+from gettext import gettext
 from typing import Any, NoReturn
 
 SUGGEST_CUTOFF = 0.6  # difflib similarity below which no option is suggested
+# How argparse's error for missing required arguments begins (it translates it by gettext).
+REQUIRED_ERROR = gettext("the following arguments are required: %s").partition("%s")[0]
 
 
 class Parser(argparse.ArgumentParser):
@@ -25,14 +31,21 @@ class Parser(argparse.ArgumentParser):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
+        self._given: list[str] = []  # the arguments of the latest parse, for `error`
 
     def error(self, message: str) -> NoReturn:
+        # argparse reports missing required arguments before the unknown options, so a typo
+        # of a required option would read as "required: --world" alone: name the typo first.
+        typo = self.unknown_given() if message.startswith(REQUIRED_ERROR) else None
+        if typo is not None:
+            message = f"{self.unknown_option(typo)} ({message})"
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
     def parse_known_args(self, args: Sequence[str] | None = None,
                          namespace: argparse.Namespace | None = None) -> Any:
         # Each parser checks the leftovers it was given itself: a sub-command's parser sees
         # its own unknown options first, so the suggestion comes from its options.
+        self._given = [str(a) for a in (sys.argv[1:] if args is None else args)]
         parsed, extras = super().parse_known_args(args, namespace)
         for arg in extras:
             if arg.startswith("-") and len(arg) > 1 and not _is_number(arg):
@@ -47,6 +60,24 @@ class Parser(argparse.ArgumentParser):
         close = difflib.get_close_matches(name, known, n=1, cutoff=SUGGEST_CUTOFF)
         hint = f"; did you mean {close[0]}?" if close else ""
         return f"unrecognized option {name!r}{hint}"
+
+
+    def unknown_given(self) -> str | None:
+        """The first option of the latest parse's arguments that this parser does not know
+        (the first with a close known option, if any has one); None if there is none."""
+        unknown = []
+        for arg in self._given:
+            if arg == "--":
+                break
+            if not arg.startswith("-") or len(arg) == 1 or _is_number(arg):
+                continue
+            name = arg.split("=", 1)[0]
+            known = self._option_string_actions
+            if name in known or (not arg.startswith("--") and arg[:2] in known):  # -n5
+                continue
+            unknown.append(name)
+        close = [u for u in unknown if "did you mean" in self.unknown_option(u)]
+        return (close or unknown or [None])[0]
 
 
 def _is_number(text: str) -> bool:
