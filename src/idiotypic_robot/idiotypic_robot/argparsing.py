@@ -55,17 +55,21 @@ class Parser(argparse.ArgumentParser):
     def unknown_option(self, arg: str) -> str:
         """'unrecognized option ...' with the closest known option, if one is close."""
         name = arg.split("=", 1)[0]
+        close = self.closest_option(name)
+        hint = f"; did you mean {close}?" if close else ""
+        return f"unrecognized option {name!r}{hint}"
+
+    def closest_option(self, name: str) -> str | None:
+        """The known (shown) option closest to `name`, if one is close enough."""
         known = [s for action in self._actions for s in action.option_strings
                  if action.help is not argparse.SUPPRESS]
         close = difflib.get_close_matches(name, known, n=1, cutoff=SUGGEST_CUTOFF)
-        hint = f"; did you mean {close[0]}?" if close else ""
-        return f"unrecognized option {name!r}{hint}"
-
+        return close[0] if close else None
 
     def unknown_given(self) -> str | None:
         """The first option of the latest parse's arguments that this parser does not know
         (the first with a close known option, if any has one); None if there is none."""
-        unknown = []
+        unknown: list[str] = []
         for arg in self._given:
             if arg == "--":
                 break
@@ -76,8 +80,8 @@ class Parser(argparse.ArgumentParser):
             if name in known or (not arg.startswith("--") and arg[:2] in known):  # -n5
                 continue
             unknown.append(name)
-        close = [u for u in unknown if "did you mean" in self.unknown_option(u)]
-        return (close or unknown or [None])[0]
+        close = [u for u in unknown if self.closest_option(u) is not None]
+        return next(iter(close or unknown), None)
 
 
 def _is_number(text: str) -> bool:
