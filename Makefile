@@ -2,7 +2,8 @@
 # The venv is rebuilt only when the lock file, the package metadata or the interfaces change.
 PYTHON ?= python3.11
 PIP_VERSION := 26.3
-# `make test` workers (pytest-xdist; each test's ROS graph leases its own domain, test/conftest.py);
+# `make test` workers (pytest-xdist; each test's ROS graph leases its own domain of 1-100, or of
+# IDIOTYPIC_TEST_DOMAINS=START-END, test/conftest.py);
 # auto = one per core, 0 = none. Tests marked `alone` (timing that needs the machine to itself)
 # run after the others, one at a time.
 TEST_WORKERS ?= auto

@@ -5,6 +5,9 @@ lock for the test's duration, so pytest-xdist workers and concurrent pytest sess
 same machine never share one) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless the caller
 set it. The fixture also sets both in os.environ, so in-process rclpy contexts join the same
 private graph as the subprocesses started with the returned env.
+
+The ids are leased from 1-100, or from the range IDIOTYPIC_TEST_DOMAINS=START-END gives
+(e.g. 20-29: on a shared machine a user keeps the suite to their own ids).
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -32,18 +36,43 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
 # Domain ids 1..100: every id maps to its own UDP port range; above ~101 ports collide with
 # the ephemeral range on Linux (RTPS port formula), so stay well inside.
 DOMAIN_MIN, DOMAIN_MAX = 1, 100
+DOMAINS_ENV = "IDIOTYPIC_TEST_DOMAINS"  # START-END, inclusive; unset or empty: the default
+DOMAIN_LIMIT = 101  # the highest id a range may hold (ROS's advice for Linux: 0-101)
 LOCK_DIR = Path(tempfile.gettempdir()) / "idiotypic-ros-domains"
 VENV_BIN = Path(sys.executable).parent
 
 
-class DomainLease:
-    """An exclusive claim on one ROS_DOMAIN_ID, released on close."""
+def domain_range(text: str | None) -> tuple[int, int]:
+    """The ids the suite leases from: START-END of `text` (IDIOTYPIC_TEST_DOMAINS), or
+    DOMAIN_MIN-DOMAIN_MAX when it is unset or empty; ValueError (one line) otherwise."""
+    if text is None or not text.strip():
+        return DOMAIN_MIN, DOMAIN_MAX
+    match = re.fullmatch(r"\s*(\d+)\s*-\s*(\d+)\s*", text)
+    first, last = (int(match[1]), int(match[2])) if match else (-1, -1)
+    if not 0 <= first <= last <= DOMAIN_LIMIT:
+        raise ValueError(f"{DOMAINS_ENV}={text!r}: expected START-END, ROS domain ids with "
+                         f"0 <= START <= END <= {DOMAIN_LIMIT} (e.g. 20-29)")
+    return first, last
 
-    def __init__(self, start: int) -> None:
+
+def pytest_configure(config: pytest.Config) -> None:
+    """A bad IDIOTYPIC_TEST_DOMAINS stops the session before any test: one line, exit 2."""
+    try:
+        domain_range(os.environ.get(DOMAINS_ENV))
+    except ValueError as exc:
+        pytest.exit(str(exc), returncode=2)
+
+
+class DomainLease:
+    """An exclusive claim on one ROS_DOMAIN_ID of `domains` (default: `domain_range` of
+    IDIOTYPIC_TEST_DOMAINS), released on close."""
+
+    def __init__(self, start: int, domains: tuple[int, int] | None = None) -> None:
+        first, last = domains or domain_range(os.environ.get(DOMAINS_ENV))
         LOCK_DIR.mkdir(parents=True, exist_ok=True)
-        span = DOMAIN_MAX - DOMAIN_MIN + 1
+        span = last - first + 1
         for step in range(span):
-            domain = DOMAIN_MIN + (start + step) % span
+            domain = first + (start + step) % span
             handle = open(LOCK_DIR / f"{domain}.lock", "w")  # noqa: SIM115 - held until close()
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -53,7 +82,8 @@ class DomainLease:
             self.domain_id = domain
             self._handle = handle
             return
-        raise RuntimeError(f"all ROS domain ids {DOMAIN_MIN}..{DOMAIN_MAX} are in use")
+        raise RuntimeError(f"all ROS domain ids {first}..{last} are in use "
+                           f"({DOMAINS_ENV}=START-END gives the range)")
 
     def close(self) -> None:
         self._handle.close()
