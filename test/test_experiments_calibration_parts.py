@@ -19,6 +19,8 @@ from idiotypic_robot.experiments.calibration.objective import (
 from idiotypic_robot.experiments.calibration.output import patch_text
 from idiotypic_robot.experiments.calibration.parameters import (
     Address,
+    FreeParameter,
+    base_sample,
     dependency_order,
     parse_parameter,
     resolve,
@@ -207,3 +209,20 @@ def test_overlays_of_concurrent_threads_stay_apart():
     for t in threads:
         t.join()
     assert seen == {1: 0.1, 2: 0.2}
+
+
+def test_base_sample_gives_the_base_values_the_search_can_take():
+    a = Address("f.yaml", ("x",))
+    params = [
+        FreeParameter("lo", a, 0.5, "float", low=0.1, high=1.0),
+        FreeParameter("out", a, 2.5, "float", low=0.1, high=1.0),  # outside: sampled
+        FreeParameter("n", a, 3, "int", low=1, high=3),
+        FreeParameter("mode", a, [1, 2], "choice", choices={"a": [0], "b": [1, 2]}),
+        FreeParameter("gone", a, "x", "choice", choices={"a": "y"}),  # not a choice: sampled
+        FreeParameter("half", a, 0.2, "factor", low=0.2, high=0.9, of="lo"),
+        FreeParameter("mirror", a, -0.5, "factor", of="lo", factor=-1.0),  # nothing sampled
+    ]
+    sample = base_sample(params)
+    assert sample == {"lo": 0.5, "n": 3, "mode": "b", "half": pytest.approx(0.4)}
+    values = resolve([p for p in params if p.name in sample], sample)
+    assert values == {"lo": 0.5, "n": 3, "mode": [1, 2], "half": 0.2}

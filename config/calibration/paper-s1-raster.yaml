@@ -186,6 +186,10 @@ search:
   startup_trials: 30          # random trials before TPE models the results
   multivariate: true          # TPE models the parameters jointly
   trials: 600                 # default of --trials (finished trials the study holds)
+  # Trial 0 takes the base files' values (those of the previous study's adopted trial 366,
+  # where they lie in this file's ranges; realtime_standin's base, actuation, is not among its
+  # choices and is sampled): the search starts from the last calibration's robot.
+  start_at_base: true
   batch: 2                    # trials run at once, their runs sharing the workers (keeps 2
                               # workers busy across the rungs' boundaries)
   prune:

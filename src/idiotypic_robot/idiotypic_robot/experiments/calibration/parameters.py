@@ -231,6 +231,32 @@ def resolve(params: Sequence[FreeParameter], sampled: Mapping[str, Any]) -> dict
     return values
 
 
+def base_sample(params: Sequence[FreeParameter]) -> dict[str, Any]:
+    """The sampled values that give each parameter its base file's value, where that value is
+    one the search can take (in range; a choice's label; a factor of the base of `of`); the
+    others are left out, to be sampled."""
+    out: dict[str, Any] = {}
+    bases = {p.name: p.base for p in params}
+    for p in params:
+        if not p.sampled:
+            continue
+        if p.kind == "choice":
+            labels = [k for k, v in (p.choices or {}).items() if v == p.base]
+            if labels:
+                out[p.name] = labels[0]
+            continue
+        if p.kind == "factor":
+            of = bases.get(str(p.of))
+            if not isinstance(of, int | float) or of == 0:
+                continue
+            value: float = float(p.base) / float(of)
+        else:
+            value = float(p.base)
+        if float(p.low or 0.0) <= value <= float(p.high or 0.0):
+            out[p.name] = round(value) if p.kind == "int" else value
+    return out
+
+
 def value_range(params: Sequence[FreeParameter]) -> dict[str, tuple[Any, Any]]:
     """Smallest and largest value each numeric parameter can take (interval arithmetic)."""
     out: dict[str, tuple[Any, Any]] = {}

@@ -49,7 +49,7 @@ TOP_KEYS = {
     "parameters", "targets", "objective", "search",
 }
 SEARCH_KEYS = {"sampler", "seed", "startup_trials", "multivariate", "trials", "batch"}
-OPTIONAL_SEARCH_KEYS = {"prune"}
+OPTIONAL_SEARCH_KEYS = {"prune", "start_at_base"}
 OBJECTIVE_KEYS = {"missing_error"}
 OPTIONAL_OBJECTIVE_KEYS = {"finish_gate", "gate_offset"}
 # `file: world` in a parameter: a key of the calibration's world file (its layout: scale,
@@ -74,6 +74,7 @@ class SearchSettings:
     pruner: str = "none"  # "median": Optuna's MedianPruner after each rung of after_runs
     after_runs: tuple[int, ...] = ()  # rungs: runs done when a trial's progress is judged
     prune_startup_trials: int = 0  # trials run whole before any is pruned
+    start_at_base: bool = False  # the first trial takes the base files' values (where it can)
 
 
 @dataclass
@@ -243,8 +244,11 @@ def _search(source: str, doc: Any, runs: int) -> SearchSettings:
     if not isinstance(doc["multivariate"], bool):
         raise InputError(f"{where}.multivariate: {doc['multivariate']!r} must be true or false")
     prune = parse_prune(f"{where}.prune", doc["prune"], runs) if "prune" in doc else {}
+    start = doc.get("start_at_base", False)
+    if not isinstance(start, bool):
+        raise InputError(f"{where}.start_at_base: {start!r} must be true or false")
     return SearchSettings(sampler=doc["sampler"], multivariate=doc["multivariate"], **ints,
-                          **prune)
+                          **prune, start_at_base=start)
 
 
 def load_plan(name_or_path: str, *, min_runs: int = MIN_RUNS_PER_TRIAL) -> CalibrationPlan:

@@ -21,7 +21,7 @@ from typing import Any
 
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.calibration.objective import trial_value
-from idiotypic_robot.experiments.calibration.parameters import FreeParameter, resolve
+from idiotypic_robot.experiments.calibration.parameters import FreeParameter, base_sample, resolve
 from idiotypic_robot.experiments.calibration.plan import CalibrationPlan, trial_id
 from idiotypic_robot.experiments.executor import (
     DEFAULT_RUNNER,
@@ -160,6 +160,8 @@ def calibrate(
         raise InputError(f"--trials {goal}: must be >= 1")
     settings = load_settings()
     study = open_study(plan, out, resume)
+    if plan.search.start_at_base and not study.get_trials(deepcopy=False):
+        study.enqueue_trial(base_sample(plan.parameters))  # trial 0: the base files' values
     done_states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL,
                    optuna.trial.TrialState.PRUNED)
     all_trials = study.get_trials(deepcopy=False)
