@@ -1,10 +1,10 @@
 """Calibration throughput: simulated seconds per wall second and trials per minute with 2
 workers, one trial at a time or two at once.
 
-The study of config/calibration/paper-s1.yaml (its parameters, its world layouts, targets, 20
-runs a trial, the protocols' full 1200 s runs; pruning off so every trial runs whole), TRIALS
-trials, through the real executor and headless runner (each trial's world written and proved
-as in a real study):
+The study of config/calibration/paper-s1-raster.yaml (its parameters, its world layouts, targets,
+30 runs a trial on Stage 2.0.1's raster contacts, the protocols' full 1200 s runs; pruning off so
+every trial runs whole), TRIALS trials, through the real executor and headless runner (each
+trial's world written and proved as in a real study):
 
 - batch 1: a trial's 20 runs are spread over the 2 workers, the next trial starts when the
   last run of this one ends (the other worker idles meanwhile);
@@ -30,7 +30,8 @@ from idiotypic_robot.paths import config_path
 
 WORKERS = 2
 TRIALS = 2
-TARGET_X = 1700.0  # issue 18: trials at >= 1700x real time in all on 2 workers
+TARGET_X = 1700.0  # issues 18 and 25: trials at >= 1700x real time in all on 2 workers
+STUDY = "paper-s1-raster.yaml"
 BATCHES = (1, 2)
 REPEATS = 3
 
@@ -38,7 +39,7 @@ REPEATS = 3
 def timed(batch: int, folder: Path) -> tuple[float, int, float, int, float]:
     """Wall s, trials run, the workers' busy fraction (run time / (workers x wall)), runs a
     trial, simulated s run."""
-    doc = yaml.safe_load(config_path("calibration", "paper-s1.yaml").read_text())
+    doc = yaml.safe_load(config_path("calibration", STUDY).read_text())
     doc["search"].update(batch=batch, trials=TRIALS, startup_trials=TRIALS + 1)
     doc["search"].pop("prune", None)
     path = folder / f"batch{batch}.yaml"

@@ -1,9 +1,12 @@
-"""Simulator speed: one 361-beam scan (numpy vs per-ray pymunk), and ticks per second under
-each contact model (sim.yaml contact_model), same commands, side by side.
+"""Simulator speed: one 361-beam scan (numpy vs per-ray pymunk), ticks per second under each
+contact model (sim.yaml contact_model), same commands, side by side, and whole headless runs on
+Stage 2.0.1's raster (stage-2.0.1) against its exact-geometry test (stage-2.0.1-exact), the same
+runs interleaved in one process (issue 25: the raster no slower).
 
 Run: .venv/bin/python -m benchmarks sim
 """
 
+import copy
 import dataclasses
 import math
 import statistics
@@ -11,6 +14,7 @@ import time
 
 import numpy as np
 import pymunk
+import yaml
 
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import SimParams, Simulator, load_world
@@ -125,11 +129,58 @@ def bench_ticks(world, params, ticks=6000):
           f"{ticks * params.control_dt / wall[m]:6.0f} x real time (simulator only)")
 
 
-def main() -> None:
+RUN_MODELS = ("stage-2.0.1", "stage-2.0.1-exact")
+RUN_SEEDS = (10, 11)  # the evaluation's first two seeds, every paratope
+RUN_TIMEOUT = 300.0
+RUN_PASSES = 3
+
+
+def bench_runs() -> dict[str, str]:
+    """The same S1 runs (P1-P5 x RUN_SEEDS, RUN_TIMEOUT s) under each of RUN_MODELS, one run of
+    each model in turn, RUN_PASSES passes; simulated s per wall s (whole runs, set-up included)."""
+    from idiotypic_robot.headless.runner import run_headless
+    from idiotypic_robot.paths import config_path
+
+    base = yaml.safe_load(config_path("params", "sim.yaml").read_text())
+    docs = {}
+    for model in RUN_MODELS:
+        doc = copy.deepcopy(base)
+        doc["sim_node"]["ros__parameters"]["contact_model"] = model
+        docs[model] = doc
+    speed: dict[str, list[float]] = {m: [] for m in RUN_MODELS}
+    for _ in range(RUN_PASSES):
+        wall = dict.fromkeys(RUN_MODELS, 0.0)
+        simulated = dict.fromkeys(RUN_MODELS, 0.0)
+        for seed in RUN_SEEDS:
+            for p in ("P1", "P2", "P3", "P4", "P5"):
+                for model in RUN_MODELS:
+                    spec = {"world": str(world_path("maze.yaml")), "system": "S1",
+                            "paratope": str(config_path("paratope", f"{p}.csv")), "seed": seed,
+                            "timeout": RUN_TIMEOUT,
+                            "config_files": {"params/sim.yaml": docs[model]}}
+                    t0 = time.perf_counter()
+                    simulated[model] += run_headless(spec)["t"]
+                    wall[model] += time.perf_counter() - t0
+        for model in RUN_MODELS:
+            speed[model].append(simulated[model] / wall[model])
+    raster, exact = (statistics.median(speed[m]) for m in RUN_MODELS)
+    n = 5 * len(RUN_SEEDS)
+    print(f"S1 headless runs in-process, {n} runs (P1-P5 x seeds {RUN_SEEDS}, up to "
+          f"{RUN_TIMEOUT:g} s) per model, interleaved, {RUN_PASSES} passes:")
+    for model in RUN_MODELS:
+        print(f"  {model:18s} median {statistics.median(speed[model]):6.0f}x real time "
+              f"({', '.join(f'{v:.0f}' for v in speed[model])})")
+    verdict = "met" if raster >= exact else "MISSED"
+    print(f"  raster / exact: {raster / exact:.2f} ({verdict}: target >= 1, no slower)")
+    return {"raster runs / exact runs, in-process": f"{raster / exact:.2f}"}
+
+
+def main() -> dict[str, str]:
     params = SimParams.from_yaml()
     world = load_world(world_path("maze.yaml"), params)
     bench_scan(world, params)
     bench_ticks(world, params)
+    return bench_runs()
 
 
 if __name__ == "__main__":

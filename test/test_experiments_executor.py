@@ -242,7 +242,7 @@ def test_dask_local_cluster_runs_the_smoke_shaped_protocol(workspace, tmp_path, 
 
 def test_protocols_in_config_expand_to_the_paper_counts():
     counts = {"main": 180, "k1-sweep": 30 + 11 * 6 + 3 * 11 * 6, "b-sweep": 11 * 5 * 6,
-              "params": 60, "weak": 60, "pretrials": 30}
+              "params": 60, "weak": 60, "pretrials": 30, "s1-eval": 30}
     for name, n in counts.items():
         proto = load_protocol(name)
         assert len(proto.runs) == n, name
@@ -252,6 +252,11 @@ def test_protocols_in_config_expand_to_the_paper_counts():
     mirrors = [r for r in main.runs if r.stage == "mirror"]
     assert len(mirrors) == 90 and all(r.depends_on for r in mirrors)
     assert {r.paratope for r in main.runs} == {"P1", "P2", "P3", "P4", "P5"}
+    # s1-eval: main's S1 Maze runs, no more and no fewer
+    def key(r):
+        return (r.world, r.system, r.paratope, r.seed, r.timeout, r.k1, r.b, r.weak)
+    s1 = sorted(key(r) for r in main.runs if r.system == "S1" and r.stage != "mirror")
+    assert sorted(key(r) for r in load_protocol("s1-eval").runs) == s1
     weak = load_protocol("weak")
     assert all(r.weak and r.k1 == 0.8 and r.b == 80 for r in weak.runs)
     smoke = load_protocol("smoke")
