@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "cluster (--scheduler); each run is appended to DIR/trials/ at once and the study lives "
         "in DIR/study.db (--resume continues it; optuna-dashboard sqlite:///DIR/study.db shows "
         "it). At the end DIR/best/ holds the best trial's config files and its target table. "
-        "Exit 0: done; 1: some trials failed (recorded); 2: bad input.",
+        "Exit 0: done; 1: some trials failed (recorded); 2: bad input; 130: stopped (Ctrl-C).",
     )
     add_search_options(p, "calibration", "config/calibration/paper-s1.yaml",
                        "results/calibration", "trials",
@@ -32,8 +32,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from idiotypic_robot.experiments.calibration.output import write_best
     from idiotypic_robot.experiments.calibration.plan import load_plan
-    from idiotypic_robot.experiments.calibration.search import calibrate, open_study, study_url
-    from idiotypic_robot.experiments.executor import Stopped, sigterm_stops, stopped_status
+    from idiotypic_robot.experiments.calibration.search import (
+        calibrate,
+        kept,
+        open_study,
+        study_url,
+    )
+    from idiotypic_robot.experiments.stopping import Stopped, stop_signals, stopped_status
 
     check_executor_options(args)
     if args.trials is not None and args.trials < 1:
@@ -42,13 +47,12 @@ def run(args: argparse.Namespace) -> int:
     goal = args.trials if args.trials is not None else plan.search.trials
     command = f"idiotypic calibrate {args.calibration} --out {args.out} --trials {goal}"
     try:
-        with sigterm_stops():
+        with stop_signals():
             outcome = calibrate(plan, args.out, trials=goal, workers=args.workers,
                                 scheduler=args.scheduler, resume=args.resume,
                                 progress=not args.no_progress)
     except Stopped as stop:
-        return stopped_status(stop, plan.name, f"every finished run is in {args.out / 'trials'}",
-                              f"{command} --resume")
+        return stopped_status(stop, plan.name, kept(plan, args.out), f"{command} --resume")
     table = write_best(plan, open_study(plan, args.out, resume=True), args.out, command)
     print(
         f"{plan.name}: {outcome.new} trial(s) run, {outcome.finished} finished in the study "

@@ -32,10 +32,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from idiotypic_robot.experiments.evolution.output import GENERATIONS_DIR
     from idiotypic_robot.experiments.evolution.plan import load_plan
-    from idiotypic_robot.experiments.evolution.search import EVALUATIONS_DIR, evolve
-    from idiotypic_robot.experiments.executor import sigterm_stops, stopped_status
+    from idiotypic_robot.experiments.evolution.search import evolve, kept
+    from idiotypic_robot.experiments.stopping import Stopped, stop_signals, stopped_status
 
     check_executor_options(args)
     if args.generations is not None and args.generations < 1:
@@ -44,14 +43,12 @@ def run(args: argparse.Namespace) -> int:
     goal = args.generations if args.generations is not None else plan.generations
     command = f"idiotypic evolve {args.evolution} --out {args.out} --generations {goal}"
     try:
-        with sigterm_stops():
+        with stop_signals():
             outcome = evolve(plan, args.out, generations=goal, workers=args.workers,
                              scheduler=args.scheduler, resume=args.resume,
                              progress=not args.no_progress, command=command)
-    except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM (Stopped)
-        return stopped_status(stop, plan.name, f"the generations done are in "
-                              f"{args.out / GENERATIONS_DIR}, every finished run in "
-                              f"{args.out / EVALUATIONS_DIR}", "--resume")
+    except Stopped as stop:
+        return stopped_status(stop, plan.name, kept(args.out), f"{command} --resume")
     best = outcome.best
     print(f"{plan.name}: {outcome.generations} generation(s) in {args.out}, {outcome.new_runs} "
           f"run(s) this time, {outcome.failed} individual evaluation(s) failed; "

@@ -45,7 +45,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Run every run of a protocol on a local process pool (default) or a Dask "
         "cluster (--scheduler); each finished run is appended to DIR/results.jsonl at once. "
         "Exit 0: all runs ok; 1: some runs in the results dir failed (recorded; rerun them with "
-        "--resume --retry-failed); 2: bad input.",
+        "--resume --retry-failed); 2: bad input; 130: stopped (Ctrl-C).",
     )
     from idiotypic_robot.experiments.protocol import available_protocols
 
@@ -69,15 +69,10 @@ def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) 
     """Run the protocol; `runner` (a module-level function) replaces run_headless (tests inject
     it)."""
     from idiotypic_robot.experiments import generated_worlds
-    from idiotypic_robot.experiments.executor import (
-        DEFAULT_RUNNER,
-        Stopped,
-        run_protocol,
-        sigterm_stops,
-        stopped_status,
-    )
+    from idiotypic_robot.experiments.executor import DEFAULT_RUNNER, run_protocol
     from idiotypic_robot.experiments.inputs import check_inputs
     from idiotypic_robot.experiments.protocol import load_protocol, load_settings
+    from idiotypic_robot.experiments.stopping import Stopped, stop_signals, stopped_status
     from idiotypic_robot.experiments.store import ResultsStore
 
     check_executor_options(args)
@@ -107,7 +102,7 @@ def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) 
         store.close()
         raise
     try:
-        with sigterm_stops():
+        with stop_signals():
             outcome = run_protocol(
                 protocol,
                 store,
@@ -121,8 +116,11 @@ def run(args: argparse.Namespace, runner: Callable[[dict], dict] | None = None) 
                 progress=not args.no_progress,
             )
     except Stopped as stop:
-        return stopped_status(stop, protocol.name, f"{len(store.records)} runs recorded in "
-                              f"{args.out / 'results.jsonl'}", "--resume")
+        ok = sum(rec["status"] == "ok" for rec in store.records.values())
+        resume = f"idiotypic experiment {args.protocol} --out {args.out} --resume" + (
+            " --keep-trajectories" if args.keep_trajectories else "")
+        return stopped_status(stop, protocol.name, f"{ok} ok and {len(store.records) - ok} "
+                              f"failed of {len(protocol.runs)} runs in {store.path}", resume)
     finally:
         store.close()
     failed_total = sum(rec["status"] != "ok" for rec in store.records.values())

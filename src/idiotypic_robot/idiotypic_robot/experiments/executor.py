@@ -5,8 +5,10 @@ recorded as failed (with its error) and the experiment goes on; so is a Mirror r
 run failed. Runs already in results.jsonl are skipped on --resume.
 
 No worker outlives the experiment: each worker of the local pool dies with its parent
-(lifetime.die_with_parent: a SIGKILLed experiment leaves no orphan), and an experiment stopped
-by SIGINT or SIGTERM (`Stopped`) terminates its workers before it returns.
+(lifetime.die_with_parent: a SIGKILLed experiment leaves no orphan) and ignores SIGINT (Ctrl-C
+reaches the whole process group: the parent decides), and an experiment stopped by SIGINT or
+SIGTERM (stopping.Stopped) terminates its workers before it returns. A record is appended
+whole (stopping.held).
 """
 
 from __future__ import annotations
@@ -16,7 +18,6 @@ import contextlib
 import math
 import multiprocessing
 import os
-import signal
 import socket
 import sys
 import time
@@ -28,6 +29,7 @@ from typing import Any
 
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.protocol import Protocol, RunSpec, runner_config
+from idiotypic_robot.experiments.stopping import held, ignore_interrupts, workers_deaf
 from idiotypic_robot.experiments.store import ResultsStore
 from idiotypic_robot.headless.runner import run_headless
 
@@ -91,47 +93,12 @@ class ExperimentOutcome:
     stopped_early: bool
 
 
-class Stopped(KeyboardInterrupt):
-    """The experiment was stopped by a signal (raised by the handler `stop_on` installs)."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
-
-
-def stop_on(signum: int) -> Any:
-    """Install a handler raising Stopped(signum) in the main thread; returns the old one."""
-    def handler(received: int, _frame: Any) -> None:
-        signal.signal(received, signal.SIG_IGN)  # once: the clean-up must not be interrupted
-        raise Stopped(received)
-
-    return signal.signal(signum, handler)
-
-
-@contextlib.contextmanager
-def sigterm_stops() -> Iterator[None]:
-    """Within the block SIGTERM stops the work as Ctrl-C does (raises Stopped); then the old
-    handler is back."""
-    previous = stop_on(signal.SIGTERM)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def stopped_status(stop: KeyboardInterrupt, name: str, kept: str, resume: str) -> int:
-    """Say what a stopped command kept and how to go on; its exit status (128 + signal).
-    `stop`: Stopped (SIGTERM) or a plain KeyboardInterrupt (SIGINT)."""
-    signum = stop.signum if isinstance(stop, Stopped) else int(signal.SIGINT)
-    print(f"{name}: stopped by {signal.Signals(signum).name}: {kept}, workers stopped; "
-          f"rerun with {resume} to finish", file=sys.stderr)
-    return 128 + signum
-
-
 def _worker_init(parent: int) -> None:
-    """In each pool worker: die with the experiment (no orphan if it is SIGKILLed)."""
+    """In each pool worker: ignore Ctrl-C, die with the experiment (no orphan if it is
+    SIGKILLed)."""
     from idiotypic_robot.lifetime import die_with_parent
 
+    ignore_interrupts()
     die_with_parent(parent)
 
 
@@ -149,7 +116,8 @@ class LocalBackend:
         self.pending: dict[cf.Future, str] = {}
 
     def submit(self, run_id: str, *args: Any) -> None:
-        self.pending[self.pool.submit(execute_run, *args)] = run_id
+        with workers_deaf():  # a worker the pool starts here begins deaf to SIGINT
+            self.pending[self.pool.submit(execute_run, *args)] = run_id
 
     def wait(self) -> Iterator[tuple[str, dict[str, Any] | None, str | None]]:
         """Yield (run_id, record, None) or (run_id, None, crash message) as runs finish."""
@@ -178,6 +146,7 @@ class LocalBackend:
             self.pool.shutdown(wait=True)
             return
         workers = list((getattr(self.pool, "_processes", None) or {}).values())
+        manager = getattr(self.pool, "_executor_manager_thread", None)
         self.pool.shutdown(wait=False, cancel_futures=True)
         for proc in workers:
             with contextlib.suppress(Exception):
@@ -189,6 +158,8 @@ class LocalBackend:
                 if proc.is_alive():
                     proc.kill()
                     proc.join(WORKER_STOP_S)
+        if manager is not None:  # it ends once it sees the workers gone (no noise at exit)
+            manager.join(WORKER_STOP_S)
 
 
 class DaskBackend:
@@ -300,9 +271,10 @@ def run_protocol(
     submitted = 0
 
     def record(rec: dict[str, Any]) -> None:
-        store.append(rec)
-        if on_record is not None:
-            on_record(rec)
+        with held():
+            store.append(rec)
+            if on_record is not None:
+                on_record(rec)
         counts[rec["status"]] += 1
         bar.update(1)
         bar.set_postfix(failed=counts["failed"], refresh=False)

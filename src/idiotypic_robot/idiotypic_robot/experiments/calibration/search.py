@@ -30,6 +30,7 @@ from idiotypic_robot.experiments.executor import (
     run_protocol,
 )
 from idiotypic_robot.experiments.protocol import Protocol, load_settings
+from idiotypic_robot.experiments.stopping import held
 from idiotypic_robot.experiments.store import ResultsStore
 
 STUDY_FILE = "study.db"
@@ -187,9 +188,10 @@ def calibrate(
                 count = min(plan.search.batch, to_ask)
                 batch = []
                 for _ in range(count):
-                    study.sampler = make_sampler(plan, len(study.get_trials(deepcopy=False)))
-                    trial = study.ask()
-                    batch.append((trial, suggest(trial, plan.parameters)))
+                    with held():  # a trial is asked with all its values, or not at all
+                        study.sampler = make_sampler(plan, len(study.get_trials(deepcopy=False)))
+                        trial = study.ask()
+                        batch.append((trial, suggest(trial, plan.parameters)))
                 to_ask -= count
             _evaluate(plan, study, out, batch, settings, runner, backend, on_record)
             new += len(batch)
@@ -207,6 +209,26 @@ def calibrate(
         failed=sum(t.state == optuna.trial.TrialState.FAIL for t in all_trials),
         wall_s=time.time() - started,
     )
+
+
+def kept(plan: CalibrationPlan, out: Path) -> str:
+    """What an interrupted study left in OUT: its finished trials, the runs on disk, and the
+    trials cut off midway (--resume finishes those first, keeping their runs)."""
+    from idiotypic_robot.experiments.store import read_records
+
+    if not (out / STUDY_FILE).is_file():
+        return f"nothing: no study was started in {out}"
+    optuna = _optuna()
+    trials = optuna.load_study(study_name=plan.name, storage=study_url(out)).get_trials(
+        deepcopy=False)
+    running = sum(t.state == optuna.trial.TrialState.RUNNING for t in trials)
+    folders = sorted(p for p in (out / TRIALS_DIR).glob("trial-*") if p.is_dir())
+    runs = sum(len(read_records(p)) for p in folders)
+    text = (f"{len(trials) - running} finished trial(s) in {out / STUDY_FILE} and {runs} run(s) "
+            f"in {out / TRIALS_DIR}")
+    if running:
+        text += f" ({running} trial(s) cut off midway: --resume finishes them first)"
+    return text
 
 
 def _best_value(study: Any) -> str:
@@ -305,9 +327,10 @@ def _evaluate(
                 on_record=on_record,
             )
             for name in list(alive):
-                if _judge(plan, study, trials[name], stores[name], specs[name][:upto],
-                          worlds[name], final=upto == plan.runs_per_trial):
-                    alive.remove(name)
+                with held():  # a trial's verdict is told whole
+                    if _judge(plan, study, trials[name], stores[name], specs[name][:upto],
+                              worlds[name], final=upto == plan.runs_per_trial):
+                        alive.remove(name)
     finally:
         combined.close()
 

@@ -40,7 +40,8 @@ from idiotypic_robot.experiments.evolution.output import (
 from idiotypic_robot.experiments.evolution.plan import EvolutionPlan
 from idiotypic_robot.experiments.executor import DEFAULT_RUNNER, Runner, make_backend, run_protocol
 from idiotypic_robot.experiments.protocol import Protocol, load_settings, resolve_paratope
-from idiotypic_robot.experiments.store import ResultsStore
+from idiotypic_robot.experiments.stopping import held
+from idiotypic_robot.experiments.store import ResultsStore, read_records
 
 META_FILE = "evolution.json"
 PLAN_COPY = "evolution.yaml"
@@ -78,6 +79,20 @@ def open_evolution(plan: EvolutionPlan, out: Path, resume: bool) -> None:
         raise InputError(f"{out}: was evolved from {meta.get('source')!r} with other contents "
                          f"(or other worlds, paratopes, phi or network values): plan "
                          f"{meta.get('plan_hash')}, not {plan.hash}; use another --out")
+
+
+def kept(out: Path) -> str:
+    """What a stopped evolution left in OUT: its checkpointed generations and recorded runs."""
+    from idiotypic_robot.experiments.evolution.output import GENERATIONS_DIR
+    from idiotypic_robot.experiments.store import RESULTS
+
+    if not (out / META_FILE).is_file():
+        return f"nothing: no evolution was started in {out}"
+    generations = len(read_generations(out))
+    results = out / EVALUATIONS_DIR / RESULTS
+    runs = len(read_records(out / EVALUATIONS_DIR)) if results.is_file() else 0
+    return (f"{generations} generation(s) in {out / GENERATIONS_DIR}, {runs} run(s) in "
+            f"{results}")
 
 
 def _fitness(plan: EvolutionPlan, store: ResultsStore, mid: str) -> dict[str, Any]:
@@ -181,9 +196,10 @@ def evolve(
                       "population": [m.tolist() for m in population], "fitness": fitness,
                       "evaluations": evaluations, "stats": generation_stats(fitness),
                       "rng_state": rng.bit_generator.state}
-            write_generation(out, record)
-            records.append(record)
-            write_outputs(out, plan, records, command)
+            with held():  # a checkpoint and the outputs from it, together
+                write_generation(out, record)
+                records.append(record)
+                write_outputs(out, plan, records, command)
     except KeyboardInterrupt:
         backend.close(cancel=True)
         raise
