@@ -138,9 +138,10 @@ def test_a_circle_marks_the_cells_its_outline_crosses():
 
 
 def test_c_walks_match_the_reference_in_maze_world():
-    """Random rays and bodies all over Maze World: the same hits; ranges within 5 mm (Stage's
-    walk drifts 1e-5 m down at each downward cell crossing, which the C walk's jumps across
-    free squares skip: at most 400 crossings in 8 m)."""
+    """Random rays, scans and bodies all over Maze World: the Python fallback gives the C
+    walks' ranges to the bit and the same body hits; Stage's literal walk (ref.ray) the same
+    hits with ranges within 5 mm (it drifts 1e-5 m down at each downward cell crossing, which
+    the C walk's jumps across free squares skip: at most 400 crossings in 8 m)."""
     world = load_world(world_path("maze.yaml"))
     c = world_raster(world)
     p = world_raster(world)
@@ -152,11 +153,20 @@ def test_c_walks_match_the_reference_in_maze_world():
     rng = random.Random(4)
     x0, y0, x1, y1 = world.bounds
     gaps = []
-    for _ in range(400):
+    for k in range(400):
         x, y, a = rng.uniform(x0, x1), rng.uniform(y0, y1), rng.uniform(-math.pi, math.pi)
         rc, rp = c.scan(x, y, a, 0.0, 1, 8.0)[0], p.scan(x, y, a, 0.0, 1, 8.0)[0]
-        assert math.isinf(rc) == math.isinf(rp)
+        assert rc == rp
+        stage = ref.ray(p, x, y, a, 8.0)
+        assert math.isinf(rc) == math.isinf(stage)
         if math.isfinite(rc):
-            gaps.append(abs(rc - rp))
+            gaps.append(abs(rc - stage))
         assert c.body_hits(FOOT, x, y, a) == p.body_hits(FOOT, x, y, a)
+        if k % 40 == 0:  # whole scans (bearings turned step by step) and sonar-like fans
+            assert np.array_equal(c.scan(x, y, a, math.pi / 360, 361, 8.0),
+                                  p.scan(x, y, a, math.pi / 360, 361, 8.0))
+            ox, oy = x + np.linspace(-0.2, 0.2, 24), np.full(24, y)
+            angles = a + np.linspace(-1.0, 1.0, 24)
+            assert np.array_equal(c.cast_rays(ox, oy, angles, 5.0),
+                                  p.cast_rays(ox, oy, angles, 5.0))
     assert max(gaps) < 0.005

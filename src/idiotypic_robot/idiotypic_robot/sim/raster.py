@@ -104,8 +104,7 @@ class Raster:
         self._ready()
         if self._handle is not None:
             return self._native.scan(self._handle, ox, oy, start, step, count, max_range)
-        return np.array([ref.ray(self, ox, oy, start + step * t, max_range)
-                         for t in range(count)])
+        return ref.scan(self, ox, oy, start, step, count, max_range)
 
     def cast_rays(self, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray,
                   max_range: float | np.ndarray, cull: bool = True) -> np.ndarray:
@@ -116,7 +115,7 @@ class Raster:
         ox, oy = np.broadcast_arrays(np.asarray(ox, float), np.asarray(oy, float))
         angles = np.asarray(angles, dtype=float)
         lim = np.broadcast_to(np.asarray(max_range, dtype=float), angles.shape)
-        return np.array([ref.ray(self, x, y, a, m) for x, y, a, m in
+        return np.array([ref.ray_cells(self, x, y, math.cos(a), math.sin(a), m) for x, y, a, m in
                          zip(ox.ravel(), oy.ravel(), angles.ravel(), lim.ravel(), strict=True)]
                         ).reshape(angles.shape)
 

@@ -114,8 +114,80 @@ def walk(r: Raster, x: float, y: float, a: float, max_range: float
 
 
 def ray(r: Raster, x: float, y: float, a: float, max_range: float) -> float:
+    """Stage's literal walk's range (within a few mm of ray_cells'; the tests compare them)."""
     _, found = walk(r, x, y, a, max_range)
     return math.inf if found is None else found
+
+
+def ray_cells(r: Raster, ox: float, oy: float, c: float, s: float, max_range: float) -> float:
+    """raster_kernels.c's range walk (ray_start + ray_move), operation for operation, so the
+    ranges are the C walk's to the last bit: the range to the entry boundary of the first
+    marked cell along bearing (c, s) = (cos, sin); inf when none is within max_range."""
+    cell = locate(r, ox, oy)
+    if cell is None:
+        return math.inf
+    i, j = cell
+    res, nx, ny, dist = r.res, r.nx, r.ny, r.dist
+    rx, ry = ox - float(r.i0) * res, oy - float(r.j0) * res
+    X, Y, lim = rx / res, ry / res, max_range / res
+    si = 1 if c > 0 else (-1 if c < 0 else 0)
+    sj = 1 if s > 0 else (-1 if s < 0 else 0)
+    ica = 1.0 / c if si else 0.0
+    isa = 1.0 / s if sj else 0.0
+    dx = abs(ica) if si else math.inf
+    dy = abs(isa) if sj else math.inf
+    t, axis = 0.0, -1
+    tx = (float(i + (si > 0)) - X) * ica if si else math.inf
+    ty = (float(j + (sj > 0)) - Y) * isa if sj else math.inf
+    while t < lim:
+        d = int(dist[j, i])
+        if d == 0:
+            if axis < 0:
+                return 0.0
+            if axis == 0:
+                return (float(i + (si < 0)) * res - rx) / c
+            return (float(j + (sj < 0)) * res - ry) / s
+        if d >= 3:
+            h = float(d - 1)
+            ex = (float(i) + (1.0 + h if si > 0 else -h) - X) * ica if si else math.inf
+            ey = (float(j) + (1.0 + h if sj > 0 else -h) - Y) * isa if sj else math.inf
+            te = (ex if ex < ey else ey) - 1e-6
+            if te > t + 1.0:
+                if te >= lim:
+                    return math.inf
+                px, py = X + te * c, Y + te * s
+                if px < 0.0 or py < 0.0:
+                    return math.inf
+                i, j = int(px), int(py)
+                if i >= nx or j >= ny:
+                    return math.inf
+                t = te
+                tx = (float(i + (si > 0)) - X) * ica if si else math.inf
+                ty = (float(j + (sj > 0)) - Y) * isa if sj else math.inf
+                continue
+        if tx <= ty:
+            t, tx, i, axis = tx, tx + dx, i + si, 0
+            if i < 0 or i >= nx:
+                return math.inf
+        else:
+            t, ty, j, axis = ty, ty + dy, j + sj, 1
+            if j < 0 or j >= ny:
+                return math.inf
+    return math.inf
+
+
+def scan(r: Raster, ox: float, oy: float, start: float, step: float, count: int,
+         max_range: float) -> np.ndarray:
+    """rs_scan: ray_cells at bearings start + t step, each bearing's cosine and sine by turning
+    the previous one's through step (as the C does)."""
+    out = np.full(count, math.inf)
+    if locate(r, ox, oy) is None:
+        return out
+    c, s, cs, ss = math.cos(start), math.sin(start), math.cos(step), math.sin(step)
+    for t in range(count):
+        out[t] = ray_cells(r, ox, oy, c, s, max_range)
+        c, s = c * cs - s * ss, s * cs + c * ss
+    return out
 
 
 def _edges(foot: Sequence[tuple[float, float]], x: float, y: float, a: float
