@@ -6,6 +6,7 @@ may close the last gap with smaller (accepted) steps as its wheels ramp up from 
 """
 
 import math
+import re
 
 import pytest
 from test_sim_physics import HALF_L, sim_at
@@ -159,5 +160,5 @@ def test_contact_model_is_a_declared_choice(tmp_path):
     assert SimParams.profile("aria-p3dx").contact_model == "stage"
     assert set(simulator.CONTACTS) == set(CONTACT_MODELS)
     with pytest.raises(InputError, match=r"contact_model' = 'bullet' is not one of "
-                                         r"stage-2.0.1, stage, physics"):
+                                         + re.escape(", ".join(CONTACT_MODELS))):
         SimParams.from_yaml(contact_model="bullet")
