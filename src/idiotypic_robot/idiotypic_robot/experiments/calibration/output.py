@@ -9,6 +9,7 @@ beside what the best trial reached; trial.json the trial itself.
 from __future__ import annotations
 
 import json
+import math
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -102,13 +103,53 @@ def _fmt(value: float | None) -> str:
     return "-" if value is None else f"{value:.4g}"
 
 
+def trial_distance(trial: Any) -> float | None:
+    """The trial's distance D to the target table (None: no runs were scored): as the study
+    recorded it, else from its target rows (a study from before the gate)."""
+    if trial.user_attrs.get("distance") is not None:
+        return float(trial.user_attrs["distance"])
+    rows = target_rows(trial)
+    total = sum(r["weight"] for r in rows)
+    return sum(r["weight"] * r["error"] for r in rows) / total if rows and total > 0 else None
+
+
+def gated(plan: CalibrationPlan, trial: Any) -> bool:
+    """Whether the trial's value is the finishing gate's score, not its distance D."""
+    fraction = trial.user_attrs.get("finished_fraction")
+    if fraction is None and trial.user_attrs.get("runs"):
+        fraction = trial.user_attrs.get("finished_runs", 0) / trial.user_attrs["runs"]
+    return fraction is not None and fraction < plan.gate.finished
+
+
+def value_summary(plan: CalibrationPlan, trial: Any) -> str:
+    """What the trial's value is, in one paragraph: the distance D itself, or the finishing
+    gate's score (gate_offset + 1 - progress) with D beside it."""
+    d = trial_distance(trial)
+    runs = trial.user_attrs.get("runs", plan.runs_per_trial)
+    finished = trial.user_attrs.get("finished_runs", "-")
+    meaning = f"weighted mean of |reached - target| / scale over the table below, {plan.source}"
+    head = f"Best trial {trial.number}: value {trial.value:.4f}"
+    if d is None:
+        why = trial.user_attrs.get("error", "no run was scored")
+        return f"{head}, no distance D ({why})."
+    if not gated(plan, trial):
+        return (f"{head} = its distance D ({meaning}); {finished} of its {runs} runs "
+                f"finished (finish_gate {plan.gate.finished:g} passed).")
+    progress = trial.user_attrs.get("progress")
+    score = (f"gate_offset {plan.gate.offset:g} + 1 - mean progress" if progress is None else
+             f"gate_offset {plan.gate.offset:g} + 1 - mean progress {float(progress):.4f}")
+    needed = math.ceil(plan.gate.finished * runs - 1e-9)
+    return (f"{head} is the finishing gate's score, not a distance: only {finished} of its "
+            f"{runs} runs finished, fewer than the {needed} finish_gate "
+            f"{plan.gate.finished:g} asks, so it scores {score}. Its distance D = {d:.4f} "
+            f"({meaning}).")
+
+
 def targets_markdown(plan: CalibrationPlan, trial: Any) -> str:
     lines = [
         f"# Calibration {plan.name}: best trial {trial.number}",
         "",
-        f"Distance D = {trial.value:.4f} (weighted mean of |reached - target| / scale, "
-        f"{plan.source}); {trial.user_attrs.get('finished_runs', '-')} of its "
-        f"{plan.runs_per_trial} runs finished.",
+        value_summary(plan, trial),
         "",
         "| target | summary field | stat | target | best trial | error | weight |",
         "|---|---|---|---|---|---|---|",
@@ -119,6 +160,12 @@ def targets_markdown(plan: CalibrationPlan, trial: Any) -> str:
     return "\n".join(lines) + "\n"
 
 
+def value_fields(plan: CalibrationPlan, trial: Any) -> dict[str, Any]:
+    """The trial's value, what it is ("distance" or "finish_gate") and its distance D."""
+    return {"value": trial.value, "value_is": "finish_gate" if gated(plan, trial) else
+            "distance", "distance": trial_distance(trial)}
+
+
 def write_best(plan: CalibrationPlan, study: Any, out: Path, command: str) -> str | None:
     """Write OUT/best/ from the study's best complete trial; its table (None: no such trial)."""
     try:
@@ -126,8 +173,11 @@ def write_best(plan: CalibrationPlan, study: Any, out: Path, command: str) -> st
     except ValueError:
         return None
     folder = out / BEST_DIR
+    d = trial_distance(trial)
+    kind = "the finishing gate's score" if gated(plan, trial) else "its distance D"
     header = (f"Calibrated by `{command}`: {trial_id(trial.number)} of study "
-              f"{out / 'study.db'} (plan {plan.hash}), distance {trial.value:.4f}.\n"
+              f"{out / 'study.db'} (plan {plan.hash}), value {trial.value:.4f} ({kind}), "
+              f"distance D {'-' if d is None else f'{d:.4f}'}.\n"
               "The base file follows with the calibrated values in place.")
     for file, text in best_files(plan, trial, header).items():
         path = folder / file
@@ -136,10 +186,10 @@ def write_best(plan: CalibrationPlan, study: Any, out: Path, command: str) -> st
     table = targets_markdown(plan, trial)
     (folder / "targets.md").write_text(table)
     (folder / "targets.json").write_text(json.dumps(
-        {"trial": trial.number, "distance": trial.value, "targets": target_rows(trial)},
+        {"trial": trial.number, **value_fields(plan, trial), "targets": target_rows(trial)},
         indent=2))
     (folder / "trial.json").write_text(json.dumps({
-        "trial": trial.number, "distance": trial.value, "command": command,
+        "trial": trial.number, **value_fields(plan, trial), "command": command,
         "calibration_file": plan.source, "plan_hash": plan.hash, "study": str(out / "study.db"),
         "sampled": trial.params, "values": resolve(plan.parameters, trial.params),
         "finished_runs": trial.user_attrs.get("finished_runs"),
