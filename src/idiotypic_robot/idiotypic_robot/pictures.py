@@ -3,6 +3,9 @@
 - Every antibody has its own colour (ANTIBODY_COLOURS, by id; names from
   config/antibodies.yaml), the same in the map, the timeline and the concentrations, and ids
   from 10 on a dashed line where lines are drawn.
+- Concentrations: one line and a title saying so when they are held constant (S1); else one
+  panel for each antibody that won most often (at most TOP_CONCENTRATIONS) over the range of
+  all of them.
 - The map: walls, obstacles, rooms, doorways (their blocking lines dashed), markers, start
   pose and goal; a run's trajectory coloured by the antibody in control, its stalls as
   crosses.
@@ -32,6 +35,8 @@ DASHED_FROM = 10  # ids from here on are drawn dashed where a line is drawn (one
 STALL_COLOUR, STALL_SHADE, DIFFERENCE_COLOUR = "black", "crimson", "black"
 DPI = 120
 MAP_SCALE = 0.55  # inches of figure per metre of world
+TOP_CONCENTRATIONS = 6  # antibodies the concentrations picture draws, a panel each
+FLAT = 1e-12  # concentrations that never move more than this are drawn as one line
 LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "fontsize": 8, "frameon": False,
           "borderaxespad": 0.0}
 
@@ -203,19 +208,79 @@ def plot_timeline(out: Path, selections: Sequence[dict], period_s: float,
     save(fig, out)
 
 
+def concentration_lines(rows: Sequence[Sequence[float]], winners: Sequence[int],
+                        top: int = TOP_CONCENTRATIONS) -> list[int]:
+    """The antibodies the concentrations picture draws, most often first: those
+    that won most arbitrations (`winners`, one a period), at most `top`; when none won, the
+    `top` highest at the end (ties: the lower id)."""
+    n = len(rows[0]) if rows else 0
+    wins = [0] * n
+    for w in winners:
+        if 0 <= w < n:
+            wins[w] += 1
+    if any(wins):
+        ranked = sorted((i for i in range(n) if wins[i]), key=lambda i: (-wins[i], i))
+    else:
+        ranked = sorted(range(n), key=lambda i: (-rows[-1][i], i))
+    return ranked[:top]
+
+
+def _wins(count: int) -> str:
+    return f"{count} win" if count == 1 else f"{count} wins"
+
+
+def concentrations_figure(times: Sequence[float], rows: Sequence[Sequence[float]],
+                          names: Sequence[str], winners: Sequence[int] = (),
+                          system: str | None = None) -> Any:
+    """Each antibody's concentration at each arbitration. Held constant (S1 holds them all
+    at 1): one line and a title saying so. Else small multiples, one panel for each antibody
+    `concentration_lines` picks (titled with its wins): its line in its colour, dots where it
+    won, over a grey band from the lowest to the highest of all antibodies at each time."""
+    n = len(rows[0]) if rows else 0
+    values = [v for row in rows for v in row]
+    if not values or max(values) - min(values) <= FLAT:
+        fig, ax = pyplot().subplots(figsize=(10, 4.5))
+        title = "Antibody concentrations"
+        if values:
+            why = "S1 holds them at 1: no network" if system == "S1" else "constant throughout"
+            ax.plot(times, [row[0] for row in rows], lw=1.2, color="0.3",
+                    label=f"all {n} antibodies")
+            title += f": all {n} at {values[0]:g} ({why})"
+            ax.legend(**LEGEND)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("concentration")
+        ax.set_title(title, fontsize=10)
+        return fig
+    shown = concentration_lines(rows, winners)
+    wins = list(winners)
+    won = len({w for w in wins if 0 <= w < n})
+    fig, axes = pyplot().subplots(len(shown), 1, sharex=True, sharey=True, squeeze=False,
+                                  figsize=(10, 1.0 + 1.25 * len(shown)))
+    low, high = [min(row) for row in rows], [max(row) for row in rows]
+    for ax, i in zip(axes[:, 0], shown, strict=True):
+        ax.fill_between(times, low, high, color="0.88", lw=0)
+        ax.plot(times, [row[i] for row in rows], lw=1.0, color=colour(i), ls=line_style(i))
+        at = [k for k, w in enumerate(wins[: len(rows)]) if w == i]
+        ax.scatter([times[k] for k in at], [rows[k][i] for k in at], s=6, color=colour(i),
+                   zorder=3)
+        ax.set_title(f"{antibody_label(i, names)}: {_wins(wins.count(i))}", fontsize=8,
+                     loc="left", color=colour(i))
+        ax.tick_params(labelsize=7)
+    axes[-1, 0].set_xlabel("time (s)")
+    axes[len(shown) // 2, 0].set_ylabel("concentration")
+    which = (f"the {len(shown)} antibodies that won most often (of {won} that won)" if won
+             else f"the {len(shown)} antibodies highest at the end (no arbitration won)")
+    fig.suptitle(f"Antibody concentrations: {which}; dots: its wins; grey band: all {n}, "
+                 "lowest to highest", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def plot_concentrations(out: Path, times: Sequence[float], rows: Sequence[Sequence[float]],
-                        names: Sequence[str]) -> None:
-    """Each antibody's concentration at each arbitration, in its colour and line style."""
-    fig, ax = pyplot().subplots(figsize=(10, 4.5))
-    for i in range(len(rows[0]) if rows else 0):
-        ax.plot(times, [row[i] for row in rows], lw=0.9, color=colour(i), ls=line_style(i),
-                label=antibody_label(i, names))
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("concentration")
-    ax.set_title("Antibody concentrations")
-    if rows:
-        ax.legend(**LEGEND)
-    save(fig, out)
+                        names: Sequence[str], winners: Sequence[int] = (),
+                        system: str | None = None) -> None:
+    """concentrations_figure, saved to `out`."""
+    save(concentrations_figure(times, rows, names, winners, system), out)
 
 
 def nearest(times: Sequence[float], t: float) -> int:

@@ -267,8 +267,10 @@ def plot_timeline(data: RunData, out: Path) -> None:
 def plot_concentrations(data: RunData, out: Path) -> None:
     from idiotypic_robot import pictures
 
+    last = data.run.last_state
     pictures.plot_concentrations(out, data.concentration_t, data.concentrations,
-                                 _antibody_names())
+                                 _antibody_names(), [s["winner"] for s in data.selections],
+                                 None if last is None else str(last.system))
 
 
 def write_report(bag: str | Path, out_dir: str | Path, data: RunData | None = None
