@@ -3,7 +3,7 @@
 Options after the names (`python -m benchmarks soak --launches 5`) go to the named modules'
 `main(argv)`; a module whose main takes no argument is given none. What the run prints is
 also kept in build/bench/last.json (benchmarks/record.py), from which
-`python -m benchmarks.speed_table` writes the README's speed table."""
+`.venv/bin/python -m benchmarks.speed_table` writes the speed table of docs/speed.md."""
 
 import contextlib
 import importlib

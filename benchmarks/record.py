@@ -3,7 +3,7 @@ every benchmark, as `make bench`) or build/bench/partial.json (some of them).
 
 Every line a benchmark prints is kept (as well as printed), with the benchmark's name and wall
 time, the machine (cores, CPU model, load average before and after) and the commit. The
-README's speed table is generated from such a record (benchmarks/speed_table.py), so its
+speed table of docs/speed.md is generated from such a record (benchmarks/speed_table.py), so its
 figures come from one run and are given once.
 """
 

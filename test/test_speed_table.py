@@ -1,4 +1,4 @@
-"""The README's speed table is one `make bench` run: the kept record, rendered; partial or
+"""The speed table of docs/speed.md is one `make bench` run: the kept record, rendered; partial or
 failed runs are refused."""
 
 from __future__ import annotations
@@ -60,18 +60,18 @@ def test_block_is_replaced_between_its_markers() -> None:
 def test_partial_or_failed_runs_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                             complete: bool, failed: bool, why: str) -> None:
     path = record.finish(_record(complete, failed), tmp_path / "run.json")
-    readme = tmp_path / "README.md"
-    readme.write_text(f"{speed_table.BEGIN}\n{speed_table.END}\n")
-    assert speed_table.main(["--from", str(path), "--readme", str(readme)]) == 2
+    page = tmp_path / "speed.md"
+    page.write_text(f"{speed_table.BEGIN}\n{speed_table.END}\n")
+    assert speed_table.main(["--from", str(path), "--page", str(page)]) == 2
     err = capsys.readouterr().err
     assert why in err and len(err.strip().splitlines()) == 1
-    assert readme.read_text() == f"{speed_table.BEGIN}\n{speed_table.END}\n"
+    assert page.read_text() == f"{speed_table.BEGIN}\n{speed_table.END}\n"
 
 
-def test_readme_table_is_the_kept_run() -> None:
-    """The README's block is exactly the rendering of docs/speed/bench.json."""
+def test_speed_page_table_is_the_kept_run() -> None:
+    """docs/speed.md's block is exactly the rendering of docs/speed/bench.json."""
     kept = record.load(speed_table.KEPT)
     assert kept.complete and not any(s.failed for s in kept.sections)
-    readme = (ROOT / "README.md").read_text()
-    block = readme.split(speed_table.BEGIN, 1)[1].split(speed_table.END, 1)[0]
+    page = speed_table.PAGE.read_text()
+    block = page.split(speed_table.BEGIN, 1)[1].split(speed_table.END, 1)[0]
     assert block.strip() == speed_table.render(kept, "docs/speed/bench.json").strip()
