@@ -18,21 +18,70 @@ from idiotypic_robot.sim.world_file import parse_world
 
 
 def test_generated_blocks_are_current() -> None:
-    """README.md and worlds/README.md: world facts and layout, topic table, node parameters."""
-    assert docs.stale() == [], "run `python -m idiotypic_robot.docs`"
+    """README.md, docs/*.md and worlds/README.md: the demo's summary, the anatomy verdict, the
+    headline results, the run summary's keys, world facts and layout, the topic table, every
+    node's parameters and the test catalogue."""
+    assert docs.stale() == [], "run `.venv/bin/python -m idiotypic_robot.docs`"
 
 
-def test_a_changed_world_makes_the_readme_stale(tmp_path: Path, monkeypatch) -> None:
+def test_every_page_holds_its_blocks_once() -> None:
+    """Each block docs.BLOCKS names is in its page exactly once (a block moved to another page
+    without its generator, or left behind, would be stale data nobody regenerates)."""
+    names = {name for blocks in docs.BLOCKS.values() for name in blocks}
+    for rel, blocks in docs.BLOCKS.items():
+        text = (share_dir() / rel).read_text()
+        found = re.findall(r"<!-- BEGIN GENERATED ([\w-]+)", text)
+        assert sorted(found) == sorted(blocks), rel
+    for page in [share_dir() / "README.md", *sorted((share_dir() / "docs").rglob("*.md"))]:
+        rel = str(page.relative_to(share_dir()))
+        found = set(re.findall(r"<!-- BEGIN GENERATED ([\w-]+)", page.read_text()))
+        assert found <= set(docs.BLOCKS.get(rel, {})), (rel, found & names)
+
+
+def test_a_changed_world_makes_its_pages_stale(tmp_path: Path, monkeypatch) -> None:
     root = tmp_path / "share"
     shutil.copytree(share_dir() / "worlds", root / "worlds")
     shutil.copytree(share_dir() / "config", root / "config")
-    shutil.copy(share_dir() / "README.md", root / "README.md")
+    for rel in docs.BLOCKS:
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(share_dir() / rel, root / rel)
     maze = root / "worlds" / "maze.yaml"
     maze.write_text(re.sub(r"(?m)^doorway_width: \S+", "doorway_width: 0.95", maze.read_text()))
     monkeypatch.setattr(docs, "world_path", lambda *p: root.joinpath("worlds", *p))
-    assert docs.stale(root) == ["README.md", "worlds/README.md"]
+    assert docs.stale(root) == ["docs/contacts.md", "worlds/README.md"]
     assert docs.stale(root, write=True) and docs.stale(root) == []
     assert "5, 0.95 m wide" in (root / "worlds" / "README.md").read_text()
+    assert "5, 0.95 m wide" in (root / "docs" / "contacts.md").read_text()
+
+
+def test_the_demo_summary_is_the_demos_run() -> None:
+    """docs.DEMO_RUN is the run `idiotypic demo` launches: its default world, paratope, seed
+    and system."""
+    from idiotypic_robot.cli.demo import DEMO_SYSTEM
+    from idiotypic_robot.cli.main import build_parser
+
+    demo = build_parser().parse_args(["demo"])
+    run = build_parser().parse_args(docs.DEMO_RUN)
+    assert (run.world, run.paratope, run.seed, run.system) == \
+        (demo.world, demo.paratope, demo.seed, DEMO_SYSTEM)
+
+
+def test_the_headline_table_is_the_committed_reports() -> None:
+    """The README's results table reads docs/paper-results/report.json: Table VII's means."""
+    import json
+
+    report = json.loads(share_dir().joinpath(*docs.REPORT).read_text())
+    table = docs.headline_results()
+    maze = report["table_vii"]
+    assert " / ".join(f"{maze[s]['S']['mean']:.1f}" for s in docs.SYSTEMS) in table
+    assert " / ".join(f"{maze[s]['t']['mean']:.1f}" for s in docs.SYSTEMS) in table
+
+
+def test_the_test_catalogue_names_every_test_file() -> None:
+    catalogue = docs.test_catalogue()
+    files = [p.name for p in docs.test_files()]
+    assert "test_docs.py" in files
+    assert re.findall(r"^- \[`(test_\w+\.py)`\]", catalogue, re.M) == files
 
 
 def test_facts_of_a_small_world() -> None:
@@ -75,7 +124,8 @@ def test_world_facts_name_the_world_files_numbers(name: str) -> None:
 
 
 def test_the_summary_field_list_names_every_key_of_a_real_summary() -> None:
-    """README's `--json` list: made from a real run's keys; each described, none made up."""
+    """docs/runs.md's `--json` list: made from a real run's keys; each described, none made
+    up."""
     keys = docs.summary_keys()
     assert {"good", "bad", "periods", "doorways_passed", "final_paratope"} <= set(keys)
     assert set(docs.SUMMARY_FIELDS) == set(keys)

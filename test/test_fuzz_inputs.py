@@ -1,8 +1,8 @@
 """Fuzzed input files (test/fuzz_cases.py): every mutation of a shipped world, paratope,
 idiotope, antibody table, protocol, calibration, evolution or params file is loaded or refused
 in one line, never a traceback. A fixed seed (derandomize) and a few examples per kind keep it
-quick; `python -m benchmarks fuzz` tries many more. Three CLI cases check the same end to end:
-exit 0 or 2, one line, no traceback."""
+quick; `.venv/bin/python -m benchmarks fuzz` tries many more. Three CLI cases check the same
+end to end: exit 0 or 2, one line, no traceback."""
 
 from __future__ import annotations
 

@@ -1,19 +1,36 @@
-"""The parts of README.md and worlds/README.md that repeat data, generated from the data.
+"""The parts of README.md, docs/*.md and worlds/README.md that repeat data, generated from it.
 
-    python -m idiotypic_robot.docs           # rewrite the generated blocks
-    python -m idiotypic_robot.docs --check   # exit 1 naming every stale block
+    .venv/bin/python -m idiotypic_robot.docs           # rewrite the generated blocks
+    .venv/bin/python -m idiotypic_robot.docs --check   # exit 1 naming every stale block
 
 A generated block sits between `<!-- BEGIN GENERATED NAME ... -->` and `<!-- END GENERATED
-NAME -->`: the world facts and layout (sim.world_doc, from worlds/*.yaml), the topic table
-(nodes.common.TOPICS), each node's parameters (params.table with config/params defaults) and
-the keys of a run summary (from a real run, described by SUMMARY_FIELDS).
-test/test_docs.py checks that regenerating gives the committed files.
+NAME -->`. BLOCKS says which page holds which block:
+
+- README.md: what `make demo`'s run prints (the demo's run, headless: a lockstep graph run
+  gives the same summary), the anatomy verdict of the README's example run, and the headline
+  results against the paper (from docs/paper-results/report.json, the committed report);
+- docs/runs.md: the keys of a run summary (from a real run, described by SUMMARY_FIELDS);
+- docs/contacts.md and worlds/README.md: the world facts (sim.world_doc, from worlds/*.yaml),
+  and in worlds/README.md the layout sketch;
+- docs/topics.md: the topic table (nodes.common.TOPICS);
+- docs/parameters.md: each node's parameters (params.table with config/params defaults) and
+  the settings of the launcher, the topic tools and `idiotypic anatomy`;
+- docs/testing.md: the test catalogue (each test file git tracks, its docstring's first
+  paragraph).
+
+The speed table of docs/speed.md is written by benchmarks/speed_table.py from a `make bench`
+record. test/test_docs.py checks that regenerating gives the committed files.
 """
 
 from __future__ import annotations
 
+import ast
+import json
 import re
+import shlex
 import sys
+import tempfile
+import textwrap
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -24,7 +41,7 @@ from idiotypic_robot.params import table
 from idiotypic_robot.paths import share_dir, world_path
 
 WORLDS = ("maze.yaml", "mirror.yaml")
-TOOL = "python -m idiotypic_robot.docs"
+TOOL = ".venv/bin/python -m idiotypic_robot.docs"
 # Groups listed as one line in a node's parameter list, with a few example names.
 SUMMARISED = {
     table.SIM: "every simulator value of config/params/sim.yaml (e.g. {names}) under its own "
@@ -35,7 +52,7 @@ SUMMARISED = {
 
 
 # What each key of a run summary holds (`idiotypic run --json`, `launch --json`, `bag report`'s
-# summary.json). The README's list is made from the keys a real run's summary has, in their
+# summary.json). docs/runs.md's list is made from the keys a real run's summary has, in their
 # order; a key without a line here is an error (test/test_docs.py).
 SUMMARY_FIELDS = {
     "finished": "true if the robot reached the goal",
@@ -144,13 +161,178 @@ def node_parameters(node: str) -> Callable[[], str]:
     return render
 
 
+def group_settings(group: table.Group) -> Callable[[], str]:
+    """The markdown list of one params.table group's settings (the launcher's, the topic
+    tools', anatomy's: no node declares them)."""
+    return lambda: "\n".join(f"- {s.doc()}" for s in group.specs())
+
+
+def recorder_parameters() -> str:
+    return "\n".join(f"- {s.doc()}" for s in table.node_specs(table.RECORDER_NODE))
+
+
+def foxglove_parameters() -> str:
+    """foxglove_node's own parameters, then the recorder's it shares (foxglove_node.SHARED)."""
+    from idiotypic_robot.nodes.foxglove_node import SHARED
+
+    shared = [s for s in table.node_specs(table.RECORDER_NODE) if s.name in SHARED]
+    return "\n".join(f"- {s.doc()}" for s in table.node_specs(table.FOXGLOVE_NODE) + shared)
+
+
+def _cli(argv: list[str]) -> str:
+    """What `idiotypic ARGV` prints on stdout: the command as a user types it, in a process of
+    its own (docs and cli are independent layers, neither imports the other)."""
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-m", "idiotypic_robot.cli", *argv], cwd=share_dir(),
+                          capture_output=True, text=True, timeout=600)
+    if done.returncode:
+        raise InputError(f"idiotypic {shlex.join(argv)}: exit {done.returncode}: "
+                         f"{done.stderr.strip()}")
+    return done.stdout
+
+
+def _text(lines: str) -> str:
+    return "```text\n" + lines.rstrip("\n") + "\n```"
+
+
+# The run of `make demo` (`idiotypic demo`'s defaults: world, system, paratope, seed; a test
+# checks they are cli/demo.py's), headless: a lockstep graph run gives the same summary
+# (test/test_graph_lockstep.py).
+DEMO_RUN = ["run", "--world", "maze", "--system", "S3", "--paratope", "P4", "--seed", "2"]
+
+
+def demo_summary() -> str:
+    """The summary `make demo`'s graph run prints."""
+    return _text(_cli(DEMO_RUN))
+
+
+# The README's example run (its `idiotypic run ... --json > tmp/run.json`), whose anatomy
+# verdict the README quotes; test/test_readme.py runs the README's commands and compares.
+EXAMPLE_RUN = ["run", "--world", "maze", "--paratope", "P1", "--seed", "1", "--timeout", "300",
+               "--json"]
+
+
+def anatomy_verdict() -> str:
+    """The first line of `idiotypic anatomy` on EXAMPLE_RUN's summary, wrapped."""
+    summary = _cli(EXAMPLE_RUN)
+    with tempfile.TemporaryDirectory() as tmp:
+        run = Path(tmp) / "run.json"
+        run.write_text(summary)
+        verdict = _cli(["anatomy", str(run)]).splitlines()[0]
+    return _text(textwrap.fill(verdict, 92))
+
+
+REPORT = ("docs", "paper-results", "report.json")
+SYSTEMS = ("S1", "S2", "S3")
+# The paper's figures beside ours (Whitbrook et al. 2007, section VI; SPEC section 8): fixed
+# text, not computed.
+PAPER = {
+    "finished": "all",
+    "t": "S1 277",
+    "n_s": "S1 45",
+    "S": "S1 342, S3 best",
+    "good_bad": "27/33%, 33/7%, 53/0%",
+    "S3<S1": "yes, 99%",
+    "mirror": "all improve",
+}
+
+
+def _test_cell(test: dict) -> str:
+    level = test.get("significant")
+    return (f"yes, {level:.0%}" if level else "no") + f" (p = {test['p']:.2g})"
+
+
+def headline_results() -> str:
+    """The README's short table against the paper, from the committed report."""
+    path = share_dir().joinpath(*REPORT)
+    try:
+        report = json.loads(path.read_text())
+        maze, mirror = report["table_vii"], report["table_viii"]
+        s3_s1 = report["table_x_maze"]["S3 < S1"]["S"]
+        improved = report["mirror_improved_pct"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError(f"{path}: not a report with Tables VII, VIII and X ({exc})") from None
+
+    def each(tab: dict, cell: Callable[[dict], str]) -> str:
+        return " / ".join(cell(tab[s]) for s in SYSTEMS)
+
+    runs = {maze[s]["N"] for s in SYSTEMS}
+    of = f" of {runs.pop()}" if len(runs) == 1 else ""
+    rows = [
+        ("Maze World, runs that reach the goal", PAPER["finished"],
+         each(maze, lambda r: f"{r['N'] - r['unfinished']}") + of),
+        ("Maze World, mean t (s)", PAPER["t"], each(maze, lambda r: f"{r['t']['mean']:.1f}")),
+        ("Maze World, mean n_s (stall selections)", PAPER["n_s"],
+         each(maze, lambda r: f"{r['n_s']['mean']:.1f}")),
+        ("Maze World, mean S", PAPER["S"], each(maze, lambda r: f"{r['S']['mean']:.1f}")),
+        ("Maze World, good / bad runs", PAPER["good_bad"],
+         ", ".join(f"{maze[s]['good_pct']:.0f}/{maze[s]['bad_pct']:.0f}%" for s in SYSTEMS)),
+        ("S3 better than S1 on S (one-tailed)", PAPER["S3<S1"], _test_cell(s3_s1)),
+        ("Mirror World (trained), mean S", PAPER["mirror"],
+         each(mirror, lambda r: f"{r['S']['mean']:.1f}")
+         + " (better than its Maze run: " + ", ".join(f"{improved[s]:.0f}%" for s in SYSTEMS)
+         + ")"),
+    ]
+    lines = ["| measure | paper | ours: S1 / S2 / S3 |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    return "\n".join(lines)
+
+
+def test_files() -> list[Path]:
+    """The test files the catalogue lists: test/test_*.py as git tracks them (so a test file
+    still being written, not yet added, does not make the committed pages stale), or every one
+    in the folder outside a git checkout."""
+    import subprocess
+
+    folder = share_dir() / "test"
+    try:
+        done = subprocess.run(["git", "ls-files", "-z", "--", "test_*.py"], cwd=folder,
+                              capture_output=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        done = None
+    if done is not None and done.returncode == 0:
+        return sorted(folder / name for name in done.stdout.decode().split("\0")
+                      if name and (folder / name).is_file())
+    return sorted(folder.glob("test_*.py"))
+
+
+def test_catalogue() -> str:
+    """One line per test file: its name (linked) and its docstring's first paragraph."""
+    folder = share_dir() / "test"
+    files = test_files()
+    if not files:
+        raise InputError(f"{folder}: no test files (the catalogue is made in a checkout)")
+    lines = []
+    for path in files:
+        text = path.read_text()
+        doc = ast.get_docstring(ast.parse(text))
+        if not doc:
+            raise InputError(f"{path}: no docstring (the test catalogue quotes it)")
+        first = " ".join(doc.split("\n\n")[0].split())
+        alone = " (`alone`)" if "mark.alone" in text else ""
+        lines.append(f"- [`{path.name}`](../test/{path.name}){alone}: {first}")
+    return "\n".join(lines)
+
+
 BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
     "README.md": {
-        "world-facts": world_facts,
-        "topics": topic_table,
-        "summary-fields": summary_fields,
-        **{f"{n}-parameters": node_parameters(n) for n in table.GRAPH_NODES},
+        "demo-summary": demo_summary,
+        "anatomy-verdict": anatomy_verdict,
+        "headline-results": headline_results,
     },
+    "docs/runs.md": {"summary-fields": summary_fields, "anatomy-verdict": anatomy_verdict},
+    "docs/contacts.md": {"world-facts": world_facts},
+    "docs/topics.md": {"topics": topic_table},
+    "docs/parameters.md": {
+        **{f"{n}-parameters": node_parameters(n) for n in table.GRAPH_NODES},
+        "recorder_node-parameters": recorder_parameters,
+        "foxglove_node-parameters": foxglove_parameters,
+        "launch-settings": group_settings(table.LAUNCH),
+        "topic-settings": group_settings(table.TOPIC_TOOLS),
+        "anatomy-settings": group_settings(table.ANATOMY),
+    },
+    "docs/testing.md": {"test-catalogue": test_catalogue},
     "worlds/README.md": {"world-facts": world_facts, "maze-layout": maze_layout},
 }
 
