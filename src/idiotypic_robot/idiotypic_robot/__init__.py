@@ -9,6 +9,6 @@ imports only those below it):
 - topics: what the graph's processes share without ROS (tick clock, yaw, the run summary)
 - bag: MCAP recording, reading, replay and reports; experiments: protocols, statistics, report
 - nodes: thin ROS 2 nodes translating messages to and from the core
-- cli: the `idiotypic` command; docs: the generated parts of the READMEs
+- cli: the `idiotypic` command; docs: the generated parts of the README and docs/ pages
 errors, paths and discovery are below them all.
 """

@@ -126,7 +126,7 @@ def describe_qos(qos: QoSProfile) -> str:
 
 
 def topic_table_markdown() -> str:
-    """The README's topic table, generated from `TOPICS` so the two cannot drift."""
+    """docs/topics.md's topic table, generated from `TOPICS` so the two cannot drift."""
     rows = ["| topic | type | QoS | publisher | content |", "|---|---|---|---|---|"]
     for t in TOPICS.values():
         rows.append(

@@ -73,7 +73,7 @@ class ParamSpec:
         check_value(self, self.default)  # a bad default is a programming error: fail loudly
 
     def doc(self) -> str:
-        """One line for `--help` style listings and the README."""
+        """One line for `--help` style listings and docs/parameters.md."""
         extra = []
         if self.range is not None:
             extra.append(f"range {interval(self)}")
