@@ -3,6 +3,12 @@
 rosbag2 (metadata version 9, Jazzy) writes a YAML list with one map per publisher: policy
 names as rmw's short strings, durations as {sec, nsec}. Profiles are kept here as plain dicts
 so that reading a bag needs no ROS; conversion to rclpy objects is lazy.
+
+A publisher in another process announces its reliability and durability through DDS
+discovery but not its history or depth: rmw reports those as `unknown` and 0, and rosbag2
+records them so, as the recorder does (bag/tap.py). `short` names durability and leaves such a
+history out (`bag info` printed `reliable, volatile, unknown`, which read as an unknown
+durability).
 """
 
 from __future__ import annotations
@@ -123,10 +129,28 @@ def profiles_from_yaml(text: str, where: str = "offered_qos_profiles") -> list[d
 
 
 def short(profile: dict[str, Any]) -> str:
-    """One-line form for `bag info`."""
+    """One line: `reliable, durability volatile, keep_last(10)`; the history only when the
+    profile holds one (not a discovered publisher's `unknown`)."""
     history = profile["history"]
-    depth = f"({profile['depth']})" if history == "keep_last" else ""
-    return f"{profile['reliability']}, {profile['durability']}, {history}{depth}"
+    text = f"{profile['reliability']}, durability {profile['durability']}"
+    if history == "keep_last":
+        return f"{text}, keep_last({profile['depth']})"
+    return text if history == "unknown" else f"{text}, {history}"
+
+
+def offered(profiles: list[dict[str, Any]]) -> str:
+    """What `bag info` says of a topic's recorded offers: the first publisher's `short`, how
+    many more there were and which of reliability and durability they differ in."""
+    if not profiles:
+        return "none recorded"
+    first, others = profiles[0], profiles[1:]
+    text = short(first)
+    if others:
+        differ = [k for k in ("reliability", "durability") if any(p[k] != first[k]
+                                                                  for p in others)]
+        text += f" (+{len(others)} more publishers" + (
+            f", {' and '.join(differ)} differing)" if differ else ")")
+    return text
 
 
 def request_for_offers(offers: list[dict[str, Any]], depth: int) -> dict[str, Any]:

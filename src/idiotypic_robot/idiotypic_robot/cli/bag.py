@@ -138,9 +138,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     lines.append(f"Topic information: {len(info.topics)} topics")
     for t in sorted(info.topics.values(), key=lambda t: t.topic):
         profiles = t.qos_profiles
-        qos = qosmod.short(profiles[0]) if profiles else "unknown"
-        if len(profiles) > 1:
-            qos += f" (+{len(profiles) - 1} more publishers)"
+        qos = qosmod.offered(profiles)
         lines.append(
             f"  Topic: {t.topic:<{width}} | Type: {t.type_name} | Count: {t.count} | "
             f"Frequency: {t.frequency:.2f} Hz | Serialization Format: {t.message_encoding} | "
