@@ -25,9 +25,9 @@ p, seed = int(sys.argv[1]), int(sys.argv[2])
 start = time.perf_counter()
 try:  # load the ray kernels (absent in trees before them)
     import numpy as np
-    from idiotypic_robot.sim import geometry
-    kernels = geometry.use_ray_kernels()
-    g = geometry.RayGeometry()
+    from idiotypic_robot.sim.sensors import raycast
+    kernels = raycast.use_ray_kernels()
+    g = raycast.RayGeometry()
     g.add_polygon(((0.0, 0.0), (1.0, 0.0), (1.0, 1.0)))
     g.add_circle((3.0, 3.0), 0.5)
     g.scan(-1.0, 0.5, -0.5, 0.01, 101, 8.0)

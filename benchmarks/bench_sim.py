@@ -14,9 +14,9 @@ import pymunk
 
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import SimParams, Simulator, load_world
-from idiotypic_robot.sim.geometry import use_ray_kernels
 from idiotypic_robot.sim.params import CONTACT_MODELS
-from idiotypic_robot.sim.world import build_ray_geometry, clearance, static_polygons
+from idiotypic_robot.sim.sensors.raycast import use_ray_kernels
+from idiotypic_robot.sim.world.model import build_ray_geometry, clearance, static_polygons
 
 
 def _poses(world, n, seed=0):

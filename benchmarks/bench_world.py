@@ -11,8 +11,9 @@ import tempfile
 import time
 
 from idiotypic_robot.paths import world_path
-from idiotypic_robot.sim import SimParams, load_world, solvability
-from idiotypic_robot.sim import world_file as wmod
+from idiotypic_robot.sim import SimParams, load_world
+from idiotypic_robot.sim.world import files as wmod
+from idiotypic_robot.sim.world import solvability
 
 REPEAT = 5
 

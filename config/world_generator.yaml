@@ -1,5 +1,5 @@
 # World generator (`idiotypic world generate`, and protocols' `world: {generate: {...}}`):
-# every default, range and choice of the generator, read by sim/world_generator.py, the CLI
+# every default, range and choice of the generator, read by sim/world/generator.py, the CLI
 # and the protocol checker. Units: metres, degrees. Format of the worlds it writes:
 # worlds/README.md. The same options and seed always give the same file, byte for byte.
 

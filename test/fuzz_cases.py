@@ -46,7 +46,7 @@ def _loaders() -> dict[str, tuple[Path, Callable[[Path], Any]]]:
     from idiotypic_robot.params import table
     from idiotypic_robot.params.files import read_yaml
     from idiotypic_robot.sim.params import SimParams
-    from idiotypic_robot.sim.world_file import parse_world
+    from idiotypic_robot.sim.world.files import parse_world
 
     def evolution_plan(path: Path) -> Any:
         from idiotypic_robot.experiments.evolution.plan import load_plan

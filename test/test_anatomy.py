@@ -17,8 +17,8 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.anatomy import AnatomySettings, Names, analyse_run
 from idiotypic_robot.experiments.anatomy_results import analyse_results
 from idiotypic_robot.sim.geometry import point_in_polygon
-from idiotypic_robot.sim.world import Pose, Room
-from idiotypic_robot.sim.world_file import load_world
+from idiotypic_robot.sim.world.files import load_world
+from idiotypic_robot.sim.world.model import Pose, Room
 
 ROOT = Path(__file__).resolve().parents[1]
 MAZE = ROOT / "worlds" / "maze.yaml"

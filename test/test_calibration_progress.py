@@ -16,8 +16,8 @@ from idiotypic_robot.experiments.calibration.plan import Gate, load_plan
 from idiotypic_robot.experiments.calibration.search import calibrate, open_study
 from idiotypic_robot.headless.metrics import ScoreParams, summarise_selections
 from idiotypic_robot.paths import config_path, world_path
-from idiotypic_robot.sim.world import route_left, route_length
-from idiotypic_robot.sim.world_file import load_world
+from idiotypic_robot.sim.world.files import load_world
+from idiotypic_robot.sim.world.model import route_left, route_length
 
 MAZE = load_world(world_path("maze.yaml"))
 

@@ -13,8 +13,8 @@ import pytest
 from idiotypic_robot import docs
 from idiotypic_robot.paths import share_dir, world_path
 from idiotypic_robot.sim import SimParams, load_world
-from idiotypic_robot.sim.world_doc import facts, finish_distance, layout
-from idiotypic_robot.sim.world_file import parse_world
+from idiotypic_robot.sim.world.doc import facts, finish_distance, layout
+from idiotypic_robot.sim.world.files import parse_world
 
 
 def test_generated_blocks_are_current() -> None:

@@ -18,7 +18,7 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments import generated_worlds, stats
 from idiotypic_robot.experiments.protocol import build_protocol, load_protocol, load_settings
 from idiotypic_robot.sim import load_world
-from idiotypic_robot.sim.world_generator import world_sha256
+from idiotypic_robot.sim.world.generator import world_sha256
 
 # Protocol hash and sha256 of the run ids (in order, one a line) of every protocol as they
 # were before generated worlds existed (measured on commit 753082d): they must not move. The

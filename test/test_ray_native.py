@@ -17,7 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from idiotypic_robot.sim import derived, geometry, kernel_loading, ray_native
+from idiotypic_robot.sim import derived
+from idiotypic_robot.sim.sensors import kernel_loading, ray_native, raycast
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "idiotypic_robot"
@@ -26,7 +27,7 @@ needs_cc = pytest.mark.skipif(not HAS_CC, reason="no C compiler here")
 
 
 def _env(cache: Path, path: str | None = None) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k != geometry.KERNELS_ENV}
+    env = {k: v for k, v in os.environ.items() if k != raycast.KERNELS_ENV}
     env[derived.CACHE_ENV] = str(cache)
     if path is not None:
         env["PATH"] = path
@@ -40,13 +41,13 @@ def _python(code: str, env: dict[str, str], *args: str) -> subprocess.CompletedP
     return out
 
 
-PREPARE = ("import sys\nfrom idiotypic_robot.sim import kernel_loading\n"
+PREPARE = ("import sys\nfrom idiotypic_robot.sim.sensors import kernel_loading\n"
            "print(kernel_loading.prepare(None), 'numba' in sys.modules)\n")
-RUN = ("import json, sys\nfrom idiotypic_robot.sim import kernel_loading, geometry\n"
+RUN = ("import json, sys\nfrom idiotypic_robot.sim.sensors import kernel_loading, raycast\n"
        "from idiotypic_robot.headless.runner import run_headless\n"
        "r = run_headless(dict(world=sys.argv[1], system='S3', paratope=sys.argv[2], seed=10,"
        " timeout=60.0))\n"
-       "print(geometry.selected(), json.dumps(r))\n")
+       "print(raycast.selected(), json.dumps(r))\n")
 RUN_ARGS = (str(ROOT / "worlds" / "maze.yaml"), str(ROOT / "config" / "paratope" / "P2.csv"))
 
 
@@ -86,8 +87,8 @@ def test_without_a_compiler_the_same_run_on_numba_or_numpy(tmp_path: Path) -> No
     kernels, during = _python(RUN, env, *RUN_ARGS).stdout.split(" ", 1)
     assert kernels in ("numpy", "numba")  # a 600-tick run: numpy, numba never loaded
     assert not (tmp_path / "cache" / ray_native.CACHE_KIND).exists()
-    asked = _python("from idiotypic_robot.sim import geometry\n"
-                    "print(geometry.use_ray_kernels('c'))", env)
+    asked = _python("from idiotypic_robot.sim.sensors import raycast\n"
+                    "print(raycast.use_ray_kernels('c'))", env)
     assert asked.stdout.split()[-1] in ("numba", "numpy")
     notes = asked.stderr.strip().splitlines()
     assert notes[0].startswith("note: c unavailable (C compiler 'cc' not found on PATH); "
@@ -99,10 +100,10 @@ def test_without_a_compiler_the_same_run_on_numba_or_numpy(tmp_path: Path) -> No
 
 @needs_cc
 def test_a_failing_compile_falls_back_in_one_line(tmp_path: Path) -> None:
-    code = ("from idiotypic_robot.sim import kernel_loading, geometry\n"
+    code = ("from idiotypic_robot.sim.sensors import kernel_loading, raycast\n"
             "_s = dict(kernel_loading.settings(), cflags=['--no-such-flag-at-all'])\n"
             "kernel_loading.settings = lambda: _s\n"
-            "print(geometry.use_ray_kernels('c'))\n")
+            "print(raycast.use_ray_kernels('c'))\n")
     out = _python(code, _env(tmp_path / "cache"))
     assert out.stdout.split()[-1] in ("numba", "numpy")
     note = out.stderr.strip().splitlines()[0]
@@ -130,7 +131,8 @@ def test_a_damaged_cached_library_is_built_again(tmp_path: Path) -> None:
 
 
 def test_the_c_source_ships_in_the_package(tmp_path: Path) -> None:
-    """The wheel (as pip and colcon install the package) holds sim/ray_kernels.c."""
+    """The wheel (as pip and colcon install the package) holds the C sources:
+    sim/sensors/ray_kernels.c and sim/contacts/raster_kernels.c."""
     src = tmp_path / "src"
     shutil.copytree(PACKAGE, src, ignore=shutil.ignore_patterns("*.egg-info", "__pycache__",
                                                                  "build"))
@@ -139,4 +141,5 @@ def test_the_c_source_ships_in_the_package(tmp_path: Path) -> None:
                    check=True, capture_output=True, timeout=300)
     (wheel,) = (tmp_path / "dist").glob("*.whl")
     names = zipfile.ZipFile(wheel).namelist()
-    assert "idiotypic_robot/sim/ray_kernels.c" in names, names
+    assert "idiotypic_robot/sim/sensors/ray_kernels.c" in names, names
+    assert "idiotypic_robot/sim/contacts/raster_kernels.c" in names, names

@@ -12,10 +12,10 @@ from test_sim_physics import HALF_L, sim_at
 from test_sim_world import ARIA as PARAMS
 
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.sim import SimParams, simulator
+from idiotypic_robot.sim import SimParams, contacts
 from idiotypic_robot.sim import geometry as geo
-from idiotypic_robot.sim import world as wmod
 from idiotypic_robot.sim.params import CONTACT_MODELS
+from idiotypic_robot.sim.world import model as wmod
 
 HALF_W = PARAMS.robot_width / 2
 PARTITION_FACE = 4.925  # room A side of the partition at x = 5 (0.15 m thick)
@@ -157,7 +157,7 @@ def test_a_commanded_stop_against_a_wall_is_not_a_stall():
 def test_contact_model_is_a_declared_choice(tmp_path):
     assert SimParams.from_yaml().contact_model == "stage-2.0.1"  # the default in sim.yaml
     assert SimParams.profile("aria-p3dx").contact_model == "stage"
-    assert set(simulator.CONTACTS) == set(CONTACT_MODELS)
+    assert set(contacts.MODELS) == set(CONTACT_MODELS)
     with pytest.raises(InputError, match=r"contact_model' = 'bullet' is not one of "
                                          r"stage-2.0.1, stage, physics"):
         SimParams.from_yaml(contact_model="bullet")

@@ -15,13 +15,13 @@ import math
 import numpy as np
 import pytest
 
-from idiotypic_robot.sim import geometry, ray_reference
-from idiotypic_robot.sim.geometry import RayGeometry
+from idiotypic_robot.sim.sensors import ray_reference, raycast
+from idiotypic_robot.sim.sensors.raycast import RayGeometry
 
 
 def _kernels(name: str):
     try:
-        return pytest.param(geometry.load_kernels(name), id=name)
+        return pytest.param(raycast.load_kernels(name), id=name)
     except ImportError as exc:
         return pytest.param(None, id=name, marks=pytest.mark.skip(reason=f"{name}: {exc}"))
 

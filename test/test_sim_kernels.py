@@ -1,13 +1,14 @@
 """The C and numba ray kernels give the numpy reference's arrays bit for bit; fallback; compile
 once.
 
-The kernels (sim/ray_kernels.c through sim/ray_native.py, sim/ray_kernels.py) and the reference
-(sim/ray_reference.py) are compared on many random poses in both worlds, with every doorway open
-and every doorway blocked, for the laser scan and for ray batches like the simulator's (sonar
-cones and camera occlusion rays: clustered origins, per-ray or one max range, culled or not),
-and on edge cases (test_sim_kernel_edges.py). `tobytes` equality: -0.0 vs 0.0 or a NaN payload
-would count as a difference too. A kernel set that cannot be loaded here (no compiler, no numba)
-skips its comparisons.
+The kernels (sim/sensors/ray_kernels.c through sim/sensors/ray_native.py,
+sim/sensors/ray_kernels.py) and the reference (sim/sensors/ray_reference.py) are compared on
+many random poses in both worlds, with every doorway open and every doorway blocked, for the
+laser scan and for ray batches like the simulator's (sonar cones and camera occlusion rays:
+clustered origins, per-ray or one max range, culled or not), and on edge cases
+(test_sim_kernel_edges.py). `tobytes` equality: -0.0 vs 0.0 or a NaN payload would count as a
+difference too. A kernel set that cannot be loaded here (no compiler, no numba) skips its
+comparisons.
 """
 
 from __future__ import annotations
@@ -23,28 +24,22 @@ import numpy as np
 import pytest
 
 from idiotypic_robot.paths import world_path
-from idiotypic_robot.sim import (
-    SimParams,
-    Simulator,
-    geometry,
-    kernel_loading,
-    load_world,
-    ray_reference,
-)
-from idiotypic_robot.sim.world import build_ray_geometry, clearance
+from idiotypic_robot.sim import SimParams, Simulator, load_world
+from idiotypic_robot.sim.sensors import kernel_loading, ray_reference, raycast
+from idiotypic_robot.sim.world.model import build_ray_geometry, clearance
 
 
 def _kernels(name: str):
     """pytest.param of kernel set `name`'s module (skipped where it cannot be loaded)."""
     try:
-        return pytest.param(geometry.load_kernels(name), id=name)
+        return pytest.param(raycast.load_kernels(name), id=name)
     except ImportError as exc:
         return pytest.param(None, id=name, marks=pytest.mark.skip(reason=f"{name}: {exc}"))
 
 
 FAST = [_kernels(name) for name in ("c", "numba")]  # each is compared with the reference
 try:
-    from idiotypic_robot.sim import ray_kernels as numba_kernels
+    from idiotypic_robot.sim.sensors import ray_kernels as numba_kernels
 except ImportError:
     numba_kernels = None
 needs_numba = pytest.mark.skipif(numba_kernels is None, reason="numba is not installed")
@@ -123,7 +118,7 @@ def test_cast_rays_is_bit_identical(case, fast) -> None:
 def test_simulator_senses_the_same_with_either_kernel(name: str, fast) -> None:
     """Every tick sensed (as the node graph does) with each kernel set: identical frames."""
     def frames(kernels: str) -> list[bytes]:
-        geometry.use_ray_kernels(kernels)
+        raycast.use_ray_kernels(kernels)
         try:
             world = load_world(world_path(name), PARAMS)
             sim = Simulator(world, PARAMS, seed=3)
@@ -138,7 +133,7 @@ def test_simulator_senses_the_same_with_either_kernel(name: str, fast) -> None:
                 sim.step(v, w)
             return out
         finally:
-            geometry.use_ray_kernels()
+            raycast.use_ray_kernels()
 
     assert frames(_name(fast)) == frames("numpy")
 
@@ -147,7 +142,7 @@ def test_simulator_senses_the_same_with_either_kernel(name: str, fast) -> None:
 def test_kernels_compile_once_per_process() -> None:
     """Every caller passes the same argument types, so a worker process compiles (or loads)
     each kernel once, whatever runs it makes."""
-    geometry.use_ray_kernels("numba")
+    raycast.use_ray_kernels("numba")
     for name in WORLDS:
         world = load_world(world_path(name), PARAMS)
         sim = Simulator(world, PARAMS, seed=1)
@@ -175,7 +170,7 @@ def _cli_run(env: dict[str, str], prelude: str = "") -> tuple[dict, str]:
 
 @needs_numba
 def test_without_numba_the_run_falls_back_to_numpy_with_a_note(tmp_path: Path) -> None:
-    env = dict(os.environ, **{geometry.KERNELS_ENV: "numba"})  # asked for (a short run would not)
+    env = dict(os.environ, **{raycast.KERNELS_ENV: "numba"})  # asked for (a short run would not)
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")  # a cold cache: compiles, then stores
     with_numba, err = _cli_run(env)
     assert "numba" not in err
@@ -187,12 +182,12 @@ def test_without_numba_the_run_falls_back_to_numpy_with_a_note(tmp_path: Path) -
 
 
 def _auto_env() -> dict[str, str]:
-    return {k: v for k, v in os.environ.items() if k != geometry.KERNELS_ENV}
+    return {k: v for k, v in os.environ.items() if k != raycast.KERNELS_ENV}
 
 
 # Runs the numba policy of kernel_loading (config/kernels.yaml `kernels: numba`, as where the C
 # kernels cannot be compiled), with `overrides` of the other settings.
-NUMBA_POLICY = ("from idiotypic_robot.sim import kernel_loading\n"
+NUMBA_POLICY = ("from idiotypic_robot.sim.sensors import kernel_loading\n"
                 "_settings = dict(kernel_loading.settings(), kernels='numba')\n"
                 "kernel_loading.settings = lambda: dict(_settings, **{overrides!r})\n")
 
@@ -232,7 +227,7 @@ def test_a_long_run_loads_numba_in_the_background_with_the_same_results() -> Non
     kernels, during, after = out.stdout.splitlines()
     assert kernels == "numba"
     assert json.loads(during) == json.loads(after)
-    numpy_run, _ = _cli_run(dict(_auto_env(), **{geometry.KERNELS_ENV: "numpy"}))
+    numpy_run, _ = _cli_run(dict(_auto_env(), **{raycast.KERNELS_ENV: "numpy"}))
     assert numpy_run == json.loads(during)
 
 
@@ -245,16 +240,16 @@ def test_switching_kernels_mid_run_keeps_the_run(fast) -> None:
                        timeout=30.0)
 
     def run(switch_at: int | None) -> dict:
-        geometry.use_ray_kernels("numpy")
+        raycast.use_ray_kernels("numpy")
         try:
             r = HeadlessRun(config)
             for k in range(round(config.timeout * r.timing.control_rate)):
                 if k == switch_at:
-                    geometry.use_ray_kernels(_name(fast))
+                    raycast.use_ray_kernels(_name(fast))
                 r.tick()
             return r.summary()
         finally:
-            geometry.use_ray_kernels()
+            raycast.use_ray_kernels()
 
     assert run(151) == run(None)
 
@@ -293,7 +288,7 @@ def test_the_process_exits_at_once_while_numba_loads() -> None:
 
 
 def test_unknown_kernel_choice_is_one_line_exit_2() -> None:
-    env = dict(os.environ, **{geometry.KERNELS_ENV: "fortran"})
+    env = dict(os.environ, **{raycast.KERNELS_ENV: "fortran"})
     out = subprocess.run(
         [sys.executable, "-m", "idiotypic_robot.cli.main", "run", "--world",
          str(ROOT / "worlds" / "maze.yaml"), "--paratope",
@@ -305,7 +300,7 @@ def test_unknown_kernel_choice_is_one_line_exit_2() -> None:
 
 
 def test_camera_sample_fractions_are_linspace_exactly() -> None:
-    from idiotypic_robot.sim.camera import _linspaces
+    from idiotypic_robot.sim.sensors.camera import _linspaces
 
     rng = np.random.default_rng(11)
     lo = np.concatenate([rng.uniform(0.0, 1.0, 500), [0.0, 0.3, 5e-324, 0.0]])

@@ -15,7 +15,7 @@ from test_sim_world import small_world_doc
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import Simulator, load_world
 from idiotypic_robot.sim.params import CONTACT_MODELS
-from idiotypic_robot.sim.world_file import parse_world
+from idiotypic_robot.sim.world.files import parse_world
 
 EXACT = {"motion_noise_std": 0.0, "turn_noise_std": 0.0}  # kinematics checked analytically
 

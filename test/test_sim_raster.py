@@ -1,4 +1,4 @@
-"""Stage 2.0.1's occupancy raster (sim/raster.py, contact_model stage-2.0.1) against values
+"""Stage 2.0.1's occupancy raster (sim/contacts/raster.py, contact_model stage-2.0.1) against values
 worked out by hand from its source (matrix.c stg_matrix_lines, raytrace.c itl_first_matching,
 model.c stg_model_test_collision / stg_model_update_pose); the C walks against the Python
 reference. Cells are 0.02 m; cell (i, j) spans [0.02 i, 0.02 (i + 1)) x [0.02 j, ...)."""
@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from idiotypic_robot.paths import world_path
-from idiotypic_robot.sim import raster_reference as ref
+from idiotypic_robot.sim.contacts import raster_reference as ref
+from idiotypic_robot.sim.contacts.raster import Raster, world_raster
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.raster import Raster, world_raster
-from idiotypic_robot.sim.world_file import load_world
+from idiotypic_robot.sim.world.files import load_world
 
 RES = 0.02
 FOOT = SimParams.from_yaml().footprint  # pioneer2dx: lowest points at y = -0.165

@@ -11,7 +11,7 @@ from test_sim_world import ARIA as PARAMS
 
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import Simulator, load_world
-from idiotypic_robot.sim.world import build_ray_geometry, clearance, static_polygons
+from idiotypic_robot.sim.world.model import build_ray_geometry, clearance, static_polygons
 
 EXACT = {"laser_noise_std": 0.0}
 
@@ -132,7 +132,7 @@ def test_fast_scan_matches_reference_and_pymunk():
         space.add(pymunk.Poly(space.static_body, poly))
     for cyl in world.cylinders:
         space.add(pymunk.Circle(space.static_body, cyl.radius, cyl.center))
-    from idiotypic_robot.sim.world import blocking_polygon
+    from idiotypic_robot.sim.world.model import blocking_polygon
     for i in range(2):
         space.add(pymunk.Poly(space.static_body, blocking_polygon(world, i)))
     rng = np.random.default_rng(1)

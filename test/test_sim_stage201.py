@@ -17,12 +17,12 @@ import numpy as np
 import pytest
 
 from idiotypic_robot.paths import world_path
-from idiotypic_robot.sim import blobfinder
-from idiotypic_robot.sim.geometry import RayGeometry
+from idiotypic_robot.sim.contacts.stage201_exact import Stage201Contacts
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.stage201_contacts import Stage201Contacts
-from idiotypic_robot.sim.world import Box, Pose
-from idiotypic_robot.sim.world_file import load_world
+from idiotypic_robot.sim.sensors import blobfinder
+from idiotypic_robot.sim.sensors.raycast import RayGeometry
+from idiotypic_robot.sim.world.files import load_world
+from idiotypic_robot.sim.world.model import Box, Pose
 
 CYAN = 0x00FFFF
 

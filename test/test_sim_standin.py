@@ -10,7 +10,7 @@ import pytest
 from idiotypic_robot.paths import world_path
 from idiotypic_robot.sim import Simulator
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.world_file import load_world
+from idiotypic_robot.sim.world.files import load_world
 
 TIMING = ("none", "jitter", "timing")
 

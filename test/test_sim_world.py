@@ -11,9 +11,10 @@ import yaml
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.files import read_yaml
 from idiotypic_robot.paths import world_path
-from idiotypic_robot.sim import SimParams, blobfinder, load_world, mirror_world
-from idiotypic_robot.sim.planning import plan_route
-from idiotypic_robot.sim.world import (
+from idiotypic_robot.sim import SimParams, load_world, mirror_world
+from idiotypic_robot.sim.sensors import blobfinder
+from idiotypic_robot.sim.world.files import parse_world
+from idiotypic_robot.sim.world.model import (
     blocking_polygon,
     build_ray_geometry,
     clearance,
@@ -21,7 +22,7 @@ from idiotypic_robot.sim.world import (
     goal_face,
     wall_pieces,
 )
-from idiotypic_robot.sim.world_file import parse_world
+from idiotypic_robot.sim.world.planning import plan_route
 
 PARAMS = SimParams.from_yaml()
 ARIA = SimParams.profile("aria-p3dx")
@@ -278,8 +279,8 @@ def test_load_world_refuses_an_unsolvable_world_naming_the_doorway(tmp_path, mon
 
 
 def test_the_proof_is_cached_per_file_content(tmp_path, monkeypatch):
-    from idiotypic_robot.sim import planning, solvability
-    from idiotypic_robot.sim import world_file as wmod
+    from idiotypic_robot.sim.world import files as wmod
+    from idiotypic_robot.sim.world import planning, solvability
 
     monkeypatch.setenv("IDIOTYPIC_CACHE_DIR", str(tmp_path / "cache"))
     calls = []
@@ -309,7 +310,7 @@ def test_the_validated_world_is_cached_per_file_content(tmp_path, monkeypatch):
     a new process, or a copy of the file elsewhere, gets the stored World (with its own
     source); a damaged cache file is derived again; a bad file is never stored."""
     from idiotypic_robot.sim import derived
-    from idiotypic_robot.sim import world_file as wmod
+    from idiotypic_robot.sim.world import files as wmod
 
     monkeypatch.setenv("IDIOTYPIC_CACHE_DIR", str(tmp_path / "cache"))
     calls = []

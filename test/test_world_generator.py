@@ -13,13 +13,9 @@ from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.files import read_yaml
 from idiotypic_robot.sim import SimParams, load_world
 from idiotypic_robot.sim import geometry as geo
-from idiotypic_robot.sim.planning import plan_route
-from idiotypic_robot.sim.world import doorway_geometry
-from idiotypic_robot.sim.world_generator import (
-    check_options,
-    generate_world,
-    generator_config,
-)
+from idiotypic_robot.sim.world.generator import check_options, generate_world, generator_config
+from idiotypic_robot.sim.world.model import doorway_geometry
+from idiotypic_robot.sim.world.planning import plan_route
 
 
 def _options(**raw):
@@ -161,7 +157,7 @@ def test_obstacles_that_cannot_fit_are_refused_naming_the_option():
 def test_a_layout_the_proof_rejects_is_redrawn(tmp_path, monkeypatch):
     """These options' first layout has no route through doorway 1: the generator redraws it
     and writes the second, which the loader proves; a proof that never passes is an error."""
-    from idiotypic_robot.sim import solvability
+    from idiotypic_robot.sim.world import solvability
 
     legs: list[int | None] = []
     proof = solvability.unsolved_leg_cached

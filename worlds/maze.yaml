@@ -3,7 +3,7 @@
 # Maze World (SPEC section 7; paper Fig. 2 reconstructed): six rooms A-F passed in order
 # A -> B -> C -> D -> E -> F. Format, sizes and a layout sketch (computed from this file):
 # worlds/README.md. Mirror World (worlds/mirror.yaml) is generated from this file:
-#   python -m idiotypic_robot.sim.make_mirror worlds/maze.yaml worlds/mirror.yaml
+#   python -m idiotypic_robot.sim.world.make_mirror worlds/maze.yaml worlds/mirror.yaml
 name: maze
 # The layout below is drawn on a 27 x 18 m grid; `scale` multiplies every coordinate and
 # obstacle size (not wall thickness, doorway width or markers), `obstacle_scale` the obstacles'

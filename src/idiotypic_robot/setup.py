@@ -22,7 +22,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
-    package_data={f"{PACKAGE}.sim": ["*.c"]},  # the C ray kernels, compiled on first use
+    # the C sources, compiled on first use: the ray kernels and Stage's raster walks
+    package_data={f"{PACKAGE}.sim.sensors": ["*.c"], f"{PACKAGE}.sim.contacts": ["*.c"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

@@ -4,7 +4,7 @@
     python -m idiotypic_robot.docs --check   # exit 1 naming every stale block
 
 A generated block sits between `<!-- BEGIN GENERATED NAME ... -->` and `<!-- END GENERATED
-NAME -->`: the world facts and layout (sim.world_doc, from worlds/*.yaml), the topic table
+NAME -->`: the world facts and layout (sim.world.doc, from worlds/*.yaml), the topic table
 (nodes.common.TOPICS), each node's parameters (params.table with config/params defaults) and
 the keys of a run summary (from a real run, described by SUMMARY_FIELDS).
 test/test_docs.py checks that regenerating gives the committed files.
@@ -101,13 +101,13 @@ def _worlds() -> list:
 
 def world_facts() -> str:
     from idiotypic_robot.sim import SimParams
-    from idiotypic_robot.sim.world_doc import facts_table
+    from idiotypic_robot.sim.world.doc import facts_table
 
     return facts_table(_worlds(), SimParams.from_yaml())
 
 
 def maze_layout() -> str:
-    from idiotypic_robot.sim.world_doc import layout
+    from idiotypic_robot.sim.world.doc import layout
 
     return "```\n" + layout(_worlds()[0]) + "\n```"
 

@@ -85,9 +85,9 @@ def draw_world(ax: Any, world: Any) -> None:
     """Rooms, walls, obstacles, doorways, markers, goal and start pose of a world."""
     from matplotlib.patches import Circle, Polygon
 
-    from idiotypic_robot.sim import world as wmod
     from idiotypic_robot.sim.geometry import box_corners, segment_rectangle
     from idiotypic_robot.sim.params import SimParams
+    from idiotypic_robot.sim.world import model as wmod
 
     for room in world.rooms:
         xs = [p[0] for p in room.polygon]

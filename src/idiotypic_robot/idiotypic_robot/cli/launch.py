@@ -125,7 +125,7 @@ def stop_drains(group: ProcessGroup, timeout: float = RECORDER_DRAIN + 10.0) -> 
 
 def launch(args: argparse.Namespace) -> int:
     from idiotypic_robot.cli import launch_guard as guard
-    from idiotypic_robot.sim.geometry import KERNELS_ENV, use_ray_kernels
+    from idiotypic_robot.sim.sensors.raycast import KERNELS_ENV, use_ray_kernels
 
     if not os.environ.get(KERNELS_ENV):  # the launcher only checks worlds: skip the numba load
         use_ray_kernels("numpy")

@@ -40,7 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from idiotypic_robot.sim.world_file import load_world
+    from idiotypic_robot.sim.world.files import load_world
 
     world = load_world(args.world)
     out = png_path(args.out, "--out")

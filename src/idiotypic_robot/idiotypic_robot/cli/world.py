@@ -1,6 +1,6 @@
 """`idiotypic world generate --seed N [...] --out F`: write a generated world file.
 
-Defaults, ranges and choices come from config/world_generator.yaml (sim/world_generator.py);
+Defaults, ranges and choices come from config/world_generator.yaml (sim/world/generator.py);
 the file written loads with `load_world` (its solvability proof already passed and cached).
 """
 
@@ -37,7 +37,7 @@ def _help() -> dict[str, str]:
     """' (default D, range LO..HI)' per option from the config ('' if it cannot be read: the
     command itself then names the problem)."""
     from idiotypic_robot.errors import InputError
-    from idiotypic_robot.sim.world_generator import OPTION_NAMES, generator_config
+    from idiotypic_robot.sim.world.generator import OPTION_NAMES, generator_config
 
     try:
         opts = generator_config()["options"]
@@ -62,7 +62,7 @@ OPTION_FLAGS = {"seed": "--seed", "rooms": "--rooms", "size": "--size",
 def generate(args: argparse.Namespace) -> int:
     from idiotypic_robot.errors import InputError
     from idiotypic_robot.outputs import write_output
-    from idiotypic_robot.sim.world_generator import check_options, generate_world, parse_range
+    from idiotypic_robot.sim.world.generator import check_options, generate_world, parse_range
 
     raw = {"seed": args.seed}
     for name in ("rooms", "size", "door_width"):

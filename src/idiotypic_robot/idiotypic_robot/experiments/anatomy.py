@@ -40,7 +40,7 @@ from idiotypic_robot.experiments.anatomy_spans import (
 from idiotypic_robot.experiments.anatomy_traps import traps
 from idiotypic_robot.headless.metrics import check_trajectory
 from idiotypic_robot.params import table
-from idiotypic_robot.sim.world import World
+from idiotypic_robot.sim.world.model import World
 
 VERDICT_ANTIGENS = 2  # the verdict names a span's most frequent dominant antigens (JSON: all)
 

@@ -23,7 +23,7 @@ from idiotypic_robot.experiments.anatomy import (
     analyse_run,
     check_summary,
 )
-from idiotypic_robot.sim.world import World
+from idiotypic_robot.sim.world.model import World
 
 NO_DETAIL = ("trajectory and selections not stored (the experiment ran without "
              "--keep-trajectories): rooms from doorways_passed only; no room times, stuck "
@@ -34,7 +34,7 @@ TRAP_KINDS = (("wedged", "wedged"), ("loop", "loops"), ("wandering", "wandering"
 
 
 def load_world_file(path: str | Path, cache: dict[str, World] | None = None) -> World:
-    from idiotypic_robot.sim.world_file import load_world
+    from idiotypic_robot.sim.world.files import load_world
 
     key = str(Path(path).resolve())
     if cache is not None and key in cache:

@@ -15,7 +15,7 @@ import numpy as np
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.headless.metrics import TRAJECTORY_WIDTHS
 from idiotypic_robot.sim import geometry as geo
-from idiotypic_robot.sim.world import World
+from idiotypic_robot.sim.world.model import World
 
 if TYPE_CHECKING:
     from idiotypic_robot.experiments.anatomy import AnatomySettings, Names

@@ -10,7 +10,7 @@
   `loop_min_antibodies` to `loop_max_antibodies` antibodies, each of them winning at least
   `loop_min_turns` separate stretches of the span (so the robot returns to it), at a positive
   mean reward (over the span's scored periods), with no route progress: route_left
-  (sim.world.route_left: the straight legs through the doorways still ahead to the goal line)
+  (sim.world.model.route_left: the straight legs through the doorways still ahead to the goal line)
   at the span's end is not below its value at the start by more than `loop_progress_tolerance`
   m. Scanned from the left: each loop is the longest span from its first period that meets
   every condition, and the next is looked for after it;
@@ -48,7 +48,7 @@ from idiotypic_robot.headless.metrics import (
     TRAJECTORY_WIDTHS,
     refused_flags,
 )
-from idiotypic_robot.sim.world import route_left
+from idiotypic_robot.sim.world.model import route_left
 
 if TYPE_CHECKING:
     from idiotypic_robot.experiments.anatomy import AnatomySettings

@@ -1,6 +1,6 @@
 """Generated worlds in protocols: `world: {generate: {seeds: [...], rooms, size, ...}}`.
 
-A group's `world` may ask for generated worlds (sim/world_generator.py): it expands into one
+A group's `world` may ask for generated worlds (sim/world/generator.py): it expands into one
 world per seed, each run spec naming its world's generator options in `world_generator`.
 Before runs start, `materialise` generates each world once (or, resuming a results dir, takes
 the file that dir already holds), adds the file's sha256 to every spec (so the protocol hash,
@@ -23,14 +23,14 @@ from typing import Any
 
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.experiments.calibration import checks
-from idiotypic_robot.sim.solvability import cache_dir
-from idiotypic_robot.sim.world_generator import (
+from idiotypic_robot.sim.world.generator import (
     WorldOptions,
     check_options,
     generate_world,
     generator_config,
     world_sha256,
 )
+from idiotypic_robot.sim.world.solvability import cache_dir
 
 WORLD_KEYS = {"generate"}
 GENERATE_KEYS = {"seeds", "rooms", "size", "obstacles", "door_width"}

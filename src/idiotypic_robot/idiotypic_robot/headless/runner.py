@@ -28,7 +28,8 @@ from idiotypic_robot.headless.metrics import TRAJECTORY_DECIMALS, run_summary
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_fields, check_timing
 from idiotypic_robot.paths import config_overlay
-from idiotypic_robot.sim import SimParams, Simulator, World, kernel_loading, load_world
+from idiotypic_robot.sim import SimParams, Simulator, World, load_world
+from idiotypic_robot.sim.sensors import kernel_loading
 
 
 @dataclass(frozen=True, slots=True)

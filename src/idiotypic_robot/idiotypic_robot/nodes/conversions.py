@@ -167,7 +167,7 @@ def fill_arbiter_state(s: Any, selection: Selection | None, concentrations: np.n
 def world_markers(world: Any, stamp: Any) -> list[Any]:
     """visualization_msgs Markers of a world in frame odom: walls and boxes (one line list),
     cylinders, doorway gaps (one line list), markers (cubes; the last is the goal)."""
-    from idiotypic_robot.sim import world as wmod
+    from idiotypic_robot.sim.world import model as wmod
 
     markers = []
 

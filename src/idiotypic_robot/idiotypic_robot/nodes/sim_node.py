@@ -138,7 +138,8 @@ class SimNode(ManagedNode):
     # ---- set-up ----------------------------------------------------------------------------
 
     def _make_sim(self) -> Any:
-        from idiotypic_robot.sim import Simulator, kernel_loading, load_world
+        from idiotypic_robot.sim import Simulator, load_world
+        from idiotypic_robot.sim.sensors import kernel_loading
 
         kernel_loading.prepare(round(self.params["timeout"] * self.params["control_rate"]))
         params, world_file = simulator_inputs(

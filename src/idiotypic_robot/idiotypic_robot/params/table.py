@@ -47,8 +47,8 @@ LOG_TIMES = ("receive", "publication")
 ROS_BUILTIN_PARAMS = ("use_sim_time", "start_type_description_service")
 ROS_BUILTIN_PREFIXES = ("qos_overrides.",)
 # How the robot meets the world (sim.yaml `contact_model`).
-# stage-2.0.1: on Stage's occupancy raster (sim/raster.py); stage-2.0.1-exact: the same position
-# model testing the exact polygons.
+# stage-2.0.1: on Stage's occupancy raster (sim/contacts/raster.py); stage-2.0.1-exact: the same
+# position model testing the exact polygons. Built by sim/contacts (make_contacts).
 CONTACT_MODELS = ("stage-2.0.1", "stage-2.0.1-exact", "stage", "physics")
 # The dominant-3/7 rule's "faster antibodies": the speed the odometry measured between the two
 # readings, or the antibody's own signed speed of Table II (learning.yaml `speed_reading`).

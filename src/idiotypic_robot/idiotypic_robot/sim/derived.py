@@ -1,15 +1,16 @@
 """A content-addressed cache of what is derived from a world file: computed once per content.
 
 Loading a world validates it (the goal's finish poses among other things, about a second on
-Maze World) and proves it solvable (sim/solvability.py, another second). Both results depend
-only on the file's bytes, the simulator parameters and the code that derives them, so each is
-stored under a key hashed from exactly those:
+Maze World) and proves it solvable (sim/world/solvability.py, another second). Both results
+depend only on the file's bytes, the simulator parameters and the code that derives them, so
+each is stored under a key hashed from exactly those:
 
 - the file's bytes and `repr` of the parameters that matter (`SimParams` for both);
 - `kind` and its version number, named by the caller (bump it when a derivation's result
   for the same input changes in a way the code hash below cannot see);
-- `code_version()`: a hash of the source of every module of this package (sim/), so any edit
-  to the simulator or the world model derives again rather than reading a stale answer;
+- `code_version()`: a hash of the source of every module of this package (sim/ and its
+  subpackages), so any edit to the simulator or the world model derives again rather than
+  reading a stale answer;
 - `CACHE_VERSION`, the layout of the stored files.
 
 The value is whatever the derivation returned (pickled), kept in this process (a run, a
@@ -51,10 +52,12 @@ def cache_dir() -> Path:
 
 @cache
 def code_version() -> str:
-    """Hash of the source of every module in this package (file names and bytes, sorted)."""
+    """Hash of the source of every module in this package and its subpackages (paths relative
+    to sim/ and bytes, sorted)."""
     h = hashlib.sha256()
-    for path in sorted(Path(__file__).parent.glob("*.py")):
-        h.update(path.name.encode() + b"\0")
+    root = Path(__file__).parent
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0")
         try:
             h.update(path.read_bytes())
         except OSError:

@@ -1,9 +1,10 @@
 """The simulated Pioneer P3DX in a world: its base, numpy sensors, the task's bookkeeping.
 
 One `step(v, w)` is one control tick (params.control_dt) of `params.substeps` substeps. How the
-base meets the world is sim.yaml's `contact_model`: "stage" (stage_contacts: a colliding step
-is refused, as Stage's position model does) or "physics" (physics_contacts: pymunk's contact
-solver, the robot slides along walls).
+base meets the world is sim.yaml's `contact_model`, built by sim/contacts (`make_contacts`):
+"stage-2.0.1" (Stage 2.0.1's position model on its occupancy raster, which the laser and sonars
+trace too), "stage-2.0.1-exact" (the same against the exact polygons), "stage" (a colliding
+substep is refused) or "physics" (pymunk's contact solver, the robot slides along walls).
 """
 
 from __future__ import annotations
@@ -14,28 +15,23 @@ from pathlib import Path
 import numpy as np
 
 from idiotypic_robot.core.sensing import Blob, SensorFrame
-from idiotypic_robot.sim import blobfinder as stage_blobs
-from idiotypic_robot.sim import world as wmod
-from idiotypic_robot.sim.camera import (
+from idiotypic_robot.sim.contacts import make_contacts
+from idiotypic_robot.sim.geometry import point_in_polygon
+from idiotypic_robot.sim.params import SimParams
+from idiotypic_robot.sim.sensors import blobfinder as stage_blobs
+from idiotypic_robot.sim.sensors.camera import (
     max_finish_distance,
     occluded_area_bound,
     project_marker,
     project_markers,
 )
-from idiotypic_robot.sim.geometry import point_in_polygon
-from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.physics_contacts import PhysicsContacts
-from idiotypic_robot.sim.raster_contacts import RasterContacts
-from idiotypic_robot.sim.stage201_contacts import Stage201Contacts
-from idiotypic_robot.sim.stage_contacts import StageContacts
-from idiotypic_robot.sim.world import World
-from idiotypic_robot.sim.world_file import load_world
+from idiotypic_robot.sim.world import model as wmod
+from idiotypic_robot.sim.world.files import load_world
+from idiotypic_robot.sim.world.model import World
 
 MOTION_NOISE_BATCH = 1024  # actuation-noise draws made at a time
 LAG_BATCH = 1024  # sensor-lag draws made at a time
 NS = 1_000_000_000
-CONTACTS = {"stage-2.0.1": RasterContacts, "stage-2.0.1-exact": Stage201Contacts,
-            "stage": StageContacts, "physics": PhysicsContacts}  # by sim.yaml contact_model
 
 
 class Simulator:
@@ -47,7 +43,7 @@ class Simulator:
         self.seed = int(seed)
         if self.seed < 0:
             raise ValueError("seed must be >= 0")
-        self._base = CONTACTS[p.contact_model](world, p)
+        self._base = make_contacts(world, p)
         self._rays = wmod.build_ray_geometry(world, 0)
         # The laser and sonars: Stage's raster where the contacts use it, else exact rays (the
         # blob finder's rays are exact either way).

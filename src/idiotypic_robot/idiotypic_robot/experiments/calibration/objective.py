@@ -176,9 +176,9 @@ def distance(
 
 def run_progress(result: Mapping[str, Any], world: Any) -> float:
     """How far a run got, 0 (at the start) to 1 (finished): the fraction of the world's route
-    (sim.world.route_length: doorway centres in order, then the goal line) it no longer has
+    (sim.world.model.route_length: doorway centres in order, then the goal line) it no longer has
     ahead of it. A run that did not finish is credited at most its doorways' share."""
-    from idiotypic_robot.sim.world import route_left, route_length
+    from idiotypic_robot.sim.world.model import route_left, route_length
 
     if result.get("finished"):
         return 1.0

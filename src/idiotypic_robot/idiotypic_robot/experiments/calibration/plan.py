@@ -141,7 +141,7 @@ def write_trial_world(document: Any) -> Path:
     """A trial's world document as a file named by its content in the cache's worlds/."""
     import yaml
 
-    from idiotypic_robot.sim.solvability import cache_dir
+    from idiotypic_robot.sim.world.solvability import cache_dir
 
     text = yaml.safe_dump(document, sort_keys=False)
     sha = hashlib.sha256(text.encode()).hexdigest()

@@ -1,9 +1,9 @@
 """Which ray kernels a simulation runs: numba's loading is paid only where it can pay off.
 
-The kernel sets (sim/geometry.py) give bit-identical results. `prepare(ticks)`, called by
+The kernel sets (sim/sensors/raycast.py) give bit-identical results. `prepare(ticks)`, called by
 whatever is about to simulate `ticks` ticks (None: an unknown number), picks:
 
-- `$IDIOTYPIC_RAY_KERNELS` set: that set, as sim/geometry.py does (loaded up front);
+- `$IDIOTYPIC_RAY_KERNELS` set: that set, as sim/sensors/raycast.py does (loaded up front);
 - config/kernels.yaml `kernels: c` (the default): the C kernels when they load (compiled once
   per content, then a few milliseconds to load); numba is then never imported. When they
   cannot be had (no compiler), as for `kernels: numba`:
@@ -29,11 +29,11 @@ import numpy as np
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.files import read_mapping
 from idiotypic_robot.paths import config_path
-from idiotypic_robot.sim import geometry
+from idiotypic_robot.sim.sensors import raycast
 
 KERNELS_FILE = "kernels.yaml"
 KEYS = ("kernels", "compiler", "cflags", "numba_min_ticks")
-KERNELS_MODULE = "idiotypic_robot.sim.ray_kernels"
+KERNELS_MODULE = "idiotypic_robot.sim.sensors.ray_kernels"
 _loader: list[threading.Thread] = []  # the background load, once per process
 
 
@@ -46,8 +46,8 @@ def settings() -> dict:
     def bad(key: str, what: str) -> InputError:
         return InputError(f"{path}: {key}: {data[key]!r} must be {what}")
 
-    if data["kernels"] not in geometry.RAY_KERNELS:
-        raise bad("kernels", f"one of {', '.join(geometry.RAY_KERNELS)}")
+    if data["kernels"] not in raycast.RAY_KERNELS:
+        raise bad("kernels", f"one of {', '.join(raycast.RAY_KERNELS)}")
     if not isinstance(data["compiler"], str) or not data["compiler"].strip():
         raise bad("compiler", "a command name")
     flags = data["cflags"]
@@ -62,21 +62,21 @@ def settings() -> dict:
 def prepare(ticks: int | None) -> str:
     """Choose the kernels for a simulation of `ticks` ticks; 'c', 'numba', 'numpy' or
     'loading' (numpy while numba loads)."""
-    chosen = os.environ.get(geometry.KERNELS_ENV)
+    chosen = os.environ.get(raycast.KERNELS_ENV)
     if chosen:
-        return geometry.use_ray_kernels(chosen)
+        return raycast.use_ray_kernels(chosen)
     preferred = settings()["kernels"]
     if preferred == "c":
-        if geometry.selected() == "c":
+        if raycast.selected() == "c":
             return "c"
         try:
-            geometry.load_kernels("c")
+            raycast.load_kernels("c")
         except ImportError:
             preferred = "numba"  # no compiler here: as if numba were configured
         else:
-            return geometry.use_ray_kernels("c")
+            return raycast.use_ray_kernels("c")
     if preferred == "numpy":
-        return geometry.use_ray_kernels("numpy")
+        return raycast.use_ray_kernels("numpy")
     return _prepare_numba(ticks)
 
 
@@ -85,12 +85,12 @@ def _prepare_numba(ticks: int | None) -> str:
         return "numba"
     loading = bool(_loader) and _loader[0].is_alive()
     if not loading and KERNELS_MODULE in sys.modules:  # loaded already: nothing more to pay
-        return geometry.use_ray_kernels("numba")
+        return raycast.use_ray_kernels("numba")
     if loading:
         return "loading"
     if _loader or (ticks is not None and ticks < settings()["numba_min_ticks"]):
-        return geometry.use_ray_kernels("numpy")  # short, or numba failed to load before
-    geometry.use_ray_kernels("numpy")
+        return raycast.use_ray_kernels("numpy")  # short, or numba failed to load before
+    raycast.use_ray_kernels("numpy")
     thread = threading.Thread(target=_load_numba, name="numba-kernels", daemon=False)
     _loader.append(thread)
     thread.start()
@@ -101,12 +101,12 @@ def wait() -> str:
     """Let a background load finish (tests, benchmarks); the kernels then in use."""
     if _loader:
         _loader[0].join()
-    return geometry.selected() or "numpy"
+    return raycast.selected() or "numpy"
 
 
 def _numba_selected() -> bool:
     """Whether the numba kernels are the selected set (without selecting any)."""
-    return geometry.selected() == "numba"
+    return raycast.selected() == "numba"
 
 
 def _load_numba() -> None:
@@ -122,7 +122,7 @@ def _load_numba() -> None:
             return
     else:
         return
-    geometry.use_ray_kernels("numba")
+    raycast.use_ray_kernels("numba")
 
 
 def _warm_steps() -> Iterator[None]:
@@ -130,16 +130,16 @@ def _warm_steps() -> Iterator[None]:
     import numba  # noqa: F401 - the costly import, one step of its own
 
     yield
-    from idiotypic_robot.sim import ray_kernels
+    from idiotypic_robot.sim.sensors import ray_kernels
 
     yield
-    rays = geometry.RayGeometry()
-    rays.add_polygon(((1.0, -1.0), (2.0, -1.0), (2.0, 1.0), (1.0, 1.0)))
-    rays.add_circle((0.0, 3.0), 0.5)
-    ray_kernels.scan(rays, 0.0, 0.0, -1.5, 0.1, 31, 5.0)
+    g = raycast.RayGeometry()
+    g.add_polygon(((1.0, -1.0), (2.0, -1.0), (2.0, 1.0), (1.0, 1.0)))
+    g.add_circle((0.0, 3.0), 0.5)
+    ray_kernels.scan(g, 0.0, 0.0, -1.5, 0.1, 31, 5.0)
     yield
     zeros = np.zeros(3)
-    ray_kernels.cast_rays(rays, zeros, zeros, np.linspace(-1.0, 1.0, 3), 5.0)
+    ray_kernels.cast_rays(g, zeros, zeros, np.linspace(-1.0, 1.0, 3), 5.0)
     yield
     ray_kernels.pixel_columns(0, 3, 0.0, 3.0, 1.0, 1.0, 5.0, 0.1, -0.1, 10)
     yield

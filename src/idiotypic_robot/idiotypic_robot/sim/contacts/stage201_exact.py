@@ -1,5 +1,6 @@
-"""The robot base as Stage 2.0.1's position model moves it (sim.yaml `contact_model:
-stage-2.0.1`).
+"""The robot base as Stage 2.0.1's position model moves it, against the exact polygons
+(sim.yaml `contact_model: stage-2.0.1-exact`; stage-2.0.1 is the same on Stage's raster,
+stage201_raster.py).
 
 Read from Stage 2.0.1 (src/model.c, src/model_position.c): in velocity mode the command is
 the velocity, unclamped and with no acceleration limit. Each update is one explicit Euler step
@@ -20,10 +21,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from idiotypic_robot.sim.contacts.stage import PlanarBase, world_obstacles
 from idiotypic_robot.sim.geometry import Point, point_in_polygon
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.stage_contacts import PlanarBase, world_obstacles
-from idiotypic_robot.sim.world import World
+from idiotypic_robot.sim.world.model import World
 
 CREEP_STEPS = 5  # Stage redoes a colliding move in sub-steps of interval / 5
 CELL = 0.5  # m, cells of the candidate cache

@@ -11,9 +11,9 @@ import itertools
 import math
 from collections.abc import Sequence
 
-from idiotypic_robot.sim.camera import max_finish_distance, project_marker
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.world import Room, World
+from idiotypic_robot.sim.sensors.camera import max_finish_distance, project_marker
+from idiotypic_robot.sim.world.model import Room, World
 
 CELL = 8  # characters inside a room of the layout sketch
 FINISH_STEP = 0.01  # m, resolution of the head-on finish distance
@@ -54,9 +54,9 @@ def finish_distance(world: World, params: SimParams) -> float:
 
 
 def _stage_finish_distance(world: World, params: SimParams) -> float:
-    from idiotypic_robot.sim import blobfinder
-    from idiotypic_robot.sim.geometry import RayGeometry
-    from idiotypic_robot.sim.world import goal_face
+    from idiotypic_robot.sim.sensors import blobfinder
+    from idiotypic_robot.sim.sensors.raycast import RayGeometry
+    from idiotypic_robot.sim.world.model import goal_face
 
     face = goal_face(world)
     faces = blobfinder.face_segments([face])

@@ -4,7 +4,7 @@
 `load_world` accepts: square rooms of side `size` on a self-avoiding route over the cells of
 config/world_generator.yaml's grid (consecutive rooms share a wall, which holds their doorway),
 LO-HI boxes and cylinders per room kept clear of the doorways, the start and the goal line,
-redrawn until the loader's own solvability proof (sim/solvability.py) passes. The same options
+redrawn until the loader's own solvability proof (sim/world/solvability.py) passes. The same options
 give the same bytes. Every default, range and choice is in config/world_generator.yaml, read by
 `generator_config`; `check_options` validates user options with one-line errors naming them.
 """
@@ -22,9 +22,9 @@ import yaml
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.files import parse_yaml, read_mapping
 from idiotypic_robot.paths import config_path
-from idiotypic_robot.sim import solvability
-from idiotypic_robot.sim import world_layout as lay
 from idiotypic_robot.sim.params import SimParams
+from idiotypic_robot.sim.world import layout as lay
+from idiotypic_robot.sim.world import solvability
 
 CONFIG_FILE = "world_generator.yaml"
 OPTION_NAMES = ("seed", "rooms", "size", "obstacles", "door_width")
@@ -143,7 +143,7 @@ def generate_world(options: WorldOptions, params: SimParams | None = None,
                    cfg: dict[str, Any] | None = None) -> str:
     """The world file's text; InputError (naming --obstacles) when no obstacle layout passes
     the solvability proof within `proof_attempts`."""
-    from idiotypic_robot.sim.world_file import parse_world
+    from idiotypic_robot.sim.world.files import parse_world
 
     cfg = cfg if cfg is not None else generator_config()
     params = params if params is not None else SimParams.from_yaml()

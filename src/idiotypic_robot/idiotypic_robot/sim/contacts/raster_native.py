@@ -1,6 +1,6 @@
-"""sim/raster_kernels.c, compiled once per content and loaded with ctypes (as ray_native.py
+"""sim/contacts/raster_kernels.c, compiled once per content and loaded with ctypes (as ray_native.py
 does for the ray kernels: same compiler, flags and cache). `available()` is None when it
-cannot be built; sim/raster.py then walks in Python (sim/raster_reference.py)."""
+cannot be built; sim/contacts/raster.py then walks in Python (sim/contacts/raster_reference.py)."""
 
 from __future__ import annotations
 
@@ -15,10 +15,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from idiotypic_robot.sim import ray_native
+from idiotypic_robot.sim.sensors import ray_native
 
 if TYPE_CHECKING:
-    from idiotypic_robot.sim.raster import Raster
+    from idiotypic_robot.sim.contacts.raster import Raster
 
 SOURCE = Path(__file__).with_name("raster_kernels.c")
 
@@ -45,7 +45,7 @@ SIGNATURES = {
 
 @cache
 def _library() -> ctypes.CDLL | None:
-    from idiotypic_robot.sim.kernel_loading import settings
+    from idiotypic_robot.sim.sensors.kernel_loading import settings
 
     config = settings()
     try:
@@ -74,7 +74,7 @@ def _ptr(a: np.ndarray) -> int:
 
 
 class Native:
-    """The wrappers sim/raster.py calls (one grid struct per Raster)."""
+    """The wrappers sim/contacts/raster.py calls (one grid struct per Raster)."""
 
     def __init__(self, lib: ctypes.CDLL) -> None:
         self.lib = lib

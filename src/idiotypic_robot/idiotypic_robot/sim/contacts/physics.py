@@ -12,10 +12,10 @@ from collections.abc import Sequence
 
 import pymunk
 
-from idiotypic_robot.sim import world as wmod
 from idiotypic_robot.sim.geometry import Point
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.world import World
+from idiotypic_robot.sim.world import model as wmod
+from idiotypic_robot.sim.world.model import World
 
 ROBOT = 1  # pymunk collision type of the robot's shape
 DRIVE_ACCEL = 60.0  # m/s^2 (and rad/s^2 per kg m^2) the drive joints may apply: wheels grip

@@ -1,8 +1,8 @@
-/* C kernels for RayGeometry.scan and RayGeometry.cast_rays (sim/geometry.py), the camera's
- * pixel counting and the blob finder's face columns; loaded by sim/ray_native.py.
+/* C kernels for RayGeometry.scan and RayGeometry.cast_rays (sim/sensors/raycast.py), the camera's
+ * pixel counting and the blob finder's face columns; loaded by sim/sensors/ray_native.py.
  *
- * Each function does the float operations of its numba twin in sim/ray_kernels.py (and so of
- * the numpy reference, sim/ray_reference.py) one element at a time, in the same order: only
+ * Each function does the float operations of its numba twin in sim/sensors/ray_kernels.py (and so
+ * of the numpy reference, sim/sensors/ray_reference.py) one element at a time, in the same order: only
  * +, -, *, /, comparisons, floor, ceil, fmod, fabs and sqrt, all exact or correctly rounded in
  * IEEE double arithmetic. The compiler flags (config/kernels.yaml) forbid fast-math and the
  * fusing of a multiply and an add, so the results are those of the reference bit for bit.

@@ -9,9 +9,9 @@ sonar rays through it too, a range ending where the ray enters the first marked 
 
 Here: walls, boxes, the goal board and each blocking line (when its doorway closes) are
 rendered as Stage renders a polygon's edges; a cylinder, which Stage cannot hold, as the cells
-its circle passes through. The walks are the C functions of sim/raster_kernels.c (see there),
-loaded by sim/raster_native.py; sim/raster_reference.py holds the same walks in Python (the
-tests compare them; a machine without a C compiler runs them, slowly).
+its circle passes through. The walks are the C functions of sim/contacts/raster_kernels.c (see
+there), loaded by sim/contacts/raster_native.py; sim/contacts/raster_reference.py holds the same
+walks in Python (the tests compare them; a machine without a C compiler runs them, slowly).
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from idiotypic_robot.sim import raster_reference as ref
+from idiotypic_robot.sim.contacts import raster_reference as ref
 from idiotypic_robot.sim.geometry import Point
-from idiotypic_robot.sim.world import World, blocking_polygon, static_polygons
+from idiotypic_robot.sim.world.model import World, blocking_polygon, static_polygons
 
 MARGIN_CELLS = 2  # free cells kept around the world's walls
 DIST_MAX = 255  # the distance field's cap, cells (raster_kernels.c)
@@ -194,6 +194,6 @@ def shared_raster(world: World, closed: int = 0) -> Raster:
 
 
 def _native() -> Any:  # raster_native.Native, or None without a compiler
-    from idiotypic_robot.sim import raster_native
+    from idiotypic_robot.sim.contacts import raster_native
 
     return raster_native.available()

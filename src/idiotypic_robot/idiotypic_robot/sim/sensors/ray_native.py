@@ -1,15 +1,15 @@
-"""The C ray kernels (sim/ray_kernels.c): compiled once per content, loaded with ctypes.
+"""The C ray kernels (sim/sensors/ray_kernels.c): compiled once per content, loaded with ctypes.
 
 `load()` compiles ray_kernels.c with the compiler and flags of config/kernels.yaml into a
 shared library stored under the derived-data cache (sim/derived.py's `cache_dir()`, folder
 `native/`), named by a hash of the source's bytes, the compiler, the flags and the platform:
 any edit to the source or the flags compiles again, a later process just loads the file
 (a few milliseconds). A cache that cannot be written compiles into a temporary folder. No
-compiler, a failed compile or a missing source raises ImportError (sim/geometry.py then falls
+compiler, a failed compile or a missing source raises ImportError (sim/sensors/raycast.py then falls
 back to the numba kernels, then numpy); the failure is remembered for the process.
 
 The wrappers below are what RayGeometry and the camera call, with the argument lists of
-sim/ray_kernels.py. arctan2, hypot, arcsin, cos, sin and the cull's mean are evaluated by
+sim/sensors/ray_kernels.py. arctan2, hypot, arcsin, cos, sin and the cull's mean are evaluated by
 numpy exactly as there, so the results are the numpy reference's bit for bit
 (test/test_sim_kernels.py). A call's arguments are packed into a struct (SCAN_ARGS...) and
 passed by address: ctypes' conversion of each argument costs more than a kernel's work. A
@@ -34,10 +34,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from idiotypic_robot.sim import derived
-from idiotypic_robot.sim.geometry import TABLES_KEPT
+from idiotypic_robot.sim.sensors.raycast import TABLES_KEPT
 
 if TYPE_CHECKING:
-    from idiotypic_robot.sim.geometry import RayGeometry
+    from idiotypic_robot.sim.sensors.raycast import RayGeometry
 
 SOURCE = Path(__file__).with_name("ray_kernels.c")
 CACHE_KIND = "native"
@@ -78,7 +78,7 @@ def library_path(key: str) -> Path:
 @cache
 def _loaded() -> ctypes.PyDLL | ImportError:
     """The library, or the reason it cannot be had (remembered: one attempt per process)."""
-    from idiotypic_robot.sim.kernel_loading import settings
+    from idiotypic_robot.sim.sensors.kernel_loading import settings
 
     config = settings()
     try:

@@ -3,14 +3,15 @@
 
 Stage 2.0.1 (src/model.c stg_model_update_pose, src/model_position.c): in velocity mode the
 command is the velocity, unclamped and with no acceleration limit. Each update is one explicit
-Euler step of the update interval, with the heading from before the step. The body is tested
-at the new pose by tracing each edge of its outline through the world's raster (sim/raster.py:
-a hit is any traced cell that holds an obstacle's outline). On a hit the move is undone and
-redone in steps of a fifth of the interval until one collides (a do-while with no step limit
-in Stage; here at most sim.yaml `creep_max_steps`); the last free pose is kept, the velocity
-zeroed and the stall flag set. A free move clears the flag; with a zero command nothing moves
-and the flag keeps its value. The same raster gives the laser and the sonars their ranges
-(Simulator). `stage-2.0.1-exact` (stage201_contacts.py) tests the exact polygons instead.
+Euler step of the update interval, with the heading from before the step. The body is tested at
+the new pose by tracing each edge of its outline through the world's raster
+(sim/contacts/raster.py: a hit is any traced cell that holds an obstacle's outline). On a hit
+the move is undone and redone in steps of a fifth of the interval until one collides (a
+do-while with no step limit in Stage; here at most sim.yaml `creep_max_steps`); the last free
+pose is kept, the velocity zeroed and the stall flag set. A free move clears the flag; with a
+zero command nothing moves and the flag keeps its value. The same raster gives the laser and
+the sonars their ranges (Simulator). `stage-2.0.1-exact` (stage201_exact.py) tests the exact
+polygons instead.
 """
 
 from __future__ import annotations
@@ -19,11 +20,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from idiotypic_robot.sim.contacts.raster import Raster, shared_raster
+from idiotypic_robot.sim.contacts.stage import PlanarBase
 from idiotypic_robot.sim.geometry import Point
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.raster import Raster, shared_raster
-from idiotypic_robot.sim.stage_contacts import PlanarBase
-from idiotypic_robot.sim.world import World, blocking_polygon
+from idiotypic_robot.sim.world.model import World, blocking_polygon
 
 
 class RasterContacts(PlanarBase):

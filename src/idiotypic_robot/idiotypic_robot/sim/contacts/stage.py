@@ -20,10 +20,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from idiotypic_robot.sim import world as wmod
 from idiotypic_robot.sim.geometry import Point, polygon_area
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.world import World
+from idiotypic_robot.sim.world import model as wmod
+from idiotypic_robot.sim.world.model import World
 
 GRID_CELL = 1.0  # m, obstacle grid cell (larger than any tick's reach beyond the robot)
 PARALLEL = 1e-12  # |cross product| of unit normals below which two edges share an axis

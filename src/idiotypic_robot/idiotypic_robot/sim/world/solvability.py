@@ -30,7 +30,7 @@ def proof_key(data: bytes, params: SimParams) -> str:
 def unsolved_leg_cached(world: object, data: bytes, params: SimParams) -> int | None:
     """`planning.unsolved_leg(world, params)` for the world parsed from `data`, cached."""
     def prove() -> int | None:
-        from idiotypic_robot.sim.planning import unsolved_leg
+        from idiotypic_robot.sim.world.planning import unsolved_leg
 
         return unsolved_leg(world, params)  # type: ignore[arg-type]
 

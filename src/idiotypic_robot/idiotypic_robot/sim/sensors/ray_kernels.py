@@ -1,7 +1,7 @@
-"""numba kernels for `RayGeometry.scan` and `RayGeometry.cast_rays` (sim/geometry.py) and the
-camera's pixel counting (`pixel_columns`, sim/camera.py).
+"""numba kernels for `RayGeometry.scan` and `RayGeometry.cast_rays` (sim/sensors/raycast.py) and the
+camera's pixel counting (`pixel_columns`, sim/sensors/camera.py).
 
-They do the numpy reference's (sim/ray_reference.py) float operations one element at a time,
+They do the numpy reference's (sim/sensors/ray_reference.py) float operations one element at a time,
 in the same order, so their results are bit-identical to it (test/test_sim_kernels.py). Only
 +, -, *, /, comparisons, floor, ceil, fmod (exact or correctly rounded in IEEE arithmetic) and
 sqrt (correctly rounded) happen in the kernels. arctan2, hypot, arcsin, cos and sin do not:
@@ -12,7 +12,7 @@ and pass them in.
 `cache=True`: the compiled code is stored in __pycache__ beside this file (numba falls back
 to a per-user cache directory, or NUMBA_CACHE_DIR, where that is not writable), so a process
 compiles these once and later processes load them. Importing this module raises ImportError
-when numba is missing; geometry.py then uses the numpy path.
+when numba is missing; raycast.py then uses the numpy path.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 if TYPE_CHECKING:
-    from idiotypic_robot.sim.geometry import RayGeometry
+    from idiotypic_robot.sim.sensors.raycast import RayGeometry
 
 _JIT = {"cache": True, "error_model": "numpy", "nogil": True}  # IEEE division, no exceptions
 TWO_PI = 2.0 * np.pi

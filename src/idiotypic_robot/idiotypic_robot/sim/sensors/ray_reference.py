@@ -1,8 +1,8 @@
 """The numpy reference of the sensor kernels: `RayGeometry.scan` and `RayGeometry.cast_rays`
-(sim/geometry.py) and the camera's pixel counting (`pixel_columns`, sim/camera.py).
+(sim/sensors/raycast.py) and the camera's pixel counting (`pixel_columns`, sim/sensors/camera.py).
 
 Vectorised over (rays x edges), (edge x beams it spans) or image columns; the numba kernels
-of sim/ray_kernels.py reproduce these results bit for bit (test/test_sim_kernels.py). Used
+of sim/sensors/ray_kernels.py reproduce these results bit for bit (test/test_sim_kernels.py). Used
 when $IDIOTYPIC_RAY_KERNELS=numpy or numba is not installed.
 """
 
@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from idiotypic_robot.sim.geometry import RayGeometry
+    from idiotypic_robot.sim.sensors.raycast import RayGeometry
 
 
 def beam_range(lo: np.ndarray, span: np.ndarray, half_fan: float, step: float, count: int

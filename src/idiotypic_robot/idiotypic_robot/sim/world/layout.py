@@ -2,7 +2,7 @@
 
 Plain functions over a seeded `Draw` (Python's Mersenne Twister through `random()` only, whose
 sequence for a given seed Python guarantees across versions), so the same seed and options give
-the same world everywhere. sim/world_generator.py assembles them into a world file and proves it.
+the same world everywhere. sim/world/generator.py assembles them into a world file and proves it.
 """
 
 from __future__ import annotations

@@ -23,8 +23,8 @@ from functools import cache
 import numpy as np
 
 from idiotypic_robot.core.sensing import Blob
-from idiotypic_robot.sim.geometry import RayGeometry, kernels
 from idiotypic_robot.sim.params import SimParams
+from idiotypic_robot.sim.sensors.raycast import RayGeometry, kernels
 
 FACE_EPS = 1e-3  # m: a face is seen when nearer than the solid hit plus this (its own board)
 
@@ -52,7 +52,7 @@ def face_segments(faces: Sequence) -> np.ndarray:
     """Rows (x1, y1, x2, y2, nx, ny) of each face: its end points and front normal.
 
     `faces` are objects with `position`, `size` (face width) and `facing_deg`, such as
-    sim.world.Marker; the goal line is given as one such face spanning the line."""
+    sim.world.model.Marker; the goal line is given as one such face spanning the line."""
     rows = []
     for f in faces:
         phi = math.radians(f.facing_deg)

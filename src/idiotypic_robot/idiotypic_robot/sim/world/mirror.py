@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from idiotypic_robot.sim.world import Marker, Point, Pose, Room, Wall, World
+from idiotypic_robot.sim.world.model import Marker, Point, Pose, Room, Wall, World
 
 
 def _wrap_deg(a: float) -> float:

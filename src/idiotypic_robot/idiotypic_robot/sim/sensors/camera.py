@@ -15,8 +15,8 @@ import math
 import numpy as np
 
 from idiotypic_robot.core.sensing import Blob
-from idiotypic_robot.sim.geometry import RayGeometry, kernels
 from idiotypic_robot.sim.params import SimParams
+from idiotypic_robot.sim.sensors.raycast import RayGeometry, kernels
 
 NEAR = 0.02  # m, nearest depth the camera images
 OCCLUSION_SLACK_PX = 2  # see occluded_area_bound
@@ -27,7 +27,7 @@ def project_marker(marker, cam_x: float, cam_y: float, cam_yaw: float, params: S
     """The blob a marker makes in the image, or None if it is not seen.
 
     `marker` is any object with position, height, size, facing_deg and color_value (see
-    sim.world.Marker). `geometry=None` skips the occlusion test.
+    sim.world.model.Marker). `geometry=None` skips the occlusion test.
     """
     return project_markers([marker], (cam_x, cam_y, cam_yaw), params, geometry)[0][0]
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from idiotypic_robot.sim import geometry as geo
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.world import (
+from idiotypic_robot.sim.world.model import (
     World,
     blocking_polygon,
     fully_passed,
@@ -160,6 +160,6 @@ def _plan(world: World, params: SimParams, resolution: float | None) -> Route | 
 
 
 def _gap(world: World, i: int):
-    from idiotypic_robot.sim.world import doorway_geometry
+    from idiotypic_robot.sim.world.model import doorway_geometry
 
     return doorway_geometry(world)[i].gap

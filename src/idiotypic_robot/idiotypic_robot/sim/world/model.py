@@ -4,8 +4,8 @@ A `World` is a frozen, hashable description in world coordinates (metres, degree
 written in the file). Derived geometry (walls cut at the doorways, the blocking rectangles, the
 static polygons the physics and the laser use, the poses that finish a run) comes from the
 functions below, so a mirrored world is simply the reflected description. Reading and writing
-world files is sim/world_file.py (format in worlds/README.md); mirroring is sim/mirror.py
-(`python -m idiotypic_robot.sim.make_mirror IN.yaml OUT.yaml` writes a mirror image).
+world files is sim/world/files.py (format in worlds/README.md); mirroring is sim/world/mirror.py
+(`python -m idiotypic_robot.sim.world.make_mirror IN.yaml OUT.yaml` writes a mirror image).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.sim import geometry as geo
 from idiotypic_robot.sim.params import SimParams
+from idiotypic_robot.sim.sensors.raycast import RayGeometry
 
 Point = tuple[float, float]
 MARKER_GAP = 0.01  # m between a wall face and the marker mounted on it
@@ -253,9 +254,9 @@ def fully_passed(world: World, index: int, x: float, y: float, robot_radius: flo
     return geo.point_segment_distance(x, y, a, b) > robot_radius + world.blocking_thickness / 2.0
 
 
-def build_ray_geometry(world: World, closed: int = 0) -> geo.RayGeometry:
+def build_ray_geometry(world: World, closed: int = 0) -> RayGeometry:
     """Laser/camera geometry with the first `closed` doorways blocked."""
-    g = geo.RayGeometry()
+    g = RayGeometry()
     for poly in static_polygons(world):
         g.add_polygon(poly)
     for cyl in world.cylinders:
@@ -289,7 +290,7 @@ def goal_finish_points(world: World, params: SimParams, step: float | None = Non
     robot radius, facing the goal (the marker for the pinhole camera, square on to the line for
     Stage's blob finder), from which its blob exceeds finish_area (all doorways closed).
     `first`: stop at the first such pose (enough to prove there is one)."""
-    from idiotypic_robot.sim.camera import max_finish_distance, project_marker
+    from idiotypic_robot.sim.sensors.camera import max_finish_distance, project_marker
 
     step = step if step is not None else 2.0 * params.plan_resolution
     if params.camera_model == "stage":
@@ -320,7 +321,7 @@ def goal_finish_points(world: World, params: SimParams, step: float | None = Non
 
 
 def _free_in_last_room(world: World, params: SimParams, gx: np.ndarray, gy: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray, geo.RayGeometry]:
+                       ) -> tuple[np.ndarray, np.ndarray, RayGeometry]:
     """The candidate finish points inside the last room and clear of everything by the robot
     radius (every doorway closed), and the ray geometry with every doorway closed."""
     inside = geo.points_in_polygon(gx, gy, world.room(world.room_order[-1]).polygon)
@@ -334,7 +335,7 @@ def _stage_finish_points(world: World, params: SimParams, step: float, origin: P
                          first: bool) -> list[tuple[float, float, float]]:
     """goal_finish_points for camera_model stage: poses facing the goal line square on, within
     the range at which a blob can exceed finish_area, whose blob of the line does."""
-    from idiotypic_robot.sim import blobfinder
+    from idiotypic_robot.sim.sensors import blobfinder
 
     face = goal_face(world)
     faces = blobfinder.face_segments([face])

@@ -1,7 +1,7 @@
 """World files: load and validate them (format in worlds/README.md), and write them.
 
-`load_world` reads a file and proves it solvable (sim/solvability.py); `parse_world` validates a
-parsed document key by key, every problem an InputError naming file, key and value;
+`load_world` reads a file and proves it solvable (sim/world/solvability.py); `parse_world`
+validates a parsed document key by key, every problem an InputError naming file, key and value;
 `write_world` writes the fully explicit document that re-loads to an equal World.
 """
 
@@ -17,10 +17,11 @@ import yaml
 from idiotypic_robot.core.files import limits
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.files import decode_text, parse_yaml
-from idiotypic_robot.sim import derived, solvability
+from idiotypic_robot.sim import derived
 from idiotypic_robot.sim import geometry as geo
 from idiotypic_robot.sim.params import SimParams
-from idiotypic_robot.sim.world import (
+from idiotypic_robot.sim.world import solvability
+from idiotypic_robot.sim.world.model import (
     MARKER_GAP,
     STAGE_RESOLUTION,
     Box,
@@ -40,7 +41,7 @@ from idiotypic_robot.sim.world import (
     wall_of,
     wall_pieces,
 )
-from idiotypic_robot.sim.world_scale import scaled_document
+from idiotypic_robot.sim.world.scale import scaled_document
 
 TOP_KEYS = {"name", "finish_area", "doorway_width", "blocking_thickness", "marker_defaults",
             "walls", "obstacles", "rooms", "doorways", "start", "goal", "scale", "obstacle_scale",
@@ -54,7 +55,7 @@ WORLD_KIND, WORLD_VERSION = "world", 1  # the validated World in sim/derived.py'
 
 
 def load_world(path: str | Path, params: SimParams | None = None) -> World:
-    """Read and validate a world file, and prove it solvable (sim/solvability.py). Both are
+    """Read and validate a world file, and prove it solvable (sim/world/solvability.py). Both are
     cached per file content (sim/derived.py). Every problem is an InputError naming file, key
     and value."""
     path = Path(path)

@@ -1,4 +1,5 @@
-/* Stage 2.0.1's occupancy raster (sim/raster.py loads this file through sim/raster_native.py).
+/* Stage 2.0.1's occupancy raster (sim/contacts/raster.py loads this file through
+ * sim/contacts/raster_native.py).
  *
  * Stage keeps every model's outline in one matrix of square cells `res` wide (matrix.c), and
  * both its collision test and its range sensors walk lines through that matrix cell by cell

@@ -1,6 +1,6 @@
-"""The walks of sim/raster_kernels.c in plain Python, step for step (no jumps across free
+"""The walks of sim/contacts/raster_kernels.c in plain Python, step for step (no jumps across free
 squares: every cell on the way is tested). The tests compare the C walks with these; without a
-C compiler sim/raster.py runs them (slowly). See raster_kernels.c for what Stage does."""
+C compiler sim/contacts/raster.py runs them (slowly). See raster_kernels.c for what Stage does."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from idiotypic_robot.sim.raster import Raster
+    from idiotypic_robot.sim.contacts.raster import Raster
 
 PRECISION = 100000.0  # Stage's stage.h: coordinates are compared after rounding to 1e-5 m
 LEAVE_NUDGE = 0.00001  # m past a cell's left or lower edge where a walk lands (raytrace.c)
