@@ -10,7 +10,7 @@ NAME -->`. BLOCKS says which page holds which block:
   gives the same summary), the anatomy verdict of the README's example run, and the headline
   results against the paper (from docs/paper-results/report.json, the committed report);
 - docs/runs.md: the keys of a run summary (from a real run, described by SUMMARY_FIELDS);
-- docs/contacts.md and worlds/README.md: the world facts (sim.world_doc, from worlds/*.yaml),
+- docs/contacts.md and worlds/README.md: the world facts (sim.world.doc, from worlds/*.yaml),
   and in worlds/README.md the layout sketch;
 - docs/topics.md: the topic table (nodes.common.TOPICS);
 - docs/parameters.md: each node's parameters (params.table with config/params defaults) and
@@ -118,13 +118,13 @@ def _worlds() -> list:
 
 def world_facts() -> str:
     from idiotypic_robot.sim import SimParams
-    from idiotypic_robot.sim.world_doc import facts_table
+    from idiotypic_robot.sim.world.doc import facts_table
 
     return facts_table(_worlds(), SimParams.from_yaml())
 
 
 def maze_layout() -> str:
-    from idiotypic_robot.sim.world_doc import layout
+    from idiotypic_robot.sim.world.doc import layout
 
     return "```\n" + layout(_worlds()[0]) + "\n```"
 
