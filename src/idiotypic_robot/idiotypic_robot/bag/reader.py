@@ -43,11 +43,27 @@ class _Broken(Exception):
         self.span = span  # a damaged chunk's message time range, if its header was read
 
 
+def bag_file(path: str | Path) -> Path:
+    """The MCAP file of `path`: itself, or the one file a rosbag2 bag folder holds (as `ros2
+    bag record -o NAME` and `idiotypic bag record` write it: NAME/NAME_0.mcap, metadata.yaml)."""
+    path = Path(path)
+    if not path.is_dir():
+        return path
+    files = sorted(path.glob("*.mcap"))
+    if len(files) == 1:
+        return files[0]
+    if not files:
+        raise InputError(f"bag {path}: a folder with no .mcap file in it")
+    raise InputError(f"bag {path}: a folder of {len(files)} .mcap files (a split bag): give "
+                     f"one of them, e.g. {files[0]}")
+
+
 class BagReader:
-    """A rosbag2-style MCAP file opened for reading (context manager)."""
+    """A rosbag2-style MCAP file (or a bag folder holding one) opened for reading (context
+    manager)."""
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
+        self.path = bag_file(path)
         try:
             self._file = open(self.path, "rb")  # noqa: SIM115 - closed in close()
         except FileNotFoundError:
@@ -355,4 +371,4 @@ def recover(src: str | Path, dst: str | Path | None = None, overwrite: bool = Fa
     return recover_bag(src, dst, overwrite)
 
 
-__all__ = ["BagReader", "recover"]
+__all__ = ["BagReader", "bag_file", "recover"]

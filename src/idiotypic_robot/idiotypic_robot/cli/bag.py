@@ -1,7 +1,9 @@
-"""`idiotypic bag info|recover|play|report`: recorded runs (rosbag2-style MCAP files).
+"""`idiotypic bag info|record|recover|play|report`: recorded runs (rosbag2-style MCAP files,
+or bag folders holding one).
 
-info, recover and report need no ROS graph; play publishes onto it. A file whose writer was
-killed is read transparently up to its last intact record (a warning says how much).
+info, recover and report need no ROS graph; record (cli/bag_record.py) records a running one;
+play publishes onto it. A file whose writer was killed is read transparently up to its last
+intact record (a warning says how much).
 """
 
 from __future__ import annotations
@@ -30,6 +32,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("-v", "--verbose", action="store_true",
                    help="every run metadata value, full QoS and type hashes")
     p.set_defaults(func=cmd_info)
+
+    from idiotypic_robot.cli import bag_record
+
+    bag_record.add_parser(sub)
 
     p = sub.add_parser("recover", help="write a clean, indexed copy of an interrupted bag")
     p.add_argument("file")

@@ -23,7 +23,7 @@ COMMAND_MODULES = (
     "world",  # idiotypic world generate
     "launch",  # idiotypic launch
     "topic",  # idiotypic topic list|echo|hz|info
-    "bag",  # idiotypic bag info|play|report|recover
+    "bag",  # idiotypic bag info|record|play|report|recover
     "experiment",  # idiotypic experiment
     "report",  # idiotypic report
     "anatomy",  # idiotypic anatomy (where a run's time went)
