@@ -3,8 +3,9 @@ every benchmark, as `make bench`) or build/bench/partial.json (some of them).
 
 Every line a benchmark prints is kept (as well as printed), with the benchmark's name and wall
 time, the machine (cores, CPU model, load average before and after) and the commit. The
-speed table of docs/speed.md is generated from such a record (benchmarks/speed_table.py), so its
-figures come from one run and are given once.
+speed table of docs/speed.md, and every speed figure another page quotes, is generated from such
+a record (benchmarks/speed_table.py, idiotypic_robot.docs.speed), so its figures come from one
+run and are given once.
 """
 
 from __future__ import annotations

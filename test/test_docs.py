@@ -19,8 +19,9 @@ from idiotypic_robot.sim.world.files import parse_world
 
 def test_generated_blocks_are_current() -> None:
     """README.md, docs/*.md and worlds/README.md: the demo's summary, the anatomy verdict, the
-    headline results, the run summary's keys, world facts and layout, the topic table, every
-    node's parameters and the test catalogue."""
+    headline results and docs/reproducing.md's result claims (test_docs_results.py), the run
+    summary's keys, world facts and layout, the topic table, every node's parameters, the test
+    catalogue and the speed figures (test_docs_speed.py)."""
     assert docs.stale() == [], "run `.venv/bin/python -m idiotypic_robot.docs`"
 
 
@@ -64,17 +65,6 @@ def test_the_demo_summary_is_the_demos_run() -> None:
     run = build_parser().parse_args(docs.DEMO_RUN)
     assert (run.world, run.paratope, run.seed, run.system) == \
         (demo.world, demo.paratope, demo.seed, DEMO_SYSTEM)
-
-
-def test_the_headline_table_is_the_committed_reports() -> None:
-    """The README's results table reads docs/paper-results/report.json: Table VII's means."""
-    import json
-
-    report = json.loads(share_dir().joinpath(*docs.REPORT).read_text())
-    table = docs.headline_results()
-    maze = report["table_vii"]
-    assert " / ".join(f"{maze[s]['S']['mean']:.1f}" for s in docs.SYSTEMS) in table
-    assert " / ".join(f"{maze[s]['t']['mean']:.1f}" for s in docs.SYSTEMS) in table
 
 
 def test_the_test_catalogue_names_every_test_file() -> None:

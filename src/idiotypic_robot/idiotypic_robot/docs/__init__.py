@@ -8,7 +8,12 @@ NAME -->`. BLOCKS says which page holds which block:
 
 - README.md: what `make demo`'s run prints (the demo's run, headless: a lockstep graph run
   gives the same summary), the anatomy verdict of the README's example run, and the headline
-  results against the paper (from docs/paper-results/report.json, the committed report);
+  results against the paper (docs.results, from docs/paper-results/report.json, the committed
+  report);
+- docs/reproducing.md: every result claim (docs.results: ours beside the paper's with a
+  computed verdict, what Figs. 3, 5 and 6 show, which measures agree);
+- docs/speed.md, reproducing.md, calibration.md, beyond/evolved-paratopes.md: every speed
+  figure, quoted from the kept `make bench` record with its date and load (docs.speed);
 - docs/runs.md: the keys of a run summary (from a real run, described by SUMMARY_FIELDS);
 - docs/contacts.md and worlds/README.md: the world facts (sim.world.doc, from worlds/*.yaml),
   and in worlds/README.md the layout sketch;
@@ -19,13 +24,14 @@ NAME -->`. BLOCKS says which page holds which block:
   paragraph).
 
 The speed table of docs/speed.md is written by benchmarks/speed_table.py from a `make bench`
-record. test/test_docs.py checks that regenerating gives the committed files.
+record, which then rewrites the speed blocks here. test/test_docs.py checks that regenerating
+gives the committed files; test_docs_results.py and test_docs_speed.py that the words say what
+the data does.
 """
 
 from __future__ import annotations
 
 import ast
-import json
 import re
 import shlex
 import sys
@@ -36,6 +42,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from idiotypic_robot.argparsing import Parser
+from idiotypic_robot.docs import comparison, results, speed
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params import table
 from idiotypic_robot.paths import share_dir, world_path
@@ -223,62 +230,6 @@ def anatomy_verdict() -> str:
     return _text(textwrap.fill(verdict, 92))
 
 
-REPORT = ("docs", "paper-results", "report.json")
-SYSTEMS = ("S1", "S2", "S3")
-# The paper's figures beside ours (Whitbrook et al. 2007, section VI; SPEC section 8): fixed
-# text, not computed.
-PAPER = {
-    "finished": "all",
-    "t": "S1 277",
-    "n_s": "S1 45",
-    "S": "S1 342, S3 best",
-    "good_bad": "27/33%, 33/7%, 53/0%",
-    "S3<S1": "yes, 99%",
-    "mirror": "all improve",
-}
-
-
-def _test_cell(test: dict) -> str:
-    level = test.get("significant")
-    return (f"yes, {level:.0%}" if level else "no") + f" (p = {test['p']:.2g})"
-
-
-def headline_results() -> str:
-    """The README's short table against the paper, from the committed report."""
-    path = share_dir().joinpath(*REPORT)
-    try:
-        report = json.loads(path.read_text())
-        maze, mirror = report["table_vii"], report["table_viii"]
-        s3_s1 = report["table_x_maze"]["S3 < S1"]["S"]
-        improved = report["mirror_improved_pct"]
-    except (OSError, ValueError, KeyError) as exc:
-        raise InputError(f"{path}: not a report with Tables VII, VIII and X ({exc})") from None
-
-    def each(tab: dict, cell: Callable[[dict], str]) -> str:
-        return " / ".join(cell(tab[s]) for s in SYSTEMS)
-
-    runs = {maze[s]["N"] for s in SYSTEMS}
-    of = f" of {runs.pop()}" if len(runs) == 1 else ""
-    rows = [
-        ("Maze World, runs that reach the goal", PAPER["finished"],
-         each(maze, lambda r: f"{r['N'] - r['unfinished']}") + of),
-        ("Maze World, mean t (s)", PAPER["t"], each(maze, lambda r: f"{r['t']['mean']:.1f}")),
-        ("Maze World, mean n_s (stall selections)", PAPER["n_s"],
-         each(maze, lambda r: f"{r['n_s']['mean']:.1f}")),
-        ("Maze World, mean S", PAPER["S"], each(maze, lambda r: f"{r['S']['mean']:.1f}")),
-        ("Maze World, good / bad runs", PAPER["good_bad"],
-         ", ".join(f"{maze[s]['good_pct']:.0f}/{maze[s]['bad_pct']:.0f}%" for s in SYSTEMS)),
-        ("S3 better than S1 on S (one-tailed)", PAPER["S3<S1"], _test_cell(s3_s1)),
-        ("Mirror World (trained), mean S", PAPER["mirror"],
-         each(mirror, lambda r: f"{r['S']['mean']:.1f}")
-         + " (better than its Maze run: " + ", ".join(f"{improved[s]:.0f}%" for s in SYSTEMS)
-         + ")"),
-    ]
-    lines = ["| measure | paper | ours: S1 / S2 / S3 |", "|---|---|---|"]
-    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
-    return "\n".join(lines)
-
-
 def test_files() -> list[Path]:
     """The test files the catalogue lists: test/test_*.py as git tracks them (so a test file
     still being written, not yet added, does not make the committed pages stale), or every one
@@ -319,7 +270,12 @@ BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
     "README.md": {
         "demo-summary": demo_summary,
         "anatomy-verdict": anatomy_verdict,
-        "headline-results": headline_results,
+        "headline-results": results.headline_results,
+    },
+    "docs/reproducing.md": {
+        "paper-comparison": comparison.paper_comparison,
+        "sweeps": results.sweeps,
+        "agreement": comparison.agreement,
     },
     "docs/runs.md": {"summary-fields": summary_fields, "anatomy-verdict": anatomy_verdict},
     "docs/contacts.md": {"world-facts": world_facts},
@@ -335,6 +291,8 @@ BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
     "docs/testing.md": {"test-catalogue": test_catalogue},
     "worlds/README.md": {"world-facts": world_facts, "maze-layout": maze_layout},
 }
+for _page, _blocks in speed.blocks().items():
+    BLOCKS.setdefault(_page, {}).update(_blocks)
 
 
 def _pattern(name: str) -> re.Pattern[str]:
@@ -354,11 +312,13 @@ def regenerate(text: str, blocks: dict[str, Callable[[], str]], where: str) -> s
     return text
 
 
-def stale(root: Path | None = None, write: bool = False) -> list[str]:
-    """Files whose generated blocks differ from what the data gives (rewritten if `write`)."""
+def stale(root: Path | None = None, write: bool = False,
+          only: dict[str, dict[str, Callable[[], str]]] | None = None) -> list[str]:
+    """Files whose generated blocks differ from what the data gives (rewritten if `write`);
+    `only` some of BLOCKS (benchmarks.speed_table: speed.blocks())."""
     root = root or share_dir()
     out = []
-    for rel, blocks in BLOCKS.items():
+    for rel, blocks in (BLOCKS if only is None else only).items():
         path = root / rel
         try:
             text = path.read_text()
@@ -389,6 +349,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"rewrote {rel}")
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())
