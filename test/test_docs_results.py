@@ -1,15 +1,17 @@
 """The result claims of the docs say what the committed data says: docs/reproducing.md's table,
-sweeps and verdicts are generated from docs/paper-results/report.json, and this test computes
-the same facts again from the runs the figures are drawn from (docs/paper-results/runs.csv: the
-lowest mean S of Figs. 3, 5 and 6, the best system, finished counts, S3 vs S1), not through the
-generator; a changed report changes the words; no hand-written result claim is left outside
-the generated blocks."""
+sweeps and verdicts and docs/calibration.md's study and acceptance table are generated from
+docs/paper-results/report.json and docs/calibration/s1/, and this test computes the same facts
+again from the runs the figures are drawn from (docs/paper-results/runs.csv: the lowest mean S
+of Figs. 3, 5 and 6, the best system, finished counts, S3 vs S1, S1's acceptance) and from the
+study, not through the generator; a changed report changes the words; no hand-written result
+claim is left outside the generated blocks of README.md and docs/reproducing.md."""
 
 from __future__ import annotations
 
 import csv
 import json
 import re
+import sqlite3
 import statistics
 from collections import defaultdict
 from pathlib import Path
@@ -172,3 +174,33 @@ def test_no_result_claim_is_written_by_hand() -> None:
 def test_the_pages_hold_the_results_blocks() -> None:
     assert set(BLOCKS["docs/reproducing.md"]) >= {"paper-comparison", "sweeps", "agreement"}
     assert BLOCKS["README.md"]["headline-results"] is results.headline_results
+
+
+def test_calibration_acceptance_is_what_the_runs_and_the_study_give() -> None:
+    """docs/calibration.md: the evaluation-seed column from runs.csv (main S1 in Maze World),
+    the trial column from the adopted targets.json, the study's trial count from study.db."""
+    page = ROOT / "docs" / "calibration.md"
+    table = _block("acceptance", page.read_text())
+    s1 = [r for r in _runs() if r["protocol"] == "main" and r["world"] == "maze"
+          and r["system"] == "S1"]
+    done = sum(r["finished"] == "true" for r in s1)
+    t = [float(r["time_s"]) for r in s1]
+    n_s = [float(r["stalls"]) for r in s1]
+    verdict = "met" if done >= 28 else "not met"
+    assert "| runs finished | 30 of 30 |" in table
+    assert f"| **{done} of {len(s1)}** | at least 28 of 30: {verdict} |" in table
+    mean_t = statistics.mean(t)
+    assert f"| **{mean_t:.1f}** | 208-346: {'met' if 208 <= mean_t <= 346 else 'not met'} |" \
+        in table
+    assert f"| {min(t):.1f} / {max(t):.1f} | max at most 800: " \
+        f"{'met' if max(t) <= 800 else 'not met'} |" in table
+    assert f"| **{statistics.mean(n_s):.1f}** |" in table
+    calib = ROOT / "docs" / "calibration" / "s1"
+    targets = {x["name"]: x for x in json.loads((calib / "targets.json").read_text())["targets"]}
+    assert f"| mean t (s) | {targets['t_mean']['value']:g} | " \
+        f"{targets['t_mean']['reached']:.1f} |" in table
+    with sqlite3.connect(f"file:{calib / 'study.db'}?mode=ro", uri=True) as db:
+        (count,) = db.execute("SELECT count(*) FROM trials").fetchone()
+    trial = json.loads((calib / "trial.json").read_text())
+    study = _block("study", page.read_text())
+    assert f"holds {count} trials (" in study and f"trial {trial['trial']} (D = " in study

@@ -12,6 +12,8 @@ NAME -->`. BLOCKS says which page holds which block:
   report);
 - docs/reproducing.md: every result claim (docs.results: ours beside the paper's with a
   computed verdict, what Figs. 3, 5 and 6 show, which measures agree);
+- docs/calibration.md: the study's trials and the adopted S1 against the paper's and the
+  acceptance (docs.calibration, from docs/calibration/s1/ and report.json);
 - docs/speed.md, reproducing.md, calibration.md, beyond/evolved-paratopes.md: every speed
   figure, quoted from the kept `make bench` record with its date and load (docs.speed);
 - docs/runs.md: the keys of a run summary (from a real run, described by SUMMARY_FIELDS);
@@ -42,7 +44,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from idiotypic_robot.argparsing import Parser
-from idiotypic_robot.docs import comparison, results, speed
+from idiotypic_robot.docs import calibration, comparison, results, speed
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params import table
 from idiotypic_robot.paths import share_dir, world_path
@@ -277,6 +279,7 @@ BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
         "sweeps": results.sweeps,
         "agreement": comparison.agreement,
     },
+    "docs/calibration.md": {"study": calibration.study, "acceptance": calibration.acceptance},
     "docs/runs.md": {"summary-fields": summary_fields, "anatomy-verdict": anatomy_verdict},
     "docs/contacts.md": {"world-facts": world_facts},
     "docs/topics.md": {"topics": topic_table},
