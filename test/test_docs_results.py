@@ -1,10 +1,11 @@
 """The result claims of the docs say what the committed data says: docs/reproducing.md's table,
-sweeps and verdicts and docs/calibration.md's study and acceptance table are generated from
-docs/paper-results/report.json and docs/calibration/s1/, and this test computes the same facts
-again from the runs the figures are drawn from (docs/paper-results/runs.csv: the lowest mean S
-of Figs. 3, 5 and 6, the best system, finished counts, S3 vs S1, S1's acceptance) and from the
-study, not through the generator; a changed report changes the words; no hand-written result
-claim is left outside the generated blocks of README.md and docs/reproducing.md."""
+sweeps and verdicts, docs/calibration.md's study and acceptance table and docs/beyond.md's
+tables are generated from docs/paper-results/report.json, docs/calibration/s1/ and
+docs/beyond/*/runs.csv, and this test computes the same facts again from the runs (runs.csv:
+the lowest mean S of Figs. 3, 5 and 6, the best system, finished counts, S3 vs S1, S1's
+acceptance, the beyond protocols' tests with scipy) and from the study, not through the
+generator; a changed report changes the words; no hand-written result claim is left outside
+the generated blocks of README.md, docs/reproducing.md and docs/beyond.md."""
 
 from __future__ import annotations
 
@@ -157,13 +158,14 @@ def test_a_changed_report_changes_the_words(tmp_path: Path,
 
 
 def test_no_result_claim_is_written_by_hand() -> None:
-    """README.md and docs/reproducing.md: outside the generated blocks and code, no p value, no
-    mean S, no 'best'/'lowest'/'optimum' with a k1, no 'N of 30', no system called the best."""
+    """README.md, docs/reproducing.md and docs/beyond.md: outside the generated blocks and code,
+    no p value, no mean S, no 'best'/'lowest'/'optimum' with a k1, no 'N of 30', no system
+    called the best."""
     claims = re.compile(r"p = 0\.\d|mean [St] (?:of )?\d|\bbest k1\b"
                         r"|(?:best|lowest|optimum)[^.]{0,30}k1 ="
                         r"|k1 = 0\.\d+[^.]{0,30}(?:best|lowest|optimum)|\b\d+ of 30\b"
                         r"|\bS[123] (?:is|was) (?:the )?best|better than S[123] (?:on|at)")
-    for page in (ROOT / "README.md", PAGE):
+    for page in (ROOT / "README.md", PAGE, ROOT / "docs" / "beyond.md"):
         text = re.sub(r"<!-- BEGIN GENERATED ([\w-]+).*?<!-- END GENERATED \1 -->", "",
                       page.read_text(), flags=re.S)
         text = re.sub(r"^```.*?^```", "", text, flags=re.S | re.M)
@@ -204,3 +206,48 @@ def test_calibration_acceptance_is_what_the_runs_and_the_study_give() -> None:
     trial = json.loads((calib / "trial.json").read_text())
     study = _block("study", page.read_text())
     assert f"holds {count} trials (" in study and f"trial {trial['trial']} (D = " in study
+
+
+def _beyond(name: str) -> list[dict[str, str]]:
+    with open(ROOT / "docs" / "beyond" / name / "runs.csv", newline="") as f:
+        return [r for r in csv.DictReader(f) if r["stage"] == "first"]
+
+
+def _p(p: float) -> str:
+    return f"p = {p:.2g}" + (" (99%)" if p < 0.01 else " (95%)" if p < 0.05 else "")
+
+
+def test_beyond_tables_are_what_their_runs_give() -> None:
+    """docs/beyond.md: each protocol's block recomputed from its runs.csv with scipy."""
+    text = (ROOT / "docs" / "beyond.md").read_text()
+    rows = _beyond("generalisation")
+    key = {s: {(r["world"], r["paratope"], r["seed"]): r for r in rows if r["system"] == s}
+           for s in ("S1", "S2", "S3")}
+    pairs = sorted(key["S3"].keys() & key["S1"].keys())
+    s3, s1 = ([float(key[s][k]["score_s"]) for k in pairs] for s in ("S3", "S1"))
+    paired_t = stats.ttest_rel(s3, s1, alternative="less").pvalue
+    rank = stats.wilcoxon(s3, s1, alternative="less").pvalue
+    block = _block("generalisation", text)
+    assert f"| S3 < S1 | {_p(paired_t)} | {_p(rank)} |" in block
+    done = sum(r["finished"] == "true" for r in rows)
+    assert f"{done} of {len(rows)} runs reach the goal" in block
+    rows = _beyond("idiotope")
+    fixed = {(r["paratope"], r["seed"]): float(r["score_s"]) for r in rows
+             if r["idiotope"] == "fixed"}
+    variable = {(r["paratope"], r["seed"]): float(r["score_s"]) for r in rows
+                if r["idiotope"] == "variable"}
+    both = sorted(fixed.keys() & variable.keys())
+    lower = sum(variable[k] < fixed[k] for k in both)
+    two = stats.ttest_rel([variable[k] for k in both], [fixed[k] for k in both]).pvalue
+    block = _block("idiotope", text)
+    assert f"lower S in {lower} of {len(both)} pairs" in block and f", {_p(two)} |" in block
+    rows = _beyond("evolved")
+    block = _block("evolved", text)
+    for world in ("maze", "mirror"):
+        mine = [float(r["score_s"]) for r in rows if r["world"] == world
+                and r["paratope"] == "evolved"]
+        paper = [float(r["score_s"]) for r in rows if r["world"] == world
+                 and r["paratope"] != "evolved"]
+        welch = stats.ttest_ind(mine, paper, equal_var=False, alternative="less").pvalue
+        assert f"| {world.capitalize()} | evolved | {len(mine)} |" in block
+        assert f"| S {_p(welch)} |" in block

@@ -14,6 +14,8 @@ NAME -->`. BLOCKS says which page holds which block:
   computed verdict, what Figs. 3, 5 and 6 show, which measures agree);
 - docs/calibration.md: the study's trials and the adopted S1 against the paper's and the
   acceptance (docs.calibration, from docs/calibration/s1/ and report.json);
+- docs/beyond.md: the generalisation, idiotope and evolved protocols' tables and outcomes
+  (docs.beyond, from docs/beyond/*/runs.csv);
 - docs/speed.md, reproducing.md, calibration.md, beyond/evolved-paratopes.md: every speed
   figure, quoted from the kept `make bench` record with its date and load (docs.speed);
 - docs/runs.md: the keys of a run summary (from a real run, described by SUMMARY_FIELDS);
@@ -44,7 +46,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from idiotypic_robot.argparsing import Parser
-from idiotypic_robot.docs import calibration, comparison, results, speed
+from idiotypic_robot.docs import beyond, calibration, comparison, results, speed
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params import table
 from idiotypic_robot.paths import share_dir, world_path
@@ -280,6 +282,8 @@ BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
         "agreement": comparison.agreement,
     },
     "docs/calibration.md": {"study": calibration.study, "acceptance": calibration.acceptance},
+    "docs/beyond.md": {"generalisation": beyond.generalisation, "idiotope": beyond.idiotope,
+                       "evolved": beyond.evolved},
     "docs/runs.md": {"summary-fields": summary_fields, "anatomy-verdict": anatomy_verdict},
     "docs/contacts.md": {"world-facts": world_facts},
     "docs/topics.md": {"topics": topic_table},
