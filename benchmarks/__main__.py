@@ -3,7 +3,8 @@
 Options after the names (`python -m benchmarks soak --launches 5`) go to the named modules'
 `main(argv)`; a module whose main takes no argument is given none. What the run prints is
 also kept in build/bench/last.json (benchmarks/record.py), from which
-`.venv/bin/python -m benchmarks.speed_table` writes the speed table of docs/speed.md."""
+`.venv/bin/python -m benchmarks.speed_table` writes the speed table of docs/speed.md and the
+speed figures the other docs pages quote."""
 
 import contextlib
 import importlib

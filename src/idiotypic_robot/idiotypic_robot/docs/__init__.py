@@ -10,8 +10,8 @@ NAME -->`. BLOCKS says which page holds which block:
   gives the same summary), the anatomy verdict of the README's example run, and the headline
   results against the paper (docs.results, from docs/paper-results/report.json, the committed
   report);
-- docs/reproducing.md: every result claim (docs.results: ours beside the paper's with a
-  computed verdict, what Figs. 3, 5 and 6 show, which measures agree);
+- docs/reproducing.md: every result claim (docs.comparison: ours beside the paper's with a
+  computed verdict, and which measures agree; docs.results: what Figs. 3, 5 and 6 show);
 - docs/calibration.md: the study's trials and the adopted S1 against the paper's and the
   acceptance (docs.calibration, from docs/calibration/s1/ and report.json);
 - docs/beyond.md: the generalisation, idiotope and evolved protocols' tables and outcomes
