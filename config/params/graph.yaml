@@ -35,8 +35,10 @@ idiotypic_launch:
   ros__parameters:
     # One graph per ROS_DOMAIN_ID (nodes/isolation.py): before starting, the launcher looks at
     # its domain this long for nodes with the graph's names or publishers on its topics.
-    # Discovery of nodes already there took 0-2.8 s here (Fast DDS announces every 3 s).
-    isolation_window: 3.5      # wall s of discovery before deciding the domain is free
+    # The project's processes announce themselves every 0.2 s (config/fastdds.xml): a graph
+    # already there was seen within 0.6 s here. A node of another program (Fast DDS's 3 s
+    # period) may be seen only later, by the run's guard (guard_period).
+    isolation_window: 1.0      # wall s of discovery before deciding the domain is free
     guard_period: 0.5          # wall s between looks for foreign publishers during a run
     auto_domains: [1, 100]     # --domain-id auto: first free id in this range (inclusive)
     progress_every: 30.0       # simulated s between progress lines when stderr is not a terminal

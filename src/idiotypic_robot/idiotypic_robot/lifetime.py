@@ -6,10 +6,12 @@ process pool): on Linux the kernel sends it `signum` when its parent dies
 `PARENT_POLL_S` and exits the process when it changes. Either way a parent killed with SIGKILL
 leaves no orphan behind.
 
-A child may also be started gated (`START_GATE_ENV`=stdin): it does what needs no ROS graph
-(imports, reading files) and then `wait_for_start()` blocks on its stdin until the parent
-writes a line (go) or closes it (the start is called off). `idiotypic launch` starts its nodes
-so while it checks their ROS domain: none joins the domain before the check has passed.
+A child may also be started gated (`START_GATE_ENV`=stdin): it does what may be done before
+the parent says go (imports, reading files; a node also joins its domain under a hidden
+placeholder name, nodes/common.run_node) and then `wait_for_start()` blocks on its stdin until
+the parent writes a line (go) or closes it (the start is called off). `idiotypic launch`
+starts its nodes so while it checks their ROS domain: none creates its graph node (its name,
+its topics) before the check has passed.
 """
 
 from __future__ import annotations
@@ -26,6 +28,11 @@ PR_SET_PDEATHSIG = 1  # linux/prctl.h
 PARENT_POLL_S = 1.0
 START_GATE_ENV = "IDIOTYPIC_START_GATE"
 GATE_STDIN = "stdin"  # the gate's one kind: a line on stdin
+
+
+def is_gated() -> bool:
+    """Whether this process was started gated (its gate not yet passed)."""
+    return os.environ.get(START_GATE_ENV) == GATE_STDIN
 
 
 def wait_for_start() -> bool:

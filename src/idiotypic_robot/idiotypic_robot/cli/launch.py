@@ -10,11 +10,13 @@ metadata) is cli/launch_nodes.py; the domain look and the checks, cli/launch_gua
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 import subprocess
 import sys
 import time
+from typing import Any
 
 from idiotypic_robot.cli import foxglove_options
 from idiotypic_robot.cli.launch_nodes import (
@@ -37,6 +39,9 @@ from idiotypic_robot.cli.supervisor import (
     describe_returncode,
 )
 from idiotypic_robot.discovery import default_discovery_range
+from idiotypic_robot.timeline import mark
+
+LAUNCHER = "launch"  # the launcher's name on a --timeline
 
 FINAL_GRACE = 3.0  # wall s to wait for the last messages after /run/status says the run ended
 EXIT_RUN_FAILED = 1  # the run or its recording is not what was asked for (see the error line)
@@ -81,7 +86,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="record every topic to this MCAP file with recorder_node (default "
                         "bags/<world>-<system>-<time>.mcap when given without a value)")
     foxglove_options.add_argument(parser, "watch the run live")
-    parser.set_defaults(func=launch)
+    parser.add_argument("--timeline", action="store_true",
+                        help="developer aid: print on stderr, at the end, when each process of "
+                        "the launch started, was ready, saw the others, ticked and exited "
+                        "(seconds from the launcher's start; idiotypic_robot/timeline.py)")
+    parser.set_defaults(func=launch, exit_at_once=True)  # as a program: cli/main.py
 
 
 def _check_inputs(args: argparse.Namespace) -> None:
@@ -124,6 +133,29 @@ def stop_drains(group: ProcessGroup, timeout: float = RECORDER_DRAIN + 10.0) -> 
 
 
 def launch(args: argparse.Namespace) -> int:
+    """The sub-command; with --timeline, the launch's timeline printed as it returns."""
+    from idiotypic_robot import timeline
+
+    own = None
+    if getattr(args, "timeline", False) and not timeline.enabled():
+        import tempfile
+
+        fd, own = tempfile.mkstemp(prefix="idiotypic-timeline-", suffix=".tsv")
+        os.close(fd)
+        os.environ[timeline.TIMELINE_ENV] = own  # the children inherit it
+    timeline.mark_start(LAUNCHER, "launch entered (options parsed)")
+    try:
+        return _launch(args)
+    finally:
+        mark(LAUNCHER, "returns")
+        if own is not None:
+            timeline.print_file(own, LAUNCHER)
+            os.environ.pop(timeline.TIMELINE_ENV, None)
+            with contextlib.suppress(OSError):
+                os.unlink(own)
+
+
+def _launch(args: argparse.Namespace) -> int:
     from idiotypic_robot.cli import launch_guard as guard
     from idiotypic_robot.sim.sensors.raycast import KERNELS_ENV, use_ray_kernels
 
@@ -137,30 +169,30 @@ def launch(args: argparse.Namespace) -> int:
         finally:
             lock.close()
     guard.set_domain(args.domain_id)
-    # The look at the domain (a child) starts at once and waits at its gate while the inputs
-    # are checked: bad input is one line, exit 2, and nothing joined the domain or started.
-    look = guard.start_look()
+    # Bad input is one line, exit 2, before anything started or joined the domain.
+    extra = checked_extra(args)
+    mark(LAUNCHER, "inputs checked")
+    # The nodes start gated (lifetime.wait_for_start): they import and join the domain as
+    # hidden placeholders while the launcher looks at it (in this process, once they are
+    # forked); none creates its graph node before the look has found the domain free.
+    group = start_group(args, extra, gated=True)
+    mark(LAUNCHER, "nodes started (gated)")
+    look = None
     try:
-        extra = checked_extra(args)
-    except BaseException:
-        look.cancel()
-        raise
-    look.go()
-    # The look runs while the nodes start (imports, files) and the launcher imports its
-    # monitor; the nodes wait at their start gate (lifetime.wait_for_start): none joins the
-    # domain before the look has found it free.
-    group = None
-    try:
-        group = start_group(args, extra, gated=True)
         _import_monitor()
+        mark(LAUNCHER, "monitor's modules imported")
+        look = guard.start_look()
+        mark(LAUNCHER, "look joined the domain")
         guard.finish_look(look)
+        mark(LAUNCHER, "look done: the domain is free")
     except BaseException:
-        look.cancel()
-        if group is not None:
-            group.call_off()
+        if look is not None:
+            look.cancel()
+        group.call_off()
         raise
     group.release()
-    return run_graph(args, group)
+    mark(LAUNCHER, "nodes released")
+    return run_graph(args, group, look.context)
 
 
 def checked_extra(args: argparse.Namespace) -> list[ProcessSpec]:
@@ -198,8 +230,9 @@ def start_group(args: argparse.Namespace, extra: list[ProcessSpec] | None,
     return group
 
 
-def run_graph(args: argparse.Namespace, group: ProcessGroup) -> int:
-    """With the nodes started: wait for the end of the run, stop them, say how it went."""
+def run_graph(args: argparse.Namespace, group: ProcessGroup, context: Any = None) -> int:
+    """With the nodes started: wait for the end of the run, stop them, say how it went.
+    `context`: the look's rclpy context, for the monitor (None: a new one)."""
     from idiotypic_robot.cli.launch_guard import check_recording, current_domain
     from idiotypic_robot.cli.progress import for_group
     from idiotypic_robot.cli.run import report
@@ -208,8 +241,9 @@ def run_graph(args: argparse.Namespace, group: ProcessGroup) -> int:
     monitor: GraphMonitor | None = None
     outcome = Outcome("signal", signum=signal.SIGINT)
     try:
-        monitor = GraphMonitor(args, ready_topic=READY_TOPIC)
+        monitor = GraphMonitor(args, ready_topic=READY_TOPIC, context=context)
         monitor.start()
+        mark(LAUNCHER, "monitor joined the domain")
         rtf = args.real_time_factor
         wall_limit = None
         if rtf is not None and rtf > 0 and args.timeout is not None:
@@ -222,17 +256,23 @@ def run_graph(args: argparse.Namespace, group: ProcessGroup) -> int:
             return monitor.ended()
 
         outcome = group.wait(until=ended, timeout=wall_limit)
+        mark(LAUNCHER, f"run ended ({outcome.describe()})")
         group.show_status("")
         if outcome.reason == "condition" and not monitor.foreign and \
                 not monitor.wait_complete(FINAL_GRACE):
             group.log("[launch] warning: some /odom or /arbiter/state messages of the run "
                       "never reached the launcher; the summary is incomplete", error=True)
+        mark(LAUNCHER, "every message of the run in")
         if outcome.reason == "condition":
             stop_drains(group)
+            mark(LAUNCHER, "drains done")
     finally:
+        if monitor is not None:  # it stops spinning while the nodes stop, not before
+            monitor.request_stop()
+        codes = group.stop()
+        mark(LAUNCHER, "nodes stopped")
         if monitor is not None:
             monitor.stop_spinning()
-        codes = group.stop()
     published = monitor.published() if monitor is not None else {}
     recording = check_recording(group.log, args.record_path, published)
     if outcome.reason in ("died", "signal", "timeout"):
@@ -255,6 +295,7 @@ def run_graph(args: argparse.Namespace, group: ProcessGroup) -> int:
     bad = {n: c for n, c in codes.items() if c not in (0, None)}
     summary = monitor.summary()
     monitor.close()
+    mark(LAUNCHER, "monitor closed")
     state = "finished" if summary["finished"] else "timed out"
     print(f"launch: {state} at t = {summary['t']:.1f} s", file=sys.stderr)
     if recording:

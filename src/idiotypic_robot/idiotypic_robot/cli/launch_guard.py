@@ -34,15 +34,13 @@ def set_domain(choice: int | None) -> None:
 
 
 def start_look() -> Any:
-    """The look at this launch's domain (ROS_DOMAIN_ID, set already), started gated in a
-    child: it starts (interpreter, rclpy) while the launcher checks its inputs, and joins the
-    domain at `look.go()`, once they are good (`look.cancel()` otherwise); `finish_look` waits
-    for it. Meanwhile the launcher may start its nodes gated (none joins the domain before the
-    look has passed)."""
+    """The look at this launch's domain (ROS_DOMAIN_ID, set already), in this process (its
+    nodes are forked already, gated: none creates its graph node before the look has passed);
+    `finish_look` waits for it, `look.cancel()` ends it, `look.context` is kept for the
+    launcher's monitor."""
     from idiotypic_robot.nodes import isolation
 
-    return isolation.Look([current_domain()], isolation.settings().window, os.environ,
-                          gated=True)
+    return isolation.LocalLook(current_domain(), isolation.settings().window)
 
 
 def finish_look(look: Any) -> None:

@@ -60,7 +60,18 @@ def command_named(argv: Sequence[str]) -> str | None:
     return first if first in COMMAND_MODULES else None
 
 
+def _exit_at_once(code: int) -> None:
+    """End the program now: a command whose ROS contexts are shut down (`exit_at_once` in its
+    parser's defaults) skips the interpreter's teardown of the middleware (~0.2 s)."""
+    import os
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    argv_given = argv
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(command_named(argv))
     try:
@@ -68,7 +79,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # bad options (one line, status 2) or --help (status 0)
         return exc.code if isinstance(exc.code, int) else 2
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        if argv_given is None and getattr(args, "exit_at_once", False):
+            _exit_at_once(code)
+        return code
     except InputError as exc:
         print(f"idiotypic {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -262,13 +262,20 @@ class ProcessGroup:
         """Gated children: go (each may now initialise ROS and join its domain)."""
         self._close_gates(b"go\n")
 
-    def call_off(self) -> None:
-        """Gated children: the start is called off. None has joined a ROS domain (none was
-        released), so each is simply killed: nothing of ROS to clean up, nothing printed."""
+    def call_off(self, grace: float = 2.0) -> None:
+        """Gated children: the start is called off. None has made anything of the graph
+        (none was released): each ends at its gate (a node leaves the domain it joined as a
+        hidden placeholder, nodes/common.run_node); one still there after `grace` is killed.
+        Nothing is printed."""
         self._close_gates(b"")
+        deadline = time.monotonic() + grace
         for proc in self.procs.values():
-            with contextlib.suppress(ProcessLookupError):
-                proc.kill()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+        for proc in self.procs.values():
+            if proc.poll() is None:
+                with contextlib.suppress(ProcessLookupError):
+                    proc.kill()
         for proc in self.procs.values():
             proc.wait()
         for thread in self._readers:

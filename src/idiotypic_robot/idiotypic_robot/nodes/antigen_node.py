@@ -183,7 +183,9 @@ def frame_of(t: _Tick, stalled: bool) -> SensorFrame:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(AntigenNode, argv, prog=NODE, executor_factory=graph.fast_executor)
+    return run_node(AntigenNode, argv, prog=NODE, executor_factory=graph.fast_executor,
+                    preload=("nav_msgs.msg", "sensor_msgs.msg", "std_msgs.msg",
+                             "idiotypic_interfaces.msg"))
 
 
 if __name__ == "__main__":

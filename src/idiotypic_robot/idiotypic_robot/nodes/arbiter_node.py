@@ -162,7 +162,8 @@ class ArbiterNode(ManagedNode):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(ArbiterNode, argv, prog=NODE, executor_factory=graph.fast_executor)
+    return run_node(ArbiterNode, argv, prog=NODE, executor_factory=graph.fast_executor,
+                    preload=("geometry_msgs.msg", "idiotypic_interfaces.msg"))
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from typing import Any
 
 from idiotypic_robot.nodes import graph
 from idiotypic_robot.nodes.conversions import odom_pose
+from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.run import RunTopics
 
 READY_SETTLE = 0.5  # wall s our readers must have been matched before we tell the sim to go
@@ -25,7 +26,9 @@ DEEP = 100_000  # reader queue depth: the monitor must never drop a message of t
 
 class GraphMonitor:
     def __init__(self, args: argparse.Namespace, node_name: str = "launch_monitor",
-                 ready_topic: str = "") -> None:
+                 ready_topic: str = "", context: Any = None) -> None:
+        """`context`: an initialised rclpy context to join with (the launcher's look's, its
+        participant already known to the others), owned by the monitor from then on."""
         import rclpy
         from nav_msgs.msg import Odometry
         from rclpy.qos import QoSProfile
@@ -37,8 +40,10 @@ class GraphMonitor:
         self.args = args
         self.run = RunTopics()  # the clock and period of the project's config/params
         self.every, self.clock = self.run.every, self.run.clock
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, args=[])
+        if context is None:
+            context = rclpy.Context()
+            rclpy.init(context=context, args=[])
+        self.context = context
         self.node = rclpy.create_node(node_name, context=self.context)
         deep = QoSProfile(depth=DEEP, reliability=QOS_STREAM.reliability,
                           durability=QOS_STREAM.durability, history=QOS_STREAM.history)
@@ -111,9 +116,11 @@ class GraphMonitor:
                 matched_since = None
             elif matched_since is None:
                 matched_since = time.monotonic()
+                mark("launch", "monitor: its readers matched")
             elif time.monotonic() - matched_since >= READY_SETTLE:
                 self.ready_pub.publish(Bool(data=True))
                 self.ready_sent = True
+                mark("launch", "monitor: ready sent")
 
     def _guard(self) -> None:
         """Foreign publishers on graph topics: an error once seen in two looks in a row."""
@@ -163,6 +170,10 @@ class GraphMonitor:
                 return True
             time.sleep(0.01)
         return self.complete()
+
+    def request_stop(self) -> None:
+        """The spinning thread ends after its current spin (stop_spinning waits for it)."""
+        self._running = False
 
     def stop_spinning(self) -> None:
         self._running = False

@@ -4,15 +4,20 @@ a run.
 Two graphs on one domain silently mix (each arbiter steers both robots, each monitor counts
 both runs' stalls). So:
 
-- Before its nodes join the domain, `idiotypic launch` looks at it for `isolation_window` wall
-  seconds and refuses to start (one line naming the domain and the foreign nodes) if a node
-  there has one of the graph's names or publishes on one of the graph's topics. The node
-  processes start meanwhile and wait at their start gate (lifetime.wait_for_start) before
-  initialising ROS; they are killed, never having joined, when the look refuses the domain.
-  Subscribers - `topic echo`, a recorder, a Foxglove bridge - are welcome. The look runs in a
-  child process (`python -m idiotypic_robot.nodes.isolation`; the launcher forks its nodes
-  before any ROS thread may exist in it), started gated at once and let go (joining the
-  domain) once the inputs are checked.
+- Before its nodes create their graph nodes, `idiotypic launch` looks at the domain for
+  `isolation_window` wall seconds and refuses to start (one line naming the domain and the
+  foreign nodes) if a node there has one of the graph's names or publishes on one of the
+  graph's topics. The node processes start meanwhile and wait at their start gate
+  (lifetime.wait_for_start), joined to the domain under a hidden placeholder name with no
+  topic of the graph (nodes/common.run_node); when the look refuses the domain they leave it
+  having made nothing of the graph. Subscribers - `topic echo`, a recorder, a Foxglove
+  bridge - are welcome. The look runs in the launcher once its nodes are forked (`LocalLook`:
+  no ROS thread may exist in it before the fork), and its context becomes the monitor's;
+  `--domain-id auto` looks at its candidate domains in a child process
+  (`python -m idiotypic_robot.nodes.isolation`) before anything is forked.
+- The project's processes announce themselves every 0.2 s (config/fastdds.xml), so a graph
+  started by this project is seen within the window; a node of another program announcing
+  at Fast DDS's default 3 s may be seen later than the window, by the run's guard below.
 - `--domain-id auto` takes the first id of `auto_domains` whose lock file it can hold (the
   same files the test suite's domain leases take) and where no node at all is seen, and keeps
   the lock for the whole run.
@@ -47,6 +52,7 @@ PROBE_NODE = "_idiotypic_domain_probe"
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports before a node's name is discovered
 LOCK_DIR = Path(tempfile.gettempdir()) / "idiotypic-ros-domains"  # shared with test/conftest.py
 READY_TOPICS = {"/launch/ready": "launch_monitor", "/launch/recorder_ready": "recorder_node"}
+LOOK = "domain look"  # the look's name on a timeline
 GRAPH_NAMES = ("sim_node", "antigen_node", "arbiter_node", "recorder_node", "launch_monitor")
 
 
@@ -136,31 +142,67 @@ def probe(domains: Sequence[int], window: float, stop_when: str = "conflict"
     Discovery of the nodes already there took 0-2.8 s here (measured: a participant that misses
     the first exchange is seen at the others' next announcement, every 3 s), hence the window.
     """
-    import rclpy
-
     contexts = []
     try:
         for domain in domains:
-            ctx = rclpy.Context()
-            rclpy.init(context=ctx, domain_id=int(domain), args=[])
-            node = rclpy.create_node(PROBE_NODE, context=ctx, enable_rosout=False,
-                                     start_parameter_services=False)
+            ctx, node = _probe_node(domain)
             contexts.append((domain, ctx, node))
-        end = time.monotonic() + window
-        while True:  # discovery runs on the middleware's own threads: just look again
-            seen = {domain: look(node) for domain, _ctx, node in contexts}
-            decided = [_named_conflicts(v) if stop_when == "conflict" else v["nodes"]
-                       for v in seen.values()]
-            if time.monotonic() >= end:
-                return seen
-            if all(decided):  # decided: a moment more to name more of what is there
-                end = min(end, time.monotonic() + SETTLE_S)
-            time.sleep(POLL_S)
+        return _watch([(domain, node) for domain, _ctx, node in contexts],
+                      time.monotonic() + window, stop_when)
     finally:
         for _domain, ctx, node in contexts:
             with contextlib.suppress(Exception):
                 node.destroy_node()
             ctx.try_shutdown()
+
+
+def _probe_node(domain: int) -> tuple[Any, Any]:
+    """A context joined to `domain` and the probe's hidden node in it."""
+    import rclpy
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=int(domain), args=[])
+    node = rclpy.create_node(PROBE_NODE, context=ctx, enable_rosout=False,
+                             start_parameter_services=False)
+    return ctx, node
+
+
+def _watch(nodes: Sequence[tuple[int, Any]], end: float, stop_when: str
+           ) -> dict[int, dict[str, Any]]:
+    """What each (domain, node) sees at `end` (monotonic), or once every one is decided."""
+    while True:  # discovery runs on the middleware's own threads: just look again
+        seen = {domain: look(node) for domain, node in nodes}
+        decided = [_named_conflicts(v) if stop_when == "conflict" else v["nodes"]
+                   for v in seen.values()]
+        if time.monotonic() >= end:
+            return seen
+        if all(decided):  # decided: a moment more to name more of what is there
+            end = min(end, time.monotonic() + SETTLE_S)
+        time.sleep(POLL_S)
+
+
+class LocalLook:
+    """`probe` of one domain in this process, started at once; its context is kept for the
+    caller (the launcher's monitor joins the domain with it, already discovered by the
+    others). Only for a process whose children are already forked (ROS threads start here)."""
+
+    def __init__(self, domain: int, window: float) -> None:
+        self.domain = domain
+        self.context, self.node = _probe_node(domain)
+        self.end = time.monotonic() + window
+
+    def result(self) -> dict[int, dict[str, Any]]:
+        """What the domain holds once the window has passed (or a conflict is named); the
+        probe node is destroyed, the context stays."""
+        try:
+            return _watch([(self.domain, self.node)], self.end, "conflict")
+        finally:
+            self.node.destroy_node()
+
+    def cancel(self) -> None:
+        with contextlib.suppress(Exception):
+            self.node.destroy_node()
+        self.context.try_shutdown()
 
 
 class Look:
@@ -310,9 +352,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     default_discovery_range()
     import rclpy  # noqa: F401 - before the gate: the look's slowest import
 
+    from idiotypic_robot.timeline import mark, mark_start
+
+    mark_start(LOOK)
     if not wait_for_start():  # started gated and called off: never joined a domain
         return 0
+    mark(LOOK, "released")
     print(json.dumps(probe(args.domains, args.window, args.stop_when)), flush=True)
+    mark(LOOK, "look done")
     return 0
 
 

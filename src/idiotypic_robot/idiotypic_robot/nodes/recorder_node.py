@@ -15,7 +15,6 @@ second signal meanwhile cuts the drain short, not the finalising); a SIGKILL los
 from __future__ import annotations
 
 import signal
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import replace
@@ -35,7 +34,7 @@ from idiotypic_robot.bag.tap import (
     sensor_frames,
 )
 from idiotypic_robot.bag.writer import BagWriter
-from idiotypic_robot.nodes.common import QOS_LATCHED, ManagedNode, run_node
+from idiotypic_robot.nodes.common import QOS_LATCHED, ManagedNode, exit_process, run_node
 from idiotypic_robot.paths import share_dir
 
 NODE_NAME = "recorder_node"
@@ -147,4 +146,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())  # the file is finalised in on_stop: skip the middleware's teardown

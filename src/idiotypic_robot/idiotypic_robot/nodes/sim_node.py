@@ -42,6 +42,7 @@ from idiotypic_robot.nodes.sim_support import (
 )
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_timing
+from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_FRAME, SONAR_TOPIC
 
 NODE = table.SIM_NODE
@@ -199,8 +200,8 @@ class SimNode(ManagedNode):
 
     def advance(self, executor: Any) -> None:
         """One slice of work: a tick if one is due, otherwise wait for callbacks (<= 0.1 s)."""
-        if self.done:
-            executor.spin_once(timeout_sec=0.1)
+        if self.done:  # stopped soon after a signal (run_node's loop checks it)
+            executor.spin_once(timeout_sec=0.02)
             return
         if not self.started:
             self._start_gate(executor)
@@ -222,13 +223,15 @@ class SimNode(ManagedNode):
             executor.spin_once(timeout_sec=0)
 
     def _start_gate(self, executor: Any) -> None:
-        """Tick 0 waits until every sensor stream has a reader (and, in lockstep, the arbiter)."""
+        """Tick 0 waits until every sensor stream has a reader (and, in lockstep, the arbiter)
+        and that has held for start_settle, and for the ready topic's true. The settle counts
+        from the sim's own conditions, so it runs alongside a monitor's own settle before its
+        ready, not after it."""
         ready = all(pub.get_subscription_count() > 0 for pub in self._sensor_pubs)
         if self.lockstep:  # the arbiter, and the antigen stream the silent-node check reads
             ready = ready and self.state_sub.get_publisher_count() > 0
             ready = ready and self.antigens_sub.get_publisher_count() > 0
         ready = ready and all(self.count_subscribers(t) >= n for t, n in self.start_counts)
-        ready = ready and self.ready_signal
         if ready and self.lockstep and self.state_sub.get_publisher_count() > 1:
             nodes = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in
                             self.get_publishers_info_by_topic("/arbiter/state")})
@@ -238,10 +241,14 @@ class SimNode(ManagedNode):
             return
         now = time.monotonic()
         waited = now - self.start_wall
+        if ready and self.ready_since is None:
+            mark(NODE, "start conditions hold")
         self.ready_since = (self.ready_since or now) if ready else None
         if ready and now - self.ready_since < self.params["start_settle"]:
-            executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=min(0.05, self.ready_since +
+                                               self.params["start_settle"] - now))
             return
+        ready = ready and self.ready_signal
         if not ready and waited < self.params["start_timeout"]:
             executor.spin_once(timeout_sec=0.05)
             return
@@ -250,6 +257,7 @@ class SimNode(ManagedNode):
                 f"starting after {waited:.1f} s without every subscriber/arbiter present")
         self.started = True
         self.start_wall = self.next_wall = time.monotonic()
+        mark(NODE, "tick 0")
 
     def _tick(self) -> None:
         k = self.sim.tick
@@ -311,6 +319,7 @@ class SimNode(ManagedNode):
 
     def _finish(self) -> None:
         k = self.sim.tick
+        mark(NODE, f"last tick ({k})")
         self._publish_clock_odom(k)
         self.done = True
         self._publish_status(k, force=True)
@@ -392,7 +401,9 @@ class SimNode(ManagedNode):
 def main(argv: list[str] | None = None) -> int:
     import idiotypic_robot.sim  # noqa: F401 - imported at once, not after a start gate opens
 
-    return run_node(SimNode, argv, prog=NODE, executor_factory=SimExecutor)
+    return run_node(SimNode, argv, prog=NODE, executor_factory=SimExecutor, preload=(
+        "geometry_msgs.msg", "nav_msgs.msg", "rosgraph_msgs.msg", "sensor_msgs.msg",
+        "std_msgs.msg", "visualization_msgs.msg", "idiotypic_interfaces.msg"))
 
 
 if __name__ == "__main__":
