@@ -21,7 +21,8 @@ from idiotypic_robot.params import table
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = ROOT / "src" / "idiotypic_robot" / "launch" / "idiotypic.launch.py"
-CLI_ONLY = {"help", "json", "domain_id"}  # the summary and the domain guard are the CLI's
+# the summary, the domain guard and the timeline (a developer aid) are the CLI's
+CLI_ONLY = {"help", "json", "domain_id", "timeline"}
 TREE = ast.parse(LAUNCH_FILE.read_text(), str(LAUNCH_FILE))
 
 
