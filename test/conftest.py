@@ -118,7 +118,17 @@ def ros_env(monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
         env["PYTHONUNBUFFERED"] = "1"
         yield env
     finally:
+        stop_graph_daemon({**os.environ, "ROS_DOMAIN_ID": str(lease.domain_id)})
         lease.close()
+
+
+def stop_graph_daemon(env: dict[str, str]) -> None:
+    """The graph daemon a test's `idiotypic topic` calls started on its domain ends with the
+    test (the next test leasing the domain must not find it); nothing to do when none runs."""
+    from idiotypic_robot.cli import daemon_client
+
+    with contextlib.suppress(Exception):
+        daemon_client.stop(env)
 
 
 def fastdds_shm_clean() -> None:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import DomainLease, _start_slot
+from conftest import DomainLease, _start_slot, stop_graph_daemon
 from graph_helpers import PARATOPE
 from process_helpers import terminate
 
@@ -146,7 +146,8 @@ def test_info_verbose(publisher: object, capsys: pytest.CaptureFixture[str]) -> 
     assert "Node name: test_pub" in out
     assert "Durability: TRANSIENT_LOCAL" in out and "Reliability: RELIABLE" in out
     assert "Topic type hash: RIHS01_" in out
-    code, _, err = run_cli(capsys, "info", "/nope", "--spin-time", "0.5")
+    # A fresh discovery (the daemon the first call started may already answer, settled).
+    code, _, err = run_cli(capsys, "info", "/nope", "--spin-time", "0.5", "--no-daemon")
     assert code == 2 and "/nope: not in the graph" in err
     assert "discovery had not settled within --spin-time 0.5 s" in err
 
@@ -187,6 +188,7 @@ def live_graph() -> Iterator[dict[str, str]]:
         yield env
     finally:
         terminate(launch, 20)
+        stop_graph_daemon(env)
         lease.close()
 
 

@@ -50,3 +50,8 @@ idiotypic_topic:
     # at most --spin-time (default spin_time).
     settle_time: 3.5           # wall s without a change in nodes, topics or endpoints
     spin_time: 10.0            # wall s: default --spin-time
+    # The graph daemon (`idiotypic daemon`, one per ROS domain and discovery range) keeps the
+    # graph between calls, as the ros2 daemon does: the first call starts it, later calls ask
+    # it (its graph is trusted once it has been up settle_time) and answer at once.
+    daemon_idle_timeout: 600.0 # wall s without a call, then the daemon exits
+    daemon_quiet: 0.3          # wall s its graph must be unchanged before it answers

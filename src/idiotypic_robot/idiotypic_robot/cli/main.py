@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "world",  # idiotypic world generate
     "launch",  # idiotypic launch
     "topic",  # idiotypic topic list|echo|hz|info
+    "daemon",  # idiotypic daemon status|start|stop (the topic tools' graph daemon)
     "bag",  # idiotypic bag info|record|play|report|recover
     "experiment",  # idiotypic experiment
     "report",  # idiotypic report

@@ -2,11 +2,13 @@
 
 Each sub-command starts one hidden node (name starting with '_') in its own context and
 adopts the publishers' QoS (reliability and durability) when it subscribes, so latched topics
-such as /run/status and /world echo their last value. There is no daemon holding the graph,
-so `list`, `info` and `hz` first wait until discovery has settled: the nodes, topics and
-endpoints they see stayed unchanged for `settle_time` (config/params/graph.yaml, section
-idiotypic_topic), at most `--spin-time`. Two calls on the same graph then give one answer
-(cli/topic_graph.py: the node, the settling and the waits the sub-commands share).
+such as /run/status and /world echo their last value. `list`, `info` and `hz` ask the graph
+daemon of the domain (`idiotypic daemon`, as the ros2 daemon), which answers at once; without
+one (the first call starts it) or with --no-daemon they wait until discovery has settled: the
+nodes, topics and endpoints they see stayed unchanged for `settle_time`
+(config/params/graph.yaml, section idiotypic_topic), at most `--spin-time`. Two calls on the
+same graph then give one answer (cli/topic_graph.py: the node, the settling and the waits the
+sub-commands share).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from typing import Any
 
 from idiotypic_robot.cli.argtypes import positive_float, positive_int
 from idiotypic_robot.cli.topic_graph import (
+    daemon_view,
     full_name,
     graph_node,
     graph_view,
@@ -84,6 +87,8 @@ def _spin_time_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--spin-time", type=positive_float, default=values["spin_time"],
                    metavar="S", help="wait at most S seconds for discovery to settle (the graph "
                    f"unchanged for {values['settle_time']:g} s; default {values['spin_time']:g})")
+    p.add_argument("--no-daemon", action="store_true",
+                   help="do not ask the graph daemon (`idiotypic daemon`): discover afresh")
 
 
 
@@ -96,6 +101,11 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def list_lines(args: argparse.Namespace) -> list[str]:
     """What `topic list` prints, one line per topic (callable from any thread)."""
+    from idiotypic_robot.topics import graph_cache
+
+    view = daemon_view(args, "list")
+    if view is not None:
+        return graph_cache.list_lines(view, args.show_types, args.include_hidden)
     with graph_node() as node:
         settled(node, args.spin_time, "list")
         topics = [(name, types) for name, types, _ends in graph_view(node)[1]]
@@ -200,14 +210,24 @@ class RateStats:
 
 
 def cmd_hz(args: argparse.Namespace) -> int:
+    from idiotypic_robot.topics import graph_cache
+
     topic = full_name(args.topic)
+    view = daemon_view(args, "hz")
+    known = graph_cache.find_topic(view, topic) if view is not None else None
+    policies = graph_cache.publisher_policies(view, topic) if view is not None else []
     with graph_node(args.use_sim_time) as node:
         from idiotypic_robot.bag.msgdefs import resolve_message_type
+        from idiotypic_robot.nodes.introspection import adapt_qos_of
 
-        type_name = published_type(node, topic, args.timeout, "hz")
-        if type_name is None:
-            return 1
-        settled(node, args.spin_time, "hz")  # every publisher's QoS, not the first one's
+        if known is not None and policies and len(known["types"]) == 1:
+            type_name, qos = known["types"][0], adapt_qos_of(policies)
+        else:
+            type_name = published_type(node, topic, args.timeout, "hz")
+            if type_name is None:
+                return 1
+            settled(node, args.spin_time, "hz")  # every publisher's QoS, not the first one's
+            qos = subscription_qos(node, topic)
         msg_type = resolve_message_type(type_name)
         stats = RateStats(args.window)
         clock = node.get_clock()
@@ -217,8 +237,7 @@ def cmd_hz(args: argparse.Namespace) -> int:
             stats.add(stamp)
 
         # raw=True: no deserialisation, so the tool keeps up with fast publishers.
-        node.create_subscription(msg_type, topic, on_message, subscription_qos(node, topic),
-                                 raw=True)
+        node.create_subscription(msg_type, topic, on_message, qos, raw=True)
         start = time.monotonic()  # --duration counts from the subscription on
         next_report = start + 1.0
         printed = False
@@ -248,8 +267,15 @@ def cmd_info(args: argparse.Namespace) -> int:
 def info_lines(args: argparse.Namespace) -> list[str]:
     """What `topic info` prints (callable from any thread)."""
     from idiotypic_robot.nodes.introspection import format_endpoint, topic_types
+    from idiotypic_robot.topics import graph_cache
 
     topic = full_name(args.topic)
+    view = daemon_view(args, "info")
+    if view is not None:
+        lines = graph_cache.info_lines(view, topic, args.verbose)
+        if lines is None:
+            raise InputError(f"topic {topic}: not in the graph (no publisher or subscriber)")
+        return lines
     with graph_node() as node:
         settled(node, args.spin_time, "info")
         types = topic_types(node.get_topic_names_and_types(), topic)

@@ -2,9 +2,11 @@
 starting with '_') in a private context, and what every sub-command waits for before it
 answers: discovery settled, a publisher and its type, the publishers' QoS.
 
-There is no daemon holding the graph, so a call waits until the nodes, topics and endpoints it
-sees stayed unchanged for `settle_time` (config/params/graph.yaml, section idiotypic_topic), at
-most `--spin-time`. Two calls on the same graph then give one answer.
+A call first asks the graph daemon of its domain (`daemon_view`, cli/daemon_client.py), which
+keeps the graph between calls and answers at once. Without one (the first call starts it, or
+--no-daemon), a call discovers afresh: it waits until the nodes, topics and endpoints it sees
+stayed unchanged for `settle_time` (config/params/graph.yaml, section idiotypic_topic), at most
+`--spin-time`. Two calls on the same graph then give one answer, either way.
 """
 
 from __future__ import annotations
@@ -18,10 +20,10 @@ from typing import Any
 
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params import table
+from idiotypic_robot.topics.graph_cache import PROBE_PREFIX  # each call's node (+ its pid)
 
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what rmw reports before the node's name is discovered
 POLL = 0.05  # wall s between looks at the graph while it settles
-PROBE_PREFIX = "_idiotypic_topic_"  # the hidden node of each call (+ its pid)
 
 
 def settings() -> dict[str, float]:
@@ -105,11 +107,32 @@ def settle(node: Any, spin_time: float, settle_time: float | None = None) -> boo
         node.executor_for_cli.spin_once(timeout_sec=POLL)
 
 
+def daemon_view(args: Any, command: str) -> dict[str, Any] | None:
+    """The graph daemon's view (cli/daemon_client.py), or None: discover afresh (--no-daemon,
+    no daemon yet, a dead or stale one). A note on stderr if it had not settled within
+    --spin-time, as for a fresh discovery."""
+    if getattr(args, "no_daemon", False):
+        return None
+    from idiotypic_robot.cli import daemon_client
+
+    got = daemon_client.graph_view(settings()["daemon_quiet"], args.spin_time)
+    if got is None:
+        return None
+    view, was_settled = got
+    if not was_settled:
+        _note_unsettled(command, args.spin_time)
+    return view
+
+
+def _note_unsettled(command: str, spin_time: float) -> None:
+    print(f"idiotypic topic {command}: note: discovery had not settled within "
+          f"--spin-time {spin_time:g} s; this answer may be incomplete", file=sys.stderr)
+
+
 def settled(node: Any, spin_time: float, command: str) -> None:
     """settle(), with a note on stderr if --spin-time ran out first."""
     if not settle(node, spin_time):
-        print(f"idiotypic topic {command}: note: discovery had not settled within "
-              f"--spin-time {spin_time:g} s; this answer may be incomplete", file=sys.stderr)
+        _note_unsettled(command, spin_time)
 
 
 def is_hidden(topic: str) -> bool:

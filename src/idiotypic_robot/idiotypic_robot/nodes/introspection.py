@@ -51,6 +51,13 @@ def adapt_qos(publisher_qos: Iterable[QoSProfile], depth: int = 10) -> QoSProfil
     )
 
 
+def adapt_qos_of(policies: Iterable[tuple[str, str]], depth: int = 10) -> QoSProfile:
+    """`adapt_qos` of publishers known by their (reliability, durability) names (the graph
+    daemon's view, topics/graph_cache.py)."""
+    return adapt_qos((QoSProfile(depth=depth, reliability=ReliabilityPolicy[r],
+                                 durability=DurabilityPolicy[d]) for r, d in policies), depth)
+
+
 def _duration_text(duration: Duration) -> str:
     ns = duration.nanoseconds
     # rmw reports "unspecified/infinite" as a huge value (INT64_MAX-ish or 0x7FFFFFFF s).
