@@ -17,6 +17,8 @@ import time
 import benchmarks
 from benchmarks import record
 
+LABELS = ("whole process:", "in-run window:")  # how a summary figure says what it timed
+
 
 def main(argv: list[str]) -> int:
     names = sorted(
@@ -49,8 +51,15 @@ def main(argv: list[str]) -> int:
         print(f"== summary ({time.strftime('%Y-%m-%d %H:%M')}, load average "
               f"{' '.join(f'{v:.1f}' for v in os.getloadavg())} on {os.cpu_count()} cores)")
         width = max(len(k) for k in figures)
-        for key, value in figures.items():
-            print(f"  {key:<{width}}  {value}")
+        labelled = [k for k in figures if k.startswith(LABELS)]
+        for key in [k for k in figures if k not in labelled]:
+            print(f"  {key:<{width}}  {figures[key]}")
+        if labelled:
+            print("  -- the node graph: whole process (exec to exit, what a user waits for) "
+                  "beside in-run windows (timed inside a running graph):")
+        for label in LABELS:  # the whole-process figures first, then the windows
+            for key in (k for k in labelled if k.startswith(label)):
+                print(f"  {key:<{width}}  {figures[key]}")
     return 1 if failed else 0
 
 

@@ -151,7 +151,8 @@ def main() -> dict[str, float]:
     figures = {}
     for mode in modes:
         r = run(sensor_rate=mode)
-        figures[f"lockstep real-time factor, sensor_rate {mode}"] = round(r["rtf"], 1)
+        figures[f"in-run window: lockstep real-time factor, sensor_rate {mode}"] = \
+            round(r["rtf"], 1)
         print(f"lockstep Maze World, sensor_rate {mode}: {r['sim_s']:.0f} simulated s "
               f"({r['ticks']} ticks, {r['scans']} /scan, {r['answers']} /cmd_vel) in "
               f"{r['wall_s']:.2f} wall s")
@@ -160,7 +161,8 @@ def main() -> dict[str, float]:
             verdict = "no target in this mode"
         else:
             verdict = f"target >= {target:.0f}x: {'ok' if r['rtf'] >= target else 'MISSED'}"
-        print(f"  real-time factor: {r['rtf']:.1f}x ({verdict})")
+        print(f"  real-time factor: {r['rtf']:.1f}x ({verdict}; in-run window, first to last "
+              "/run/status: start-up and shut-down are not in it, see `whole` and `startup`)")
         ok_lat = "ok" if r["latency_median_ms"] <= TARGET_LATENCY_MS else "MISSED"
         print(f"  /scan -> /cmd_vel latency: median {r['latency_median_ms']:.2f} ms, "
               f"p90 {r['latency_p90_ms']:.2f} ms (target median <= {TARGET_LATENCY_MS:.0f} ms: "

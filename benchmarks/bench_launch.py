@@ -59,7 +59,8 @@ def main() -> dict[str, float]:
     verdict = "met" if shares[worst] <= TARGET_SHARE else "MISSED"
     print(f"real-time launch: busiest process {worst} at {100 * shares[worst]:.1f}% of a core "
           f"(target <= {100 * TARGET_SHARE:.0f}%: {verdict})")
-    return {f"launch CPU {name} (%)": round(100 * s, 1) for name, s in shares.items()}
+    return {f"in-run window: real-time launch CPU {name} (%)": round(100 * s, 1)
+            for name, s in shares.items()}
 
 
 if __name__ == "__main__":

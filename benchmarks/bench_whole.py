@@ -118,32 +118,33 @@ def bench_run() -> dict[str, float]:
 
 
 def bench_launch() -> dict[str, float]:
-    from idiotypic_robot.nodes.isolation import DomainLock
+    from benchmarks.bench_startup import free_domain, timed_launch
 
-    lock = next((lk for d in range(1, 101) if (lk := DomainLock.take(d)) is not None), None)
-    if lock is None:
-        raise RuntimeError("no free ROS domain id")
+    lock = free_domain()
     env = dict(os.environ, ROS_DOMAIN_ID=str(lock.domain))
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     args = [*IDIOTYPIC, "launch", *MEASURED_RUN, "--lockstep", "--sensor-rate", "decision",
             "--real-time-factor", "0"]
-    ratios, walls, outs = [], [], []
+    ratios, walls, windows, sims = [], [], [], []
     try:
         for _ in range(REPEAT):
-            wall, out, _err = timed(args, env)
-            outs.append(out)
-            walls.append(wall)
-            ratios.append(simulated(out) / wall)
+            run = timed_launch(args[len(IDIOTYPIC) + 1:], env)
+            sims.append(float(run.summary["t"]))
+            walls.append(run.wall)
+            windows.append(sims[-1] / run.window)
+            ratios.append(sims[-1] / run.wall)
     finally:
         lock.close()
     ratio, wall = statistics.median(ratios), statistics.median(walls)
-    sim_s = statistics.median(simulated(o) for o in outs)
+    sim_s, window = statistics.median(sims), statistics.median(windows)
     print(f"idiotypic launch {' '.join(MEASURED_RUN)} --lockstep --sensor-rate decision "
           f"--real-time-factor 0 ({sim_s:g} simulated s), whole process (median of {REPEAT}, "
           f"load {load()}): {wall:.1f} s wall = {ratio:.1f}x (target >= "
           f"{TARGET_LAUNCH_RATIO:.0f}x: {'met' if ratio >= TARGET_LAUNCH_RATIO else 'MISSED'}; "
-          f"all: {', '.join(f'{w:.1f}' for w in walls)} s)")
-    return {"whole-process lockstep launch real-time factor": round(ratio, 1)}
+          f"all: {', '.join(f'{w:.1f}' for w in walls)} s); in-run window of the same runs "
+          f"(sim_node's tick 0 to its last tick): {window:.1f}x")
+    return {"whole process: lockstep launch real-time factor": round(ratio, 1),
+            "in-run window: the same launches' real-time factor": round(window, 1)}
 
 
 def bench_experiment() -> dict[str, float]:
