@@ -382,8 +382,9 @@ def run_node(
         # Join the domain now, as a hidden node with no topic of the graph (the launcher's
         # look at the domain ignores it): its participant is created and discovered while
         # the look runs, and the graph node below is only created once the look has passed.
-        placeholder = rclpy.create_node(f"{PLACEHOLDER_PREFIX}{os.getpid()}",
-                                        enable_rosout=False, start_parameter_services=False)
+        placeholder = rclpy.create_node(  # not the node's -r/-p (no use_sim_time: no /clock)
+            f"{PLACEHOLDER_PREFIX}{os.getpid()}", enable_rosout=False,
+            start_parameter_services=False, use_global_arguments=False)
         mark(prog, "joined the domain (a hidden placeholder node)")
         if not wait_for_start():  # called off: leave the domain, nothing of the graph made
             placeholder.destroy_node()
