@@ -22,6 +22,7 @@ from idiotypic_robot.cli import daemon_client
 from idiotypic_robot.params import table
 from idiotypic_robot.topics import graph_cache
 
+pytestmark = pytest.mark.ros
 EXE = str(Path(sys.executable).with_name("idiotypic"))
 SETTLE = table.TOPIC_TOOLS.load()["settle_time"]
 PUBLISHER = textwrap.dedent(
