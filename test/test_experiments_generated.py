@@ -22,16 +22,16 @@ from idiotypic_robot.sim.world.generator import world_sha256
 
 # Protocol hash and sha256 of the run ids (in order, one a line) of every protocol as they
 # were before generated worlds existed (measured on commit 753082d): they must not move. The
-# hashes are those with phi 6.72 (config/score.yaml since the stage-2.0.1 calibration: the hash
-# covers phi, and with 9.67 they are still 753082d's; the run ids did not move).
+# hashes are those with phi 5.11 (config/score.yaml since the raster profile's pre-trials; the
+# hash covers phi, so with 6.72 and 9.67 they were others; the run ids did not move).
 PINNED = {
-    "b-sweep": ("d04ed7de0cc67a2b", "69a7e88ffa97ae6b"),
-    "k1-sweep": ("a791c07b6112c65f", "368f8d66afee3ffe"),
-    "main": ("ea5442e0a870d58b", "5b0035d77304cf01"),
-    "params": ("f16279d86ae4f387", "1ebd4b913cbab188"),
-    "pretrials": ("a153353f07943b45", "d3bbee69de6ffd5e"),
+    "b-sweep": ("5b0fde3fa3d037c1", "69a7e88ffa97ae6b"),
+    "k1-sweep": ("6fbfaf7e8c31a33a", "368f8d66afee3ffe"),
+    "main": ("43feeb08b9124364", "5b0035d77304cf01"),
+    "params": ("ac53abb23790abb9", "1ebd4b913cbab188"),
+    "pretrials": ("aa7dfaa015c14383", "d3bbee69de6ffd5e"),
     "smoke": ("bf2628359a0cf1a8", "a3821e77558bfda7"),
-    "weak": ("2d303452117b7f60", "58a1d84877a186e7"),
+    "weak": ("d8cd9f419b4acabf", "58a1d84877a186e7"),
 }
 
 
