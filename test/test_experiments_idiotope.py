@@ -20,16 +20,16 @@ from idiotypic_robot.experiments.protocol import load_protocol, runner_config
 
 # The protocols as they were before the `idiotope` key existed (hash, run count, sha256 of
 # the run ids joined by newlines, first 16 hex digits), measured at commit 753082d; the
-# hashes are those with phi 6.72 (config/score.yaml since the stage-2.0.1 calibration: the hash
-# covers phi, and with 9.67 they are still 753082d's; the run ids did not move).
+# hashes are those with phi 5.11 (config/score.yaml since the raster profile's pre-trials; the
+# hash covers phi, so with 6.72 and 9.67 they were others; the run ids did not move).
 BEFORE = {
-    "b-sweep": ("d04ed7de0cc67a2b", 330, "69a7e88ffa97ae6b"),
-    "k1-sweep": ("a791c07b6112c65f", 294, "368f8d66afee3ffe"),
-    "main": ("ea5442e0a870d58b", 180, "5b0035d77304cf01"),
-    "params": ("f16279d86ae4f387", 60, "1ebd4b913cbab188"),
-    "pretrials": ("a153353f07943b45", 30, "d3bbee69de6ffd5e"),
+    "b-sweep": ("5b0fde3fa3d037c1", 330, "69a7e88ffa97ae6b"),
+    "k1-sweep": ("6fbfaf7e8c31a33a", 294, "368f8d66afee3ffe"),
+    "main": ("43feeb08b9124364", 180, "5b0035d77304cf01"),
+    "params": ("ac53abb23790abb9", 60, "1ebd4b913cbab188"),
+    "pretrials": ("aa7dfaa015c14383", 30, "d3bbee69de6ffd5e"),
     "smoke": ("bf2628359a0cf1a8", 9, "a3821e77558bfda7"),
-    "weak": ("2d303452117b7f60", 60, "58a1d84877a186e7"),
+    "weak": ("d8cd9f419b4acabf", 60, "58a1d84877a186e7"),
 }
 
 
