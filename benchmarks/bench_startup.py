@@ -81,6 +81,7 @@ class Launched:
     shutdown: float
     summary: dict[str, Any]
     recorded: bool
+    code: int  # the launch's exit status (1: e.g. its bag is incomplete)
 
 
 def timed_launch(args: list[str], env: dict[str, str]) -> Launched:
@@ -92,14 +93,16 @@ def timed_launch(args: list[str], env: dict[str, str]) -> Launched:
                              env=run_env, timeout=3600, check=False)
         end = timeline.now()
         events = timeline.read(line_file)
-    if out.returncode != 0:
+    if out.returncode not in (0, 1) or not out.stdout.strip():
+        print("\n".join(["the failed launch's timeline:", *timeline.render(events, start),
+                         *out.stderr.strip().splitlines()[-15:]]))
         raise RuntimeError(f"launch {' '.join(args)}: exit {out.returncode}: "
                            f"{out.stderr.strip().splitlines()[-1:]}")
     first = next(e.at for e in events if e.who == "sim_node" and e.what == "tick 0")
     last = next(e.at for e in events if e.who == "sim_node" and e.what.startswith("last tick"))
     return Launched(end - start, last - first, first - start, end - last,
                     json.loads(out.stdout.strip().splitlines()[-1]),
-                    "every message the sim published is in it" in out.stderr)
+                    "every message the sim published is in it" in out.stderr, out.returncode)
 
 
 def headless(args: list[str]) -> dict[str, Any]:
@@ -131,7 +134,6 @@ def bench_launch() -> dict[str, float]:
     for (name, record), runs in results.items():
         want = headless([*ISSUE, *cases[name]])
         same = all(r.summary[k] == want[k] for r in runs for k in COMPARED)
-        complete = all(r.recorded for r in runs)
         wall = statistics.median(r.wall for r in runs)
         window = statistics.median(r.window for r in runs)
         startup = statistics.median(r.startup for r in runs)
@@ -152,8 +154,9 @@ def bench_launch() -> dict[str, float]:
               f"{', '.join(f'{r.wall:.2f}' for r in runs)}); in-run window (tick 0 "
               f"to last tick) {window:.2f} s = {sim_s / max(window, 1e-9):.1f}x; start-up "
               f"{startup:.2f} s, shut-down {shutdown:.2f} s; summary = headless: "
-              f"{'yes' if same else 'NO'}" + (f"; bags complete: {'yes' if complete else 'NO'}"
-                                             if record else ""))
+              f"{'yes' if same else 'NO'}" + (
+                  f"; bags complete: {sum(r.recorded for r in runs)} of {len(runs)}"
+                  if record else "") + f"; exit statuses {[r.code for r in runs]}")
     return figures
 
 
