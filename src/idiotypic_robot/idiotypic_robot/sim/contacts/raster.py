@@ -25,7 +25,7 @@ import numpy as np
 
 from idiotypic_robot.sim.contacts import raster_reference as ref
 from idiotypic_robot.sim.geometry import Point
-from idiotypic_robot.sim.world.model import World, blocking_polygon, static_polygons
+from idiotypic_robot.sim.world.model import World, add_obstacles
 
 MARGIN_CELLS = 2  # free cells kept around the world's walls
 DIST_MAX = 255  # the distance field's cap, cells (raster_kernels.c)
@@ -161,12 +161,7 @@ def world_raster(world: World, closed: int = 0) -> Raster:
     """The raster of `world` at its resolution, with the first `closed` doorways blocked. A
     new Raster each call (callers may render into it); see shared_raster for the kept ones."""
     r = Raster(world.bounds, world.resolution)
-    for poly in static_polygons(world):
-        r.add_polygon(poly)
-    for cyl in world.cylinders:
-        r.add_circle(cyl.center, cyl.radius)
-    for i in range(closed):
-        r.add_polygon(blocking_polygon(world, i))
+    add_obstacles(r, world, closed)
     return r
 
 

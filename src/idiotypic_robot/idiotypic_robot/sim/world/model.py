@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from typing import Protocol
 
 import numpy as np
 
@@ -254,15 +256,29 @@ def fully_passed(world: World, index: int, x: float, y: float, robot_radius: flo
     return geo.point_segment_distance(x, y, a, b) > robot_radius + world.blocking_thickness / 2.0
 
 
+class Obstacles(Protocol):
+    """What the world's obstacles are drawn into (RayGeometry, contacts.raster.Raster)."""
+
+    def add_polygon(self, poly: Sequence[Point]) -> None: ...
+
+    def add_circle(self, center: Point, radius: float) -> None: ...
+
+
+def add_obstacles(target: Obstacles, world: World, closed: int = 0) -> None:
+    """Every solid thing of `world` into `target`: walls, boxes and the goal board as
+    polygons, cylinders as circles, and the lines of the first `closed` doorways."""
+    for poly in static_polygons(world):
+        target.add_polygon(poly)
+    for cyl in world.cylinders:
+        target.add_circle(cyl.center, cyl.radius)
+    for i in range(closed):
+        target.add_polygon(blocking_polygon(world, i))
+
+
 def build_ray_geometry(world: World, closed: int = 0) -> RayGeometry:
     """Laser/camera geometry with the first `closed` doorways blocked."""
     g = RayGeometry()
-    for poly in static_polygons(world):
-        g.add_polygon(poly)
-    for cyl in world.cylinders:
-        g.add_circle(cyl.center, cyl.radius)
-    for i in range(closed):
-        g.add_polygon(blocking_polygon(world, i))
+    add_obstacles(g, world, closed)
     return g
 
 
