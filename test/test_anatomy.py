@@ -10,23 +10,17 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from anatomy_helpers import MAZE, NAMES, ROOT, SETTINGS
 from results_helpers import write_results
 
 from idiotypic_robot.cli.main import main
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.experiments.anatomy import AnatomySettings, Names, analyse_run
+from idiotypic_robot.experiments.anatomy import AnatomySettings, analyse_run
 from idiotypic_robot.experiments.anatomy_results import analyse_results
 from idiotypic_robot.sim.geometry import point_in_polygon
 from idiotypic_robot.sim.world.files import load_world
 from idiotypic_robot.sim.world.model import Pose, Room
 
-ROOT = Path(__file__).resolve().parents[1]
-MAZE = ROOT / "worlds" / "maze.yaml"
-SETTINGS = AnatomySettings(stuck_distance=0.25, stuck_periods=10, cycle_max_period=3,
-                           cycle_min_repeats=5, table_rows=10, wedged_periods=10,
-                           loop_periods=20, loop_min_antibodies=2, loop_max_antibodies=3,
-                           loop_min_turns=2, loop_progress_tolerance=0.25, wander_factor=2.0)
-NAMES = Names(tuple(f"ab{i}" for i in range(16)), tuple(f"ag{i}" for i in range(8)))
 # Winners of the two moving phases: no pattern of 1-3 repeats 5 times in a row.
 MOVING_1 = [0, 1, 2, 3, 4, 5, 0, 2, 1, 3, 5, 4, 0, 1, 3, 2, 4, 5, 1, 0]
 MOVING_3 = [15, 0, 2, 15, 1, 0, 15, 2, 1, 15, 0, 1, 2, 15, 0, 2, 1, 15, 1, 0]

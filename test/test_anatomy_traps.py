@@ -8,30 +8,23 @@ from __future__ import annotations
 import dataclasses
 import json
 import re
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from anatomy_helpers import MAZE, NAMES, ROOT, SETTINGS
 from results_helpers import write_results
 
 from idiotypic_robot.cli import anatomy_text
 from idiotypic_robot.cli.anatomy import draw
 from idiotypic_robot.cli.main import main
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.experiments.anatomy import AnatomySettings, Names, analyse_run
+from idiotypic_robot.experiments.anatomy import AnatomySettings, analyse_run
 from idiotypic_robot.experiments.anatomy_results import analyse_results
 from idiotypic_robot.headless.metrics import check_trajectory, refused_flags
 from idiotypic_robot.sim.world.files import load_world
 from idiotypic_robot.sim.world.model import Pose, Room, Wall, route_left
 
-ROOT = Path(__file__).resolve().parents[1]
-MAZE = ROOT / "worlds" / "maze.yaml"
-SETTINGS = AnatomySettings(stuck_distance=0.25, stuck_periods=10, cycle_max_period=3,
-                           cycle_min_repeats=5, table_rows=10, wedged_periods=10,
-                           loop_periods=20, loop_min_antibodies=2, loop_max_antibodies=3,
-                           loop_min_turns=2, loop_progress_tolerance=0.25, wander_factor=2.0)
-NAMES = Names(tuple(f"ab{i}" for i in range(16)), tuple(f"ag{i}" for i in range(8)))
 TICKS = 10  # control ticks per period (1 s periods at 10 Hz)
 DRIVE = [1, 2, 4, 5, 6, 7, 8, 9, 10, 11]  # winners while driving: no 3 of them repeat
 
