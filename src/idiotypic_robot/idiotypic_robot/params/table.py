@@ -9,14 +9,22 @@ and refuse the same values.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
+from idiotypic_robot.params.entries import _d, _i, _non_negative, _positive, _s
 from idiotypic_robot.params.files import ALL_NODES
 from idiotypic_robot.params.group import Entry, Group, project_values
 from idiotypic_robot.params.spec import ParamSpec
+from idiotypic_robot.params.tool_table import (  # noqa: F401 - part of this table
+    ANATOMY,
+    ANATOMY_SECTION,
+    LAUNCH,
+    LAUNCH_SECTION,
+    MAX_DOMAIN_ID,
+    TOPIC_SECTION,
+    TOPIC_TOOLS,
+)
 
-INF = math.inf
 SEED_MAX = 2**31 - 1
 # Seeds of every random stream (simulator noise, eq. 10 paratopes, protocol runs): the
 # non-negative 32-bit integers, the range sim_node's `seed` parameter declares.
@@ -30,10 +38,6 @@ ZERO_MATCH_READINGS = ("lowest", "uniform", "others")
 IDIOTOPE_MODES = ("fixed", "variable")
 SIM_NODE, ANTIGEN_NODE, ARBITER_NODE, RECORDER_NODE, FOXGLOVE_NODE = (
     "sim_node", "antigen_node", "arbiter_node", "recorder_node", "foxglove_node")
-LAUNCH_SECTION = "idiotypic_launch"  # graph.yaml: the launcher's own settings (no node's)
-ANATOMY_SECTION = "idiotypic_anatomy"  # anatomy.yaml: `idiotypic anatomy`'s settings (no node's)
-TOPIC_SECTION = "idiotypic_topic"  # graph.yaml: the topic tools' discovery settings
-MAX_DOMAIN_ID = 232  # the largest ROS_DOMAIN_ID (Fast DDS ports stay below 65536)
 GRAPH_NODES = (SIM_NODE, ANTIGEN_NODE, ARBITER_NODE)
 N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim.yaml lists 8
 # sim_node's `sensor_rate`: the sensor topics every control tick, or (lockstep only) only on
@@ -67,28 +71,6 @@ REALTIME_STANDINS = ("none", "jitter", "timing", "actuation")
 # --------------------------------------------------------------------------------------------
 # The table
 # --------------------------------------------------------------------------------------------
-
-def _d(name: str, description: str, low: float = -INF, high: float = INF,
-       bounds: str = "[]") -> Entry:
-    rng = None if (low, high) == (-INF, INF) else (low, high)
-    return Entry(name, "double", description, rng, bounds)
-
-
-def _i(name: str, description: str, low: float, high: float = INF) -> Entry:
-    return Entry(name, "int", description, (low, high))
-
-
-def _s(name: str, description: str, choices: tuple[str, ...] = ()) -> Entry:
-    return Entry(name, "string", description, choices=choices)
-
-
-def _positive(name: str, description: str) -> Entry:
-    return _d(name, description, 0.0, INF, "()")
-
-
-def _non_negative(name: str, description: str) -> Entry:
-    return _d(name, description, 0.0, INF, "[)")
-
 
 NETWORK = Group("network.yaml", ARBITER_NODE, (ARBITER_NODE,), (
     _s("system", "S1 (RL only), S2 (simplified network), S3 (full)", SYSTEMS),
@@ -209,52 +191,6 @@ ARBITER_GRAPH = Group("graph.yaml", ARBITER_NODE, (ARBITER_NODE,), (
     _d("stale_periods",
        "stop the robot when /antigens is older than this many arbitration periods", 0.1, 1e6),
     _s("arbiter_id", "identity sent in /arbiter/state; '' = node name, pid and a random token"),
-))
-
-# `idiotypic launch` itself (nodes/isolation.py): one graph per ROS_DOMAIN_ID.
-LAUNCH = Group("graph.yaml", LAUNCH_SECTION, (), (
-    _positive("isolation_window", "wall s of discovery before the launcher decides its domain "
-              "holds no other graph"),
-    _positive("guard_period", "wall s between looks for foreign publishers during a run"),
-    Entry("auto_domains", "int[]", "--domain-id auto: [low, high], the first free id in it",
-          (0, MAX_DOMAIN_ID)),
-    _positive("progress_every", "simulated s between the launcher's progress lines when "
-              "stderr is not a terminal (on a terminal one line is updated in place)"),
-))
-
-# `idiotypic topic list|info|hz`: discovery has settled once the graph stayed unchanged this
-# long (more than Fast DDS's 3 s announcement period), waiting at most --spin-time.
-TOPIC_TOOLS = Group("graph.yaml", TOPIC_SECTION, (), (
-    _positive("settle_time", "wall s the graph must stay unchanged before the topic tools "
-              "answer"),
-    _positive("spin_time", "default --spin-time: wall s the topic tools wait at most for "
-              "discovery to settle"),
-    _positive("daemon_idle_timeout", "wall s without a call after which the graph daemon of "
-              "a domain exits (`idiotypic daemon`)"),
-    _non_negative("daemon_quiet", "wall s the daemon's graph must have stayed unchanged before "
-                  "it answers (a node that just started or stopped is seen whole)"),
-))
-
-# `idiotypic anatomy` (experiments/anatomy.py): what counts as stuck and as a repeated cycle.
-ANATOMY = Group("anatomy.yaml", ANATOMY_SECTION, (), (
-    _positive("stuck_distance", "m: a window of stuck_periods periods in which the robot never "
-              "got farther than this from where the window began is stuck"),
-    _i("stuck_periods", "arbitration periods in one stuck window", 1, 1_000_000),
-    _i("cycle_max_period", "longest pattern of winners (in periods) searched for repeats",
-       1, 100),
-    _i("cycle_min_repeats", "times in a row a pattern of winners must repeat to be a cycle",
-       2, 1_000_000),
-    _i("table_rows", "rows of each list in the text table (the JSON has every row)",
-       1, 1_000_000),
-    # Traps (experiments/anatomy_traps.py): wedged windows, loops, wandering rooms.
-    _i("wedged_periods", "periods in a row with every tick's move refused: a wedged window", 1),
-    _i("loop_periods", "periods in a row a loop lasts at least", 2),
-    _i("loop_min_antibodies", "fewest antibodies a loop cycles between", 1),
-    _i("loop_max_antibodies", "most antibodies a loop cycles between", 1),
-    _i("loop_min_turns", "separate stretches each antibody of a loop wins at least", 1),
-    _non_negative("loop_progress_tolerance", "m: a loop's route_left falls by at most this"),
-    _d("wander_factor", "a room is wandering when its time exceeds this times the median "
-       "time of the rooms the run entered", 1.0, INF, "()"),
 ))
 
 _SIM = "simulator parameter, sim.yaml"
