@@ -336,12 +336,8 @@ class Simulator:
         if p.laser_fov_deg <= 180.0:
             ranges = self._ranges.scan(lx, ly, yaw + self._laser_rel[0], self._laser_step,
                                      p.laser_beams, p.laser_range_max)
-        elif self._ranges is not self._rays:  # a wider fan on the raster
-            n = p.laser_beams
-            ranges = self._ranges.cast_rays(np.full(n, lx), np.full(n, ly),
-                                            yaw + self._laser_rel, p.laser_range_max)
         else:
-            ranges = self._rays.cast_fan(lx, ly, yaw + self._laser_rel, p.laser_range_max)
+            ranges = self._ranges.cast_fan(lx, ly, yaw + self._laser_rel, p.laser_range_max)
         if noisy:
             noise = rng.normal(0.0, 1.0, ranges.shape)  # always drawn: later draws stay aligned
         if p.laser_noise_std > 0.0:

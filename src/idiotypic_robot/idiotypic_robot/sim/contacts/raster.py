@@ -106,6 +106,12 @@ class Raster:
             return self._native.scan(self._handle, ox, oy, start, step, count, max_range)
         return ref.scan(self, ox, oy, start, step, count, max_range)
 
+    def cast_fan(self, ox: float, oy: float, angles: np.ndarray, max_range: float,
+                 forward: float | None = None) -> np.ndarray:
+        """Rays from one origin (RayGeometry.cast_fan's arguments; `forward` unused)."""
+        return self.cast_rays(np.full(angles.shape, ox), np.full(angles.shape, oy), angles,
+                              max_range)
+
     def cast_rays(self, ox: np.ndarray, oy: np.ndarray, angles: np.ndarray,
                   max_range: float | np.ndarray, cull: bool = True) -> np.ndarray:
         """Rays with origins of their own (RayGeometry.cast_rays' arguments; `cull` unused)."""
