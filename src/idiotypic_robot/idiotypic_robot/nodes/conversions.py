@@ -23,7 +23,7 @@ from idiotypic_interfaces.msg import Blob as BlobMsg
 from idiotypic_interfaces.msg import BlobArray
 from idiotypic_robot.core.network import Selection
 from idiotypic_robot.core.sensing import Blob, SensorFrame, SensorSummary
-from idiotypic_robot.topics.clock import NS, to_ns
+from idiotypic_robot.topics.clock import NS, set_stamp, to_ns
 from idiotypic_robot.topics.quaternion import set_yaw, yaw_of
 
 # ---- blobs, antigens, sensor summaries --------------------------------------------------------
@@ -123,6 +123,15 @@ CDR_HEADER = 4  # encapsulation: 2 bytes of representation (0x0001 = little endi
 def _aligned(offset: int, size: int) -> int:
     """`offset` (from the buffer's start) moved up to a multiple of `size` from the payload's."""
     return CDR_HEADER + -(-(offset - CDR_HEADER) // size) * size
+
+
+def fill_odometry(o: Any, pose: tuple[float, float, float], velocity: tuple[float, float],
+                  ns: int) -> None:
+    """A nav_msgs/Odometry (in place): stamp, pose (x, y, yaw) and velocity (v, w)."""
+    set_stamp(o.header.stamp, ns)
+    o.pose.pose.position.x, o.pose.pose.position.y = pose[0], pose[1]
+    set_yaw(o.pose.pose.orientation, pose[2])
+    o.twist.twist.linear.x, o.twist.twist.angular.z = velocity
 
 
 def odom_pose(data: bytes) -> OdomPose:

@@ -33,11 +33,12 @@ from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes import graph
 from idiotypic_robot.nodes.common import ManagedNode, ParamSpec, exit_process, qos_for, run_node
-from idiotypic_robot.nodes.conversions import sensor_templates, world_markers
+from idiotypic_robot.nodes.conversions import fill_odometry, sensor_templates, world_markers
 from idiotypic_robot.nodes.sim_support import (
     Counted,
     SimExecutor,
     parse_start_subscribers,
+    silence_message,
     simulator_inputs,
 )
 from idiotypic_robot.params import table
@@ -296,17 +297,10 @@ class SimNode(ManagedNode):
 
     def _silence(self) -> str:
         """The lockstep wait timed out: which node went silent, in one line."""
-        period, phase = self.waiting or (0, 0)
-        tick = period * self.every + (0 if phase == graph.PHASE_ARBITRATE else self.learn_at)
-        if self.antigens_tick >= tick:
-            topic, node = "/arbiter/state", "arbiter_node"
-        else:
-            topic, node = "/antigens", "antigen_node"
-        names = sorted({i.node_name for i in self.get_publishers_info_by_topic(topic)})
-        what = "arbitrate" if phase == graph.PHASE_ARBITRATE else "learn"
-        return (f"lockstep lost: no {topic} for tick {tick} (period {period}, {what}) within "
-                f"sync_timeout = {self.params['sync_timeout']} s: {names[0] if names else node} "
-                "is silent")
+        return silence_message(
+            self.waiting, self.every, self.learn_at, self.antigens_tick,
+            self.params["sync_timeout"],
+            lambda t: sorted({i.node_name for i in self.get_publishers_info_by_topic(t)}))
 
     def _abort(self, reason: str) -> None:
         """End the run now with an error (lockstep lost, a foreign publisher)."""
@@ -334,20 +328,11 @@ class SimNode(ManagedNode):
 
     # ---- publishing --------------------------------------------------------------------------
 
-    def _fill_odom(self, ns: int) -> None:
-        x, y, yaw = self.sim.pose
-        o = self.m_odom
-        graph.set_stamp(o.header.stamp, ns)
-        o.pose.pose.position.x, o.pose.pose.position.y = x, y
-        graph.set_yaw(o.pose.pose.orientation, yaw)
-        v, w = self.sim.velocity
-        o.twist.twist.linear.x, o.twist.twist.angular.z = v, w
-
     def _publish_clock_odom(self, k: int) -> None:
         ns = self.clock.stamp_ns(k)
         graph.set_stamp(self.m_clock.clock, ns)
         self.pub_clock.publish(self.m_clock)
-        self._fill_odom(ns)
+        fill_odometry(self.m_odom, self.sim.pose, self.sim.velocity, ns)
         self.pub_odom.publish(self.m_odom)
 
     def _publish_sensors(self, k: int) -> None:
@@ -371,7 +356,8 @@ class SimNode(ManagedNode):
         graph.set_stamp(blobs.header.stamp, ns)
         blobs.blobs = [graph.blob_to_msg(b, Blob) for b in frame.blobs]
         self.pub_blobs.publish(blobs)
-        self._fill_odom(ns)  # sim.pose now = the pose the frame was sensed at
+        # sim.pose now = the pose the frame was sensed at
+        fill_odometry(self.m_odom, self.sim.pose, self.sim.velocity, ns)
         self.pub_odom.publish(self.m_odom)
         self.m_stall.data = bool(frame.stalled)
         self.pub_stall.publish(self.m_stall)

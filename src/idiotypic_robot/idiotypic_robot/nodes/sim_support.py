@@ -4,7 +4,7 @@ the executor whose spin_once drives the simulation (no message imports)."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -93,3 +93,21 @@ class SimExecutor:
 
     def shutdown(self, timeout_sec: float | None = None) -> bool:
         return bool(self._inner.shutdown(timeout_sec))
+
+
+def silence_message(waiting: tuple[int, int] | None, every: int, learn_at: int,
+                    antigens_tick: int, sync_timeout: float,
+                    publishers: Callable[[str], list[str]]) -> str:
+    """The lockstep wait for `waiting` (period, phase) timed out: which node went silent, in
+    one line. The antigens of that tick came (antigens_tick) so the arbiter is silent, or they
+    did not; `publishers(topic)` names who publishes a topic."""
+    period, phase = waiting or (0, 0)
+    tick = period * every + (0 if phase == graph.PHASE_ARBITRATE else learn_at)
+    if antigens_tick >= tick:
+        topic, node = "/arbiter/state", "arbiter_node"
+    else:
+        topic, node = "/antigens", "antigen_node"
+    names = publishers(topic)
+    what = "arbitrate" if phase == graph.PHASE_ARBITRATE else "learn"
+    return (f"lockstep lost: no {topic} for tick {tick} (period {period}, {what}) within "
+            f"sync_timeout = {sync_timeout} s: {names[0] if names else node} is silent")
