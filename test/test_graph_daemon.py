@@ -235,6 +235,16 @@ def test_each_domain_and_discovery_range_has_its_own_socket(tmp_path: Path) -> N
         "/run/user/7/idiotypic")
 
 
+def test_a_runtime_directory_too_deep_for_a_unix_socket_gets_a_short_socket() -> None:
+    deep = [f"/tmp/{'d' * 90}/{n}" for n in ("a", "b")]
+    paths = [graph_cache.socket_path({graph_cache.RUNTIME_ENV: d, "ROS_DOMAIN_ID": "3"})
+             for d in deep]
+    assert all(len(os.fsencode(p)) <= graph_cache.SOCKET_PATH_MAX for p in paths)
+    assert paths[0] != paths[1]  # each deep directory keeps a socket of its own
+    short = graph_cache.socket_path({graph_cache.RUNTIME_ENV: "/tmp/r", "ROS_DOMAIN_ID": "3"})
+    assert short.parent == Path("/tmp/r")
+
+
 def test_settling_waits_for_the_start_and_for_quiet_after_a_change() -> None:
     s = graph_cache.Settling(started=100.0, mature_after=3.5)
     s.observe("a", 100.0)

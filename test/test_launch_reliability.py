@@ -1,5 +1,6 @@
 """`idiotypic launch` under interference and faults: a second graph on the same domain, a stray
-publisher, `--domain-id auto`, a silent arbiter in lockstep, a recorder stopped mid-run.
+publisher, `--domain-id auto`, a silent arbiter in lockstep, a recorder stopped or paused
+mid-run (a paused one holds a lockstep sim, pace_topics, until sync_timeout).
 
 Every run here is short (tens of simulated seconds) and each test waits on conditions (a node
 appearing, a log line) with generous limits: the machine is shared.
@@ -295,3 +296,70 @@ def test_sim_refuses_a_state_from_another_arbiter(ros_env: dict[str, str]) -> No
     assert dict(zip(final.published_topics, final.published_counts, strict=True))[
         "/run/status"] >= 1
     assert "Traceback" not in err
+
+
+@pytest.mark.timeout(300)
+def test_a_recorder_paused_mid_run_holds_the_lockstep_sim_and_misses_nothing(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """SIGSTOP the recorder of a fast lockstep run for a few seconds: unpaced, the sim would
+    run on by a hundred simulated seconds and more, and the recorder's readers (keep-last 1000)
+    would lose the oldest; paced, the sim waits within pace_window and every stream is whole.
+    A stopped process also stops its DDS threads, which acknowledge what arrives, so the
+    latched /run/status (the writer keeps the latest one only) may lose the statuses published
+    while it was stopped; a recorder that is merely slow loses none (the other tests)."""
+    from rosgraph_msgs.msg import Clock
+
+    from idiotypic_robot.params import table
+
+    window = table.default("pace_window", table.SIM_NODE)
+    bag = tmp_path / "paused.mcap"
+    launch = Launch([*RUN, "--lockstep", "--real-time-factor", "0", "--timeout", "600",
+                     "--sensor-rate", "decision", "--record", str(bag)], ros_env)
+    recorder = launch.child("recorder_node")
+    ctx, node, ex = ros_node("pace_watch")
+    latest = [0.0]
+
+    def on_clock(m: Clock) -> None:
+        latest[0] = m.clock.sec + m.clock.nanosec * 1e-9
+
+    node.create_subscription(Clock, "/clock", on_clock, 10)
+    try:
+        assert spin_until(ex, lambda: latest[0] > 30.0 or launch.proc.poll() is not None, 120)
+        os.kill(recorder, signal.SIGSTOP)
+        try:
+            spin_until(ex, lambda: False, 0.5)  # what was already on its way arrives
+            paused_at = latest[0]
+            spin_until(ex, lambda: False, 3.0)
+            ran_on = latest[0] - paused_at
+        finally:
+            os.kill(recorder, signal.SIGCONT)
+    finally:
+        close(ctx, node, ex)
+    code, _out, log = launch.finish(timeout=180)
+    assert ran_on <= 2 * window, (paused_at, ran_on)
+    short = [ln for ln in log.splitlines() if "is incomplete" in ln]
+    assert code == 0 or (len(short) == 1 and short[0].count(" of the ") == 1
+                         and ": /run/status: " in short[0]), log[-3000:]
+
+
+@pytest.mark.timeout(240)
+def test_a_recorder_that_never_catches_up_ends_the_run_naming_it(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    params = tmp_path / "sync.yaml"
+    params.write_text("sim_node:\n  ros__parameters:\n    sync_timeout: 3.0\n")
+    bag = tmp_path / "behind.mcap"
+    launch = Launch([*RUN, "--lockstep", "--real-time-factor", "0", "--timeout", "600",
+                     "--params", str(params), "--record", str(bag)], ros_env)
+    recorder = launch.child("recorder_node")
+    try:
+        _wait_for_sim_time(launch, 10.0, 120)
+        os.kill(recorder, signal.SIGSTOP)
+        line = launch.wait_line("lockstep paced", 60)
+    finally:
+        os.kill(recorder, signal.SIGCONT)
+    code, _out, log = launch.finish(timeout=90)
+    assert "recorder_node has taken /clock up to" in line and "sync_timeout = 3.0 s" in line, line
+    assert code == 1, log[-3000:]
+    assert "[launch] error: the run is not valid: lockstep paced" in log, log[-3000:]

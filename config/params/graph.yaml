@@ -18,6 +18,8 @@ sim_node:
     start_settle: 0.5          # wall s the start conditions must hold before tick 0 (the others see one another)
     start_subscribers: ""      # also wait for TOPIC:N subscribers before tick 0 (comma-separated)
     ready_topic: ""            # also wait for a true std_msgs/Bool here (launch's monitor)
+    pace_topics: ""            # lockstep: never run more than pace_window ahead of these readers' progress (launch --record / --foxglove)
+    pace_window: 5.0           # simulated s (50 ticks; the readers keep 1000 messages a topic)
     sim_params_file: ""        # "" = config/params/sim.yaml (physics and sensors)
     arbiter_id: ""             # accept /arbiter/state only from this arbiter ("" = the first that answers)
 antigen_node:

@@ -29,5 +29,8 @@ recorder_node:
     ready_input: ""             # latched Bool topic that must say true first; "" = none
     ready_output: ""            # latched Bool topic: true once ready; "" = none
     ready_settle: 0.5           # wall s every wait topic must stay matched before ready
+    # Lockstep flow control (the launcher sets the topic; the sim paces itself on it).
+    progress_topic: ""          # latched rosgraph_msgs/Clock: the /clock time taken so far; "" = none
+    progress_period: 1.0        # simulated s between progress messages (under the sim's pace_window)
     run_metadata: ""            # JSON object of strings describing the run, stored in the bag
     log_time: receive           # receive = node clock on arrival; publication = when published (sim time with use_sim_time)

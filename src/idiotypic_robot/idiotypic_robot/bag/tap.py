@@ -54,6 +54,7 @@ class RecorderOptions:
     action: str = "recording"  # the verb of the log lines ("forwarding" for foxglove_node)
     log_time: str = LOG_RECEIVE  # or LOG_PUBLICATION (see the module docstring)
     hold_limit: float = 0.5  # wall s a message may wait for its /clock (publication, sim time)
+    progress_period: float = 0.0  # simulated s between progress reports (`on_progress`); 0 = off
 
 
 def sensor_frames(sim_params: dict[str, Any], laser_frame: str, camera_frame: str,
@@ -104,6 +105,10 @@ class Recorder:
         self._odom_type: type | None = None
         self._deserialize: Callable[..., Any] | None = None
         self._excluded = set(options.exclude)
+        # Lockstep flow control: called with the /clock time (ns) taken so far, once per
+        # progress_period of it (the node publishes it for a sim that paces itself on it).
+        self.on_progress: Callable[[int], None] | None = None
+        self._progress_ns = -math.inf
         self._by_publication = options.log_time == LOG_PUBLICATION
         # Simulated publication times need the /clock messages themselves.
         self._publication = PublicationClock(options.hold_limit) \
@@ -181,6 +186,11 @@ class Recorder:
     # -- data ---------------------------------------------------------------------------------
     def on_message(self, topic: str, data: bytes, source_ns: int, is_odom: bool = False) -> None:
         self.received[topic] += 1
+        if topic == CLOCK_TOPIC and self.on_progress is not None:
+            taken = clock_ns(data)
+            if taken - self._progress_ns >= self.options.progress_period * 1e9:
+                self._progress_ns = taken
+                self.on_progress(taken)
         if self._publication is not None:
             source = source_ns or time.time_ns()
             if topic == CLOCK_TOPIC:

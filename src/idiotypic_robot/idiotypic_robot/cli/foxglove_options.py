@@ -43,10 +43,12 @@ def launch_specs(args: argparse.Namespace) -> list[ProcessSpec]:
     if port is None:
         return []
     check_port(str(foxglove_params()["host"]), port)
-    from idiotypic_robot.cli.launch_nodes import RECORDER_DRAIN
+    from idiotypic_robot.cli.launch_nodes import PROGRESS_TOPIC, RECORDER_DRAIN, paced_readers
 
     # Stopped before the graph's writers, as the recorder is (cli/launch.py stop_drains), with
     # the recorder's drain time: what a fast lockstep run queued still reaches the clients.
     ros = ["-p", "use_sim_time:=true", "-p", f"port:={port}", "-p",
            f"drain_time:={RECORDER_DRAIN!r}"]
+    if BRIDGE in paced_readers(args):  # a lockstep sim paces itself on the bridge
+        ros += ["-p", f"progress_topic:={PROGRESS_TOPIC.format(node=BRIDGE)}"]
     return [ProcessSpec(BRIDGE, node_command(BRIDGE, ros_args=ros))]

@@ -21,6 +21,20 @@ RECORDER_READY_TOPIC = "/launch/recorder_ready"  # monitor ready and every topic
 RECORDER = "recorder_node"
 AUTO_BAG = "\0auto"  # --record without a value: bags/<world>-<system>-<time>.mcap
 RECORDER_DRAIN = 10.0  # wall s the recorder may spend taking queued messages at the end
+# A lockstep sim paces itself on the recorder's and the bridge's progress (hidden topics).
+PROGRESS_TOPIC = "/launch/_progress/{node}"
+
+
+def paced_readers(args: argparse.Namespace) -> list[str]:
+    """The readers of this launch that must see every message: in lockstep, the recorder
+    (--record) and the Foxglove bridge (--foxglove)."""
+    from idiotypic_robot.cli.foxglove_options import BRIDGE, requested_port
+    from idiotypic_robot.params.table import SIM_NODE
+
+    if not used_value(args, "lockstep", SIM_NODE, True if args.lockstep else None):
+        return []
+    return ([RECORDER] if getattr(args, "record_path", None) else []) + (
+        [BRIDGE] if requested_port(args) is not None else [])
 
 
 def _resolved(path: str, what: str) -> str:
@@ -57,6 +71,9 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     sim: dict[str, Any] = {"world": _resolved(args.world, "--world"), "seed": int(args.seed),
                            "lockstep": bool(args.lockstep), "ready_topic": ready,
                            "arbiter_id": args.arbiter_id}
+    paced = paced_readers(args)
+    if paced:
+        sim["pace_topics"] = ",".join(PROGRESS_TOPIC.format(node=n) for n in paced)
     if args.timeout is not None:
         sim["timeout"] = float(args.timeout)
     if args.real_time_factor is not None:
@@ -174,6 +191,8 @@ def recorder_overrides(args: argparse.Namespace) -> dict[str, Any] | None:
             "ready_input": READY_TOPIC, "ready_output": RECORDER_READY_TOPIC,
             "exclude": ["/parameter_events", READY_TOPIC, RECORDER_READY_TOPIC],
             "drain_time": RECORDER_DRAIN, "run_metadata": json.dumps(meta),
+            "progress_topic": PROGRESS_TOPIC.format(node=RECORDER)
+            if RECORDER in paced_readers(args) else "",
             # log time = simulated time of publication: a replay by log time moves as the run did
             "log_time": "publication"}
 

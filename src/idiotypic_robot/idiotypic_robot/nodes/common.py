@@ -7,8 +7,10 @@ instead of a traceback. An integer given for a double parameter (`-p b:=80`) is 
 80.0, as users expect.
 
 QoS: every stream is RELIABLE + VOLATILE, KEEP_LAST 100, so a subscriber with rclpy's default
-QoS (reliable, volatile, depth 10) matches, and lockstep runs lose nothing (the writer keeps
-100 samples for a reader that falls behind in a fast run; depth does not affect matching).
+QoS (reliable, volatile, depth 10) matches (depth does not affect matching). A reader that
+falls further behind than its own keep-last depth loses the oldest messages: in a fast lockstep
+run the recorder and the Foxglove bridge report their progress (`publish_progress`) and the
+sim paces itself on it (nodes/sim_support.py Pacer).
 The world's markers and the run status are RELIABLE + TRANSIENT_LOCAL (latched, depth 1):
 late joiners get the last value; a default-QoS (volatile) subscriber still matches and sees
 later updates.
@@ -280,6 +282,21 @@ class ManagedNode(Node):
     def stamp(self) -> Any:
         """The node clock's now() as a builtin_interfaces/Time (sim time if enabled)."""
         return self.get_clock().now().to_msg()
+
+    def progress_reporter(self, topic: str) -> Any:
+        """A callback publishing a /clock time (ns) on `topic`, latched (a lockstep sim that
+        paces itself on it gets the last value however late it matched); None if no topic."""
+        if not topic:
+            return None
+        from rosgraph_msgs.msg import Clock
+
+        pub, msg = self.create_publisher(Clock, topic, QOS_LATCHED), Clock()
+
+        def report(ns: int) -> None:
+            msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
+            pub.publish(msg)
+
+        return report
 
 
 # A node process's main, kept in nodes/node_main.py; the nodes import them from here.

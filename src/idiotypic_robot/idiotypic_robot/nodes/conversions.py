@@ -8,6 +8,7 @@ and topics.quaternion.
 
 from __future__ import annotations
 
+import array
 import math
 import struct
 from collections.abc import Sequence
@@ -132,6 +133,46 @@ def fill_odometry(o: Any, pose: tuple[float, float, float], velocity: tuple[floa
     o.pose.pose.position.x, o.pose.pose.position.y = pose[0], pose[1]
     set_yaw(o.pose.pose.orientation, pose[2])
     o.twist.twist.linear.x, o.twist.twist.angular.z = velocity
+
+
+def fill_sensors(scan: Any, sonars: Sequence[Any], blobs: Any, frame: Any, ns: int) -> None:
+    """The sim's LaserScan, rear sonar Ranges and BlobArray (in place) from a sensor frame
+    (sim.Simulator.sense()), all stamped `ns`."""
+    set_stamp(scan.header.stamp, ns)
+    ranges = array.array("f")
+    ranges.frombytes(frame.ranges.tobytes())  # already float32: exact
+    scan.ranges = ranges
+    for msg, value in zip(sonars, frame.rear.tolist(), strict=True):
+        set_stamp(msg.header.stamp, ns)
+        msg.range = value
+    set_stamp(blobs.header.stamp, ns)
+    blobs.blobs = [blob_to_msg(b) for b in frame.blobs]
+
+
+def fill_run_status(s: Any, sim: Any, ns: int, stalls: int, error: str,
+                    counts: dict[str, int] | None) -> None:
+    """An idiotypic_interfaces/RunStatus (in place) from the simulator's state; `counts`, the
+    messages published per topic, only in the final status (None before)."""
+    set_stamp(s.header.stamp, ns)
+    s.finished = bool(sim.finished)
+    s.timed_out = counts is not None and not sim.finished and not error
+    s.error = error
+    if counts is not None:
+        s.published_topics = sorted(counts)
+        s.published_counts = [counts[t] for t in s.published_topics]
+    s.time = float(sim.time)
+    s.stalls = stalls
+    s.room = sim.room
+    s.doorways_passed = int(sim.doorways_passed)
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """header.stamp of a serialised message that starts with a std_msgs/Header (CDR: 4-byte
+    encapsulation, then int32 sec, uint32 nanosec); None if too short."""
+    if len(data) < CDR_HEADER + 8:
+        return None
+    sec, nanosec = struct.unpack_from("<iI" if data[1] else ">iI", data, CDR_HEADER)
+    return sec * NS + nanosec
 
 
 def odom_pose(data: bytes) -> OdomPose:

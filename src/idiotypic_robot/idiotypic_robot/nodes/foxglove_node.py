@@ -6,9 +6,11 @@ publishers, raw subscriptions, /tf from /odom and the sensor frames on /tf_stati
 its full ros2msg schema and its CDR bytes are forwarded as they arrive; latched topics reach
 clients that connect late; the server announces the time of /clock.
 
-The node only subscribes: it publishes nothing on the ROS graph, and the server does not offer
-ClientPublish. Subscriptions are reliable keep-last readers, which never make a writer wait, so
-the run is the same with or without the bridge and with or without a client.
+The node only subscribes (and, with `progress_topic`, says how far it has got), and the server
+does not offer ClientPublish. Subscriptions are reliable keep-last readers, which never make a
+writer wait; a lockstep sim paces itself on the bridge's progress (launch --foxglove) so that
+no message is lost in a fast run. The run is the same with or without the bridge and with or
+without a client.
 
     foxglove_node --ros-args -p port:=8765 -p use_sim_time:=true
 """
@@ -46,7 +48,7 @@ from idiotypic_robot.nodes.recorder_node import param_specs as recorder_specs
 # The recorder's parameters the bridge shares (defaults from recorder.yaml, overridable as
 # node parameters): which topics, how deep the readers are, and the /tf, /tf_static frames.
 SHARED = ("exclude", "include_hidden", "discovery_period", "qos_depth", "drain_time",
-          "tf_from_odom",
+          "progress_topic", "progress_period", "tf_from_odom",
           "odom_topic", "base_frame", "laser_frame", "camera_frame", "sonar_frame_prefix",
           "laser_z", "sonar_z", "sim_params_file")
 
@@ -82,8 +84,10 @@ class FoxgloveNode(ManagedNode):
             all_topics=True, exclude=[t for t in p["exclude"] if t],
             include_hidden=p["include_hidden"], qos_depth=p["qos_depth"],
             tf_from_odom=p["tf_from_odom"], odom_topic=p["odom_topic"],
-            base_frame=p["base_frame"], static_frames=frames, action="forwarding")
+            base_frame=p["base_frame"], static_frames=frames, action="forwarding",
+            progress_period=p["progress_period"])
         self.tap = Recorder(self, self.sink, options)
+        self.tap.on_progress = self.progress_reporter(p["progress_topic"])
         self.sink.start()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["discovery_period"], self.tap.discover, clock=steady)

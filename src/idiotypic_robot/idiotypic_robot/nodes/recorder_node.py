@@ -70,11 +70,13 @@ class RecorderNode(ManagedNode):
             exclude=[t for t in p["exclude"] if t], include_hidden=p["include_hidden"],
             qos_depth=p["qos_depth"], tf_from_odom=p["tf_from_odom"],
             odom_topic=p["odom_topic"], base_frame=p["base_frame"], static_frames=frames,
-            log_time=p["log_time"], hold_limit=p["flush_period"])
+            log_time=p["log_time"], hold_limit=p["flush_period"],
+            progress_period=p["progress_period"])
         writer = BagWriter(output, chunk_size=p["chunk_size"], flush_period=p["flush_period"],
                            overwrite=p["overwrite"], min_free=p["min_free_mb"] * 2**20,
                            run_metadata=parse_run_metadata(p["run_metadata"]))
         self.recorder = Recorder(self, writer, options)
+        self.recorder.on_progress = self.progress_reporter(p["progress_topic"])
         self.drain_time = p["drain_time"]
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["discovery_period"], self.recorder.discover, clock=steady)

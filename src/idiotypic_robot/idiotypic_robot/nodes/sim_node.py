@@ -11,21 +11,20 @@ it). That is the headless loop's exact sequence, so a lockstep run reproduces `i
 A lockstep run that loses sync is not the run that was asked for: if no answer comes within
 `sync_timeout` wall seconds, the run ends with an error naming the silent node (antigen_node if
 its /antigens of that tick never came, else the arbiter), published in the final /run/status.
-Free-running mode keeps the /cmd_vel watchdog.
+With `pace_topics` (launch --record / --foxglove) a lockstep sim also stays within pace_window
+of the progress of those readers (sim_support.Pacer), so a recording loses nothing however fast
+the run. Free-running mode keeps the /cmd_vel watchdog.
 
-Publisher identity: the sim accepts /arbiter/state from one `arbiter_id` only (the parameter,
-or the first that answers); another one (a second graph on the domain, a stray publisher) or a
-second /arbiter/state publisher at the lockstep start ends the run with an error. The final
-/run/status carries the sim's count of the messages it published per topic (a recording can
-be checked complete). `SimExecutor.spin_once` drives the loop: run_node's signal handling and
-parameter errors apply, and ticks between synchronisation points cost no executor round trip.
+/arbiter/state is taken from one `arbiter_id` only (the parameter, or the first that answers);
+another one, or two publishers at the lockstep start, end the run with an error. The final
+/run/status counts the messages published per topic (a recording is checked complete by it).
+`SimExecutor.spin_once` drives the loop (run_node's signal handling and parameter errors apply).
 """
 
 from __future__ import annotations
 
-import array
+import json
 import math
-import struct
 import time
 from typing import Any
 
@@ -33,10 +32,19 @@ from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes import graph
 from idiotypic_robot.nodes.common import ManagedNode, ParamSpec, exit_process, qos_for, run_node
-from idiotypic_robot.nodes.conversions import fill_odometry, sensor_templates, world_markers
+from idiotypic_robot.nodes.conversions import (
+    fill_odometry,
+    fill_run_status,
+    fill_sensors,
+    header_stamp_ns,
+    sensor_templates,
+    world_markers,
+)
 from idiotypic_robot.nodes.sim_support import (
     Counted,
+    Pacer,
     SimExecutor,
+    parse_pace_topics,
     parse_start_subscribers,
     silence_message,
     simulator_inputs,
@@ -123,6 +131,9 @@ class SimNode(ManagedNode):
         self.answered: set[tuple[int, int]] = set()
         self.stall_periods: set[int] = set()
         self.start_counts = parse_start_subscribers(p["start_subscribers"])
+        self.pacer = Pacer(parse_pace_topics(p["pace_topics"]) if self.lockstep else [],
+                           round(p["pace_window"] * graph.NS))
+        self.pacer.subscribe(self, Clock, qos_for("/world"))  # latched progress
         self.ready_signal = not p["ready_topic"]
         if p["ready_topic"]:
             self.create_subscription(Bool, p["ready_topic"], self._on_ready, qos_for("/world"))
@@ -169,10 +180,9 @@ class SimNode(ManagedNode):
         self.cmd_time = self.sim.time
 
     def _on_antigens(self, data: bytes) -> None:
-        """Raw /antigens: only its stamp (CDR: 4-byte encapsulation, then header.stamp)."""
-        if len(data) >= 12:
-            sec, nsec = struct.unpack_from("<iI" if data[1] else ">iI", data, 4)
-            self.antigens_tick = self.clock.tick_of(sec * graph.NS + nsec)
+        ns = header_stamp_ns(data)  # raw /antigens: only its stamp
+        if ns is not None:
+            self.antigens_tick = self.clock.tick_of(ns)
 
     def _on_state(self, msg: Any) -> None:
         if self.done:
@@ -214,6 +224,8 @@ class SimNode(ManagedNode):
                 return
             self._abort(self._silence())
             return
+        if self.pacer.taken and self._paced(executor):
+            return
         if self.rtf > 0:
             now = time.monotonic()
             if now < self.next_wall:
@@ -233,6 +245,7 @@ class SimNode(ManagedNode):
             ready = ready and self.state_sub.get_publisher_count() > 0
             ready = ready and self.antigens_sub.get_publisher_count() > 0
         ready = ready and all(self.count_subscribers(t) >= n for t, n in self.start_counts)
+        ready = ready and all(self.count_publishers(t) > 0 for t in self.pacer.taken)
         if ready and self.lockstep and self.state_sub.get_publisher_count() > 1:
             nodes = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in
                             self.get_publishers_info_by_topic("/arbiter/state")})
@@ -295,12 +308,24 @@ class SimNode(ManagedNode):
         if sim.finished or sim.time >= self.timeout - 1e-9:
             self._finish()
 
+    def _paced(self, executor: Any) -> bool:
+        """Whether the next tick waits for a paced reader (then spin; past sync_timeout the
+        run ends with an error naming it)."""
+        stamp, timeout = self.clock.stamp_ns(self.sim.tick), self.params["sync_timeout"]
+        verdict = self.pacer.verdict(stamp, time.monotonic(), timeout, self._publishers_of)
+        if verdict == Pacer.WAIT:
+            executor.spin_once(timeout_sec=0.02)
+        elif verdict:
+            self._abort(verdict)
+        return verdict != Pacer.GO
+
+    def _publishers_of(self, topic: str) -> list[str]:  # node names
+        return sorted({i.node_name for i in self.get_publishers_info_by_topic(topic)})
+
     def _silence(self) -> str:
         """The lockstep wait timed out: which node went silent, in one line."""
-        return silence_message(
-            self.waiting, self.every, self.learn_at, self.antigens_tick,
-            self.params["sync_timeout"],
-            lambda t: sorted({i.node_name for i in self.get_publishers_info_by_topic(t)}))
+        return silence_message(self.waiting, self.every, self.learn_at, self.antigens_tick,
+                               self.params["sync_timeout"], self._publishers_of)
 
     def _abort(self, reason: str) -> None:
         """End the run now with an error (lockstep lost, a foreign publisher)."""
@@ -322,8 +347,6 @@ class SimNode(ManagedNode):
         self.get_logger().info(
             f"run {state} at t = {self.sim.time:.1f} s, doorways passed "
             f"{self.sim.doorways_passed}, stalls {len(self.stall_periods)}")
-        import json
-
         self.get_logger().info(f"{PUBLISHED_LOG} {json.dumps(self.published, sort_keys=True)}")
 
     # ---- publishing --------------------------------------------------------------------------
@@ -336,26 +359,15 @@ class SimNode(ManagedNode):
         self.pub_odom.publish(self.m_odom)
 
     def _publish_sensors(self, k: int) -> None:
-        from idiotypic_interfaces.msg import Blob
-
         frame = self.sim.sense()
         ns = self.clock.stamp_ns(k)
+        fill_sensors(self.m_scan, self.m_sonar, self.m_blobs, frame, ns)
         graph.set_stamp(self.m_clock.clock, ns)
         self.pub_clock.publish(self.m_clock)
-        scan = self.m_scan
-        graph.set_stamp(scan.header.stamp, ns)
-        ranges = array.array("f")
-        ranges.frombytes(frame.ranges.tobytes())  # already float32: exact
-        scan.ranges = ranges
-        self.pub_scan.publish(scan)
-        for pub, msg, value in zip(self.pub_sonar, self.m_sonar, frame.rear.tolist(), strict=True):
-            graph.set_stamp(msg.header.stamp, ns)
-            msg.range = value
+        self.pub_scan.publish(self.m_scan)
+        for pub, msg in zip(self.pub_sonar, self.m_sonar, strict=True):
             pub.publish(msg)
-        blobs = self.m_blobs
-        graph.set_stamp(blobs.header.stamp, ns)
-        blobs.blobs = [graph.blob_to_msg(b, Blob) for b in frame.blobs]
-        self.pub_blobs.publish(blobs)
+        self.pub_blobs.publish(self.m_blobs)
         # sim.pose now = the pose the frame was sensed at
         fill_odometry(self.m_odom, self.sim.pose, self.sim.velocity, ns)
         self.pub_odom.publish(self.m_odom)
@@ -368,20 +380,12 @@ class SimNode(ManagedNode):
         if not force and key == self._last_status and k % self.every:
             return
         self._last_status = key
-        s = self.m_status
-        graph.set_stamp(s.header.stamp, self.clock.stamp_ns(k))
-        s.finished = bool(sim.finished)
-        s.timed_out = self.done and not sim.finished and not self.error
-        s.error = self.error
-        if self.done:  # the final status: what was published, this status included
-            counts = {**self.published, "/run/status": self.published["/run/status"] + 1}
-            s.published_topics = sorted(counts)
-            s.published_counts = [counts[t] for t in s.published_topics]
-        s.time = float(sim.time)
-        s.stalls = len(self.stall_periods)
-        s.room = sim.room
-        s.doorways_passed = int(sim.doorways_passed)
-        self.pub_status.publish(s)
+        # The final status carries what was published, this status included.
+        counts = {**self.published, "/run/status": self.published["/run/status"] + 1} \
+            if self.done else None
+        fill_run_status(self.m_status, sim, self.clock.stamp_ns(k), len(self.stall_periods),
+                        self.error, counts)
+        self.pub_status.publish(self.m_status)
 
 
 def main(argv: list[str] | None = None) -> int:

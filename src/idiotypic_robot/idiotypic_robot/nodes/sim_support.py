@@ -1,6 +1,6 @@
 """What sim_node needs besides its node class: the simulator's inputs from parameter values
-(shared with `idiotypic launch`'s preflight), a counting publisher, the start-gate parser and
-the executor whose spin_once drives the simulation (no message imports)."""
+(shared with `idiotypic launch`'s preflight), a counting publisher, the start-gate parser, the
+lockstep pacer and the executor whose spin_once drives the simulation (no message imports)."""
 
 from __future__ import annotations
 
@@ -66,6 +66,70 @@ def parse_start_subscribers(text: str) -> list[tuple[str, int]]:
                 f"parameter 'start_subscribers': {item!r} is not TOPIC:N (e.g. /odom:2)")
         out.append((topic, int(count)))
     return out
+
+
+def parse_pace_topics(text: str) -> list[str]:
+    topics = [part.strip() for part in text.split(",") if part.strip()]
+    for topic in topics:
+        if not topic.startswith("/"):
+            raise InputError(f"parameter 'pace_topics': {topic!r} is not a topic name "
+                             "(comma-separated absolute names, e.g. /launch/_progress/rec)")
+    return topics
+
+
+class Pacer:
+    """Lockstep flow control for the readers that must see every message (a recorder, a
+    bridge): each says on its progress topic the /clock time it has taken, and the sim does
+    not publish a tick more than `window_ns` of simulated time ahead of the slowest one. A
+    reader that fell further behind than its keep-last depth would lose messages, the
+    lockstep arbiter does not wait for it, and a recording must be complete."""
+
+    GO, WAIT = "", "wait"  # verdicts; any other is the line that ends the run
+
+    def __init__(self, topics: list[str], window_ns: int) -> None:
+        self.window_ns = window_ns
+        self.taken = dict.fromkeys(topics, -1)  # ns of ROS time; -1 = nothing said yet
+        self.since: float | None = None  # wall s the sim began waiting
+
+    def subscribe(self, node: Any, clock_type: Any, qos: Any) -> None:
+        """Subscribe `node` to each progress topic (rosgraph_msgs/Clock, `clock_type`)."""
+        for topic in self.taken:
+            node.create_subscription(clock_type, topic, lambda m, t=topic: self.on_progress(
+                t, graph.to_ns(m.clock)), qos)
+
+    def on_progress(self, topic: str, ns: int) -> None:
+        self.taken[topic] = max(self.taken[topic], ns)
+
+    def behind(self, stamp_ns: int) -> str:
+        """The slowest reader's topic if a tick stamped `stamp_ns` must wait for it, else ''."""
+        if not self.taken:
+            return ""
+        topic = min(self.taken, key=self.taken.__getitem__)
+        return topic if stamp_ns - max(self.taken[topic], 0) > self.window_ns else ""
+
+    def verdict(self, stamp_ns: int, now: float, timeout: float,
+                publishers: Callable[[str], list[str]]) -> str:
+        """GO: publish the tick stamped `stamp_ns`; WAIT: not yet (`now`, wall s, counts the
+        wait); else the one line of a reader that did not catch up within `timeout` s."""
+        topic = self.behind(stamp_ns)
+        if not topic:
+            self.since = None
+            return self.GO
+        self.since = self.since if self.since is not None else now
+        if now - self.since <= timeout:
+            return self.WAIT
+        return self.message(topic, stamp_ns, timeout, publishers)
+
+    def message(self, topic: str, stamp_ns: int, timeout: float,
+                publishers: Callable[[str], list[str]]) -> str:
+        names = publishers(topic)
+        who = names[0] if names else f"the reader on {topic}"
+        taken = self.taken[topic]
+        said = f"has taken /clock up to {taken / graph.NS:.1f} s" if taken >= 0 \
+            else "has said nothing"
+        return (f"lockstep paced: {who} {said}, the sim is at {stamp_ns / graph.NS:.1f} s "
+                f"(pace_window {self.window_ns / graph.NS} s) and it did not catch up within "
+                f"sync_timeout = {timeout} s")
 
 
 class SimExecutor:

@@ -168,6 +168,11 @@ SIM_GRAPH = Group("graph.yaml", SIM_NODE, (SIM_NODE,), (
        "TOPIC has N subscribers (a monitor that must see the whole run)"),
     _s("ready_topic", "if set, tick 0 also waits for a std_msgs/Bool true on this (latched) "
        "topic, e.g. from a monitor once it is connected; '' = no"),
+    _s("pace_topics", "lockstep: comma-separated progress topics (rosgraph_msgs/Clock) of "
+       "readers that must see every message (a recorder, a bridge); the sim waits for the "
+       "slowest rather than run more than pace_window ahead of it; '' = none"),
+    _d("pace_window", "simulated s a paced reader may fall behind the sim (well under its "
+       "keep-last depth in ticks)", 0.1, 1e6),
     _s("sim_params_file", "simulator params file; '' = config/params/sim.yaml"),
     _s("arbiter_id", "accept /arbiter/state only from the arbiter of this id; '' = the first "
        "that answers"),
@@ -292,6 +297,10 @@ RECORDER = Group("recorder.yaml", RECORDER_NODE, (RECORDER_NODE,), (
        "'' = none"),
     _d("ready_settle", "wall s every wait topic must have stayed matched before ready (writers "
        "match readers slightly later)", 0.0, 60.0),
+    _s("progress_topic", "latched rosgraph_msgs/Clock topic: the /clock time taken so far, for "
+       "a lockstep sim that paces itself on it (its pace_topics); '' = none"),
+    _d("progress_period", "simulated s between progress messages (under the sim's "
+       "pace_window)", 0.01, 1e6),
     _s("run_metadata", "JSON object of strings describing the run (world, seed, system, ...), "
        "stored in the bag's metadata"),
     _s("log_time", "each message's log time: receive = the node clock on arrival (ros2 bag "

@@ -30,6 +30,8 @@ DAEMON_NODE = f"{PROBE_PREFIX}daemon_"  # + its pid
 DISCOVERY_SETTINGS = ("ROS_STATIC_PEERS", "ROS_LOCALHOST_ONLY", "RMW_IMPLEMENTATION",
                       "FASTRTPS_DEFAULT_PROFILES_FILE", "ROS_DISCOVERY_SERVER")
 RUNTIME_ENV = "IDIOTYPIC_RUNTIME_DIR"  # overrides the runtime directory (tests)
+# The longest path a Unix socket can bind to (sockaddr_un.sun_path holds 108 bytes with its NUL).
+SOCKET_PATH_MAX = 107
 
 
 def graph_key(env: Mapping[str, str]) -> dict[str, str]:
@@ -57,7 +59,14 @@ def runtime_dir(env: Mapping[str, str]) -> Path:
 
 
 def socket_path(env: Mapping[str, str]) -> Path:
-    return runtime_dir(env) / f"{key_name(graph_key(env))}.sock"
+    """The daemon's socket in the runtime directory; when that path is too long for a Unix
+    socket (a deep $IDIOTYPIC_RUNTIME_DIR or $XDG_RUNTIME_DIR), a short one in
+    <tmp>/idiotypic-<uid> named by a digest of it, so each long path keeps its own socket."""
+    path = runtime_dir(env) / f"{key_name(graph_key(env))}.sock"
+    if len(os.fsencode(path)) <= SOCKET_PATH_MAX:
+        return path
+    digest = hashlib.sha256(os.fsencode(path)).hexdigest()[:16]
+    return Path(tempfile.gettempdir()) / f"idiotypic-{os.getuid()}" / f"graph-{digest}.sock"
 
 
 def encode(message: Mapping[str, Any]) -> bytes:
