@@ -17,7 +17,15 @@ from std_msgs.msg import String
 from idiotypic_robot.bag import qos as qosmod
 from idiotypic_robot.bag.msgdefs import DELIMITER, full_definition, msg_dependencies
 from idiotypic_robot.bag.reader import BagReader, recover
-from idiotypic_robot.bag.tf import TF_TYPE, encode_tf, static_transforms
+from idiotypic_robot.bag.tf import (
+    TF_TYPE,
+    Transform,
+    encode_tf,
+    encode_tf_generated,
+    static_transforms,
+    transform_from_odom,
+    transform_from_odom_cdr,
+)
 from idiotypic_robot.bag.writer import BagWriter, check_output
 from idiotypic_robot.cli.main import main
 from idiotypic_robot.errors import InputError
@@ -88,6 +96,29 @@ def test_header_schemas_and_channel_metadata(sample: Path) -> None:
     assert offered[0]["deadline"] == {"sec": 9223372036, "nsec": 854775807}
     assert len(yaml.safe_load(channels["/scan"].metadata["offered_qos_profiles"])) == 2
     assert summary.statistics.message_count == 2 * N + 1
+
+
+@pytest.mark.parametrize("frames", [("odom", "base_link"), ("", ""), ("o", "a_longer_child")])
+def test_odometry_bytes_give_the_transform_the_message_does(frames: tuple[str, str]) -> None:
+    from nav_msgs.msg import Odometry
+
+    odom = Odometry()
+    odom.header.frame_id, odom.child_frame_id = frames
+    odom.header.stamp.sec, odom.header.stamp.nanosec = 12, 345_000_000
+    p, q = odom.pose.pose.position, odom.pose.pose.orientation
+    p.x, p.y, p.z, q.z, q.w = 1.25, -3.5, 0.0, 0.3826834, 0.9238795
+    odom.twist.twist.linear.x = 0.2
+    assert transform_from_odom_cdr(serialize_message(odom)) == transform_from_odom(odom)
+    with pytest.raises(ValueError):
+        transform_from_odom_cdr(serialize_message(odom)[:40])
+
+
+def test_the_tf_encoder_writes_the_bytes_of_the_generated_one() -> None:
+    many = static_transforms({"laser": [0.1, 0.0, 0.3, 0.0], "sonar_rear_3": [-0.2, 0.1, 0.2, 2.9],
+                              "c": [0.0, 0.0, 0.0, -1.0]}, "base_link", 7 * 10**9 + 5)
+    odd = [Transform("odom", "base_link", 0, (1.0, 2.0, 3.0), (0.0, 0.0, 0.5, 0.75))]
+    for transforms in ([], many[:1], many, odd):
+        assert encode_tf(transforms) == encode_tf_generated(transforms)
 
 
 def test_dependencies_sorted_once_like_rosbag2() -> None:

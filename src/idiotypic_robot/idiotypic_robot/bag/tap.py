@@ -24,17 +24,18 @@ from idiotypic_robot.bag.tf import (
     TF_STATIC_TOPIC,
     TF_TOPIC,
     TF_TYPE,
-    Transform,
     encode_tf,
     static_transforms,
-    transform_from_odom,
+    transform_from_odom_cdr,
 )
 from idiotypic_robot.bag.writer import BagWriter
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.table import LOG_TIMES
 
 QUIET_S = 0.1  # wall s with no new message after which the shutdown drain stops
+DRAIN_BATCH = 256  # messages a reader's callback takes at most in one go (others get a turn)
 CLOCK_TOPIC = "/clock"
+ODOM_TYPE = "nav_msgs/msg/Odometry"
 LOG_RECEIVE, LOG_PUBLICATION = LOG_TIMES  # recorder.yaml `log_time`
 
 
@@ -95,6 +96,7 @@ class Recorder:
         self.writer = writer
         self.options = options
         self.subscriptions: dict[str, Any] = {}
+        self._readers: dict[str, tuple[Any, type, bool]] = {}  # topic: subscription, type, odom
         self.received: dict[str, int] = {}
         self._skipped: set[str] = set()
         self._clock = node.get_clock()
@@ -102,8 +104,6 @@ class Recorder:
             if node.has_parameter("use_sim_time") else False
         self._pending: list[tuple[str, bytes, int]] = []  # received before the first /clock
         self._static_written = False
-        self._odom_type: type | None = None
-        self._deserialize: Callable[..., Any] | None = None
         self._excluded = set(options.exclude)
         # Lockstep flow control: called with the /clock time (ns) taken so far, once per
         # progress_period of it (the node publishes it for a sim that paces itself on it).
@@ -171,19 +171,38 @@ class Recorder:
         self.writer.add_topic(topic, type_name, profiles, type_hash)
         self.received[topic] = 0
         is_odom = self.options.tf_from_odom and topic == self.options.odom_topic
-        if is_odom:
-            self._odom_type = msg_type
+        if is_odom and type_name != ODOM_TYPE:
+            self.node.get_logger().warning(f"no /tf from {topic}: it is {type_name}, not "
+                                           f"{ODOM_TYPE}")
+            is_odom = False
 
         def callback(data: bytes, info: dict[str, Any]) -> None:
             self.on_message(topic, data, info.get("source_timestamp", 0), is_odom)
+            self.drain()
 
         self.subscriptions[topic] = self.node.create_subscription(
             msg_type, topic, callback, qosmod.to_rclpy(request), raw=True)
+        self._readers[topic] = (self.subscriptions[topic], msg_type, is_odom)
         self.node.get_logger().info(
             f"{self.options.action} {topic} [{type_name}] ({qosmod.short(request)})")
         return True
 
     # -- data ---------------------------------------------------------------------------------
+    def drain(self) -> None:
+        """Take what every reader holds now (up to DRAIN_BATCH messages each): one executor
+        round for all that arrived since the last, instead of one per message (rclpy's Python
+        executor costs about 0.3 ms a message, six times what recording one does)."""
+        for topic, (sub, msg_type, is_odom) in list(self._readers.items()):
+            for _ in range(DRAIN_BATCH):
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(msg_type, True)
+                except Exception:  # destroyed meanwhile (the node is closing)
+                    break
+                if taken is None:
+                    break
+                self.on_message(topic, taken[0], taken[1].get("source_timestamp", 0), is_odom)
+
     def on_message(self, topic: str, data: bytes, source_ns: int, is_odom: bool = False) -> None:
         self.received[topic] += 1
         if topic == CLOCK_TOPIC and self.on_progress is not None:
@@ -218,18 +237,13 @@ class Recorder:
             frames = static_transforms(self.options.static_frames, self.options.base_frame, now)
             self.writer.write(TF_STATIC_TOPIC, encode_tf(frames), now)
         self.writer.write(topic, data, now, source_ns or now)
-        if is_odom and self._odom_type is not None:
+        if is_odom:
             self._write_tf(data, now)
 
     def _write_tf(self, data: bytes, now: int) -> None:
-        if self._deserialize is None:
-            from rclpy.serialization import deserialize_message
-
-            self._deserialize = deserialize_message
         try:
-            odom = self._deserialize(data, self._odom_type)
-            transform: Transform = transform_from_odom(odom)
-        except Exception as exc:  # a malformed odom must not stop the recording
+            transform = transform_from_odom_cdr(data)
+        except ValueError as exc:  # a malformed odom must not stop the recording
             self.node.get_logger().warning(f"cannot derive /tf from odometry: {exc}")
             return
         self.writer.write(TF_TOPIC, encode_tf([transform]), now)
@@ -258,6 +272,7 @@ class Recorder:
         if self._publication is not None:
             for (topic, data, source, is_odom), log_ns in self._publication.drain():
                 self._write(topic, data, log_ns or 0, source, is_odom)
+        self._readers.clear()
         for sub in self.subscriptions.values():
             self.node.destroy_subscription(sub)
         self.subscriptions.clear()

@@ -2,13 +2,16 @@
 
 tf2_msgs cannot be installed here, so no node can publish /tf; Foxglove still needs the frames
 to place the scan and the robot. The recorder derives odom -> base_link from /odom and writes
-the fixed sensor frames once on /tf_static. Serialisation is generated from the concatenated
-definition (mcap_ros2's dynamic CDR encoder), so the bytes are exactly what the schema says.
+the fixed sensor frames once on /tf_static. /odom arrives every tick, so its bytes are read
+and the TFMessage written with struct (CDR, little endian) rather than through message objects;
+test_bag_format.py checks both against the decoder and the encoder generated from the schema
+(mcap_ros2's dynamic CDR, `encode_tf_generated`).
 """
 
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
@@ -59,9 +62,66 @@ def _encoder() -> Any:
     return serialize_dynamic(TF_TYPE, definition.text)[TF_TYPE]
 
 
+def encode_tf_generated(transforms: Iterable[Transform]) -> bytes:
+    """CDR bytes of a TFMessage by the encoder generated from its definition (the reference)."""
+    return _encoder()({"transforms": [t.as_dict() for t in transforms]})
+
+
+CDR_LE = b"\x00\x01\x00\x00"  # encapsulation: CDR, little endian
+_DOUBLES7 = struct.Struct("<7d")
+
+
+def _pad(out: bytearray, align: int) -> None:
+    """Pad to `align` bytes, counted from the end of the encapsulation header."""
+    out += bytes(-(len(out) - 4) % align)
+
+
+def _string(out: bytearray, text: str) -> None:
+    raw = text.encode() + b"\x00"
+    _pad(out, 4)
+    out += struct.pack("<I", len(raw))
+    out += raw
+
+
 def encode_tf(transforms: Iterable[Transform]) -> bytes:
     """CDR bytes (with encapsulation header) of a TFMessage holding `transforms`."""
-    return _encoder()({"transforms": [t.as_dict() for t in transforms]})
+    items = list(transforms)
+    out = bytearray(CDR_LE)
+    out += struct.pack("<I", len(items))
+    for t in items:
+        sec, nanosec = divmod(int(t.stamp_ns), 1_000_000_000)
+        _pad(out, 4)
+        out += struct.pack("<iI", sec, nanosec)
+        _string(out, t.parent)
+        _string(out, t.child)
+        _pad(out, 8)
+        out += _DOUBLES7.pack(*t.translation, *t.rotation)
+    return bytes(out)
+
+
+def _read_string(data: bytes, offset: int) -> tuple[str, int]:
+    offset += -(offset - 4) % 4
+    (size,) = struct.unpack_from("<I", data, offset)
+    start = offset + 4
+    return data[start:start + size - 1].decode(), start + size
+
+
+def transform_from_odom_cdr(data: bytes) -> Transform:
+    """odom -> base_link from a serialised nav_msgs/Odometry (little-endian CDR, as every
+    rmw here writes it): header, child_frame_id, then pose.pose's position and orientation.
+    ValueError if the bytes are not that."""
+    if data[:2] != CDR_LE[:2]:
+        raise ValueError("not little-endian CDR")
+    try:
+        sec, nanosec = struct.unpack_from("<iI", data, 4)
+        parent, offset = _read_string(data, 12)
+        child, offset = _read_string(data, offset)
+        offset += -(offset - 4) % 8
+        x, y, z, qx, qy, qz, qw = _DOUBLES7.unpack_from(data, offset)
+    except (struct.error, UnicodeDecodeError) as exc:
+        raise ValueError(str(exc)) from None
+    return Transform(parent or "odom", child or "base_link", sec * 1_000_000_000 + nanosec,
+                     (x, y, z), (qx, qy, qz, qw))
 
 
 def transform_from_odom(odom: Any) -> Transform:
