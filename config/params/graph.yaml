@@ -15,9 +15,9 @@ sim_node:
     cmd_timeout: 0.15          # simulated s: a /cmd_vel older than this is replaced by zero (1.5 ticks)
     sync_timeout: 10.0         # wall s to wait for the arbiter in lockstep; then the run ends with an error
     start_timeout: 30.0        # wall s to wait for the graph's subscribers before tick 0
-    start_settle: 0.5          # wall s the start conditions must hold before tick 0 (the others see one another)
+    start_settle: 0.5          # wall s the start conditions must hold before tick 0 (launch: 0, each writer's own matches are its gate)
     start_subscribers: ""      # also wait for TOPIC:N subscribers before tick 0 (comma-separated)
-    ready_topic: ""            # also wait for a true std_msgs/Bool here (launch's monitor)
+    ready_topic: ""            # also wait for a true std_msgs/Bool on each of these (launch: the monitor, the writers' gates)
     pace_topics: ""            # lockstep: never run more than pace_window ahead of these readers' progress (launch --record / --foxglove)
     pace_window: 5.0           # simulated s (50 ticks; the readers keep 1000 messages a topic)
     sim_params_file: ""        # "" = config/params/sim.yaml (physics and sensors)
@@ -25,6 +25,8 @@ sim_node:
 antigen_node:
   ros__parameters:
     max_pending: 50            # incomplete ticks kept while waiting for their last message
+    start_subscribers: ""      # TOPIC:N of our writers; once matched, ready_output says true (launch)
+    ready_output: ""           # latched Bool topic for the sim's ready_topic; "" = none
 arbiter_node:
   ros__parameters:
     paratope_file: config/paratope/example.csv   # starting 16 x 8 paratope CSV
@@ -33,6 +35,8 @@ arbiter_node:
     save_paratope_to: ""       # write the final paratope here (at shutdown / run end); "" = no
     stale_periods: 2.0         # stop the robot when /antigens is older than this many periods
     arbiter_id: ""             # identity sent in /arbiter/state ("" = node name, pid and a random token)
+    start_subscribers: ""      # TOPIC:N of our writers; once matched, ready_output says true (launch)
+    ready_output: ""           # latched Bool topic for the sim's ready_topic; "" = none
 idiotypic_launch:
   ros__parameters:
     # One graph per ROS_DOMAIN_ID (nodes/isolation.py): before starting, the launcher looks at

@@ -23,6 +23,31 @@ AUTO_BAG = "\0auto"  # --record without a value: bags/<world>-<system>-<time>.mc
 RECORDER_DRAIN = 10.0  # wall s the recorder may spend taking queued messages at the end
 # A lockstep sim paces itself on the recorder's and the bridge's progress (hidden topics).
 PROGRESS_TOPIC = "/launch/_progress/{node}"
+GATE_TOPIC = "/launch/_ready/{node}"  # a node's writers have matched their readers (hidden)
+
+
+def start_gates(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
+    """No fixed settle before tick 0: a reader misses only what a writer sent before it had
+    matched that reader, so each node's writers must have matched every reader the launch
+    starts (the sim's, the launcher's monitor, the recorder and the bridge if there): the sim
+    checks its own (start_subscribers), antigen_node and arbiter_node say so on a hidden
+    latched topic (their ready_output) the sim waits for, with the monitor's (ready_topic).
+    Each node's start_subscribers of the --params files are kept."""
+    from idiotypic_robot.cli.foxglove_options import requested_port
+    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, SIM_NODE
+
+    taps = bool(getattr(args, "record_path", None)) + (requested_port(args) is not None)
+    lockstep = bool(used_value(args, "lockstep", SIM_NODE, True if args.lockstep else None))
+    wanted = {SIM_NODE: f"/odom:{2 + taps}",  # the antigen node, the monitor
+              ANTIGEN_NODE: f"/antigens:{1 + lockstep + taps}",  # the arbiter, the sim
+              ARBITER_NODE: f"/arbiter/state:{2 + taps},/cmd_vel:{1 + taps}"}  # sim, monitor
+    gates: dict[str, dict[str, Any]] = {}
+    for node, ours in wanted.items():
+        given = str(used_value(args, "start_subscribers", node, None)).strip()
+        gates[node] = {"start_subscribers": ",".join(filter(None, [given, ours]))}
+        if node != SIM_NODE:
+            gates[node]["ready_output"] = GATE_TOPIC.format(node=node)
+    return gates
 
 
 def paced_readers(args: argparse.Namespace) -> list[str]:
@@ -71,6 +96,9 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     sim: dict[str, Any] = {"world": _resolved(args.world, "--world"), "seed": int(args.seed),
                            "lockstep": bool(args.lockstep), "ready_topic": ready,
                            "arbiter_id": args.arbiter_id}
+    gates = start_gates(args)
+    sim.update(gates["sim_node"], start_settle=0.0, ready_topic=",".join(
+        [ready, gates["antigen_node"]["ready_output"], gates["arbiter_node"]["ready_output"]]))
     paced = paced_readers(args)
     if paced:
         sim["pace_topics"] = ",".join(PROGRESS_TOPIC.format(node=n) for n in paced)
@@ -93,7 +121,8 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
         value = getattr(args, key)
         if value is not None:
             arbiter[key] = float(value)
-    return {"sim_node": sim, "antigen_node": {"use_sim_time": True}, "arbiter_node": arbiter}
+    return {"sim_node": sim, "antigen_node": {"use_sim_time": True, **gates["antigen_node"]},
+            "arbiter_node": {**arbiter, **gates["arbiter_node"]}}
 
 def params_files(args: argparse.Namespace) -> list[str]:
     return [_resolved(f, "--params") for f in args.params]

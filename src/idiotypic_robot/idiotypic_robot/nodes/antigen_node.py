@@ -88,6 +88,8 @@ class AntigenNode(ManagedNode):
         # /odom comes every tick: read raw, only its stamp and pose (conversions.odom_pose).
         sub(Odometry, "/odom", self._on_odom, depth, raw=True)
         sub(Bool, "/stall", self._on_stall, depth)
+        self.announce_when_matched({"/antigens": self.pub}, p["start_subscribers"],
+                                   p["ready_output"])
 
     # ---- grouping ------------------------------------------------------------------------
 

@@ -90,6 +90,8 @@ class ArbiterNode(ManagedNode):
         self.create_subscription(RunStatus, "/run/status", self._on_status,
                                  qos_for("/run/status"))
         self.create_timer(self.period_s / 2.0, self._check_stale)
+        self.announce_when_matched({"/cmd_vel": self.pub_cmd, "/arbiter/state": self.pub_state},
+                                   p["start_subscribers"], p["ready_output"])
         self.get_logger().info(
             f"{params.system}, {p['learning']} learning, k1 {params.k1}, b {params.b}, "
             f"k2 {params.k2}, {params.idiotope} idiotope, zero match {params.zero_match}, "

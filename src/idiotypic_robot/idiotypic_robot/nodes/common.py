@@ -19,6 +19,7 @@ later updates.
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -27,11 +28,14 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from idiotypic_robot.discovery import DISCOVERY_ENV, default_discovery_range  # noqa: F401
+from idiotypic_robot.errors import InputError
 from idiotypic_robot.params import table
 from idiotypic_robot.params.spec import ParameterError, ParamSpec, check_value, interval
+from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_FRAME, SONAR_TOPIC
 
 INT64_MAX = 2**63 - 1
+GATE_POLL_S = 0.005  # wall s between looks at a gated node's writers' matches
 
 # --------------------------------------------------------------------------------------------
 # QoS and topics
@@ -282,6 +286,38 @@ class ManagedNode(Node):
     def stamp(self) -> Any:
         """The node clock's now() as a builtin_interfaces/Time (sim time if enabled)."""
         return self.get_clock().now().to_msg()
+
+    def announce_when_matched(self, writers: dict[str, Any], spec: str, topic: str) -> None:
+        """start_subscribers / ready_output of a node whose writers' first messages must reach
+        every reader: once each writer named in `spec` (TOPIC:N, `writers` maps our topics to
+        their publishers) has matched N readers, say true on `topic` (latched). A writer only
+        sends to the readers it has matched, and that may come a moment after they matched it;
+        a thread polls the matches, so no executor has to run it."""
+        if not topic:
+            return
+        import threading
+
+        from std_msgs.msg import Bool
+
+        from idiotypic_robot.nodes.sim_support import parse_start_subscribers
+
+        counts = parse_start_subscribers(spec)
+        for name, _ in counts:
+            if name not in writers:
+                raise InputError(f"parameter 'start_subscribers': {name} is not a topic this "
+                                 f"node publishes ({', '.join(sorted(writers))})")
+        pub = self.create_publisher(Bool, topic, QOS_LATCHED)
+
+        def watch() -> None:
+            try:
+                while not all(writers[t].get_subscription_count() >= n for t, n in counts):
+                    time.sleep(GATE_POLL_S)
+                pub.publish(Bool(data=True))
+            except Exception:  # the node is shutting down meanwhile
+                return
+            mark(self.get_name(), "its writers matched their readers")
+
+        threading.Thread(target=watch, name="writer-gate", daemon=True).start()
 
     def progress_reporter(self, topic: str) -> Any:
         """A callback publishing a /clock time (ns) on `topic`, latched (a lockstep sim that

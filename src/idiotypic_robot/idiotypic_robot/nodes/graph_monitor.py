@@ -20,7 +20,7 @@ from idiotypic_robot.nodes.conversions import odom_pose
 from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.run import RunTopics
 
-READY_SETTLE = 0.5  # wall s our readers must have been matched before we tell the sim to go
+READY_SETTLE = 0.0  # wall s our readers must have been matched before we tell the sim to go
 DEEP = 100_000  # reader queue depth: the monitor must never drop a message of the run
 
 
@@ -35,7 +35,7 @@ class GraphMonitor:
         from std_msgs.msg import Bool
 
         from idiotypic_interfaces.msg import ArbiterState, RunStatus
-        from idiotypic_robot.nodes.common import QOS_STREAM, qos_for
+        from idiotypic_robot.nodes.common import qos_for
 
         self.args = args
         self.run = RunTopics()  # the clock and period of the project's config/params
@@ -45,14 +45,20 @@ class GraphMonitor:
             rclpy.init(context=context, args=[])
         self.context = context
         self.node = rclpy.create_node(node_name, context=self.context)
-        deep = QoSProfile(depth=DEEP, reliability=QOS_STREAM.reliability,
-                          durability=QOS_STREAM.durability, history=QOS_STREAM.history)
+
+        def deep(topic: str) -> QoSProfile:
+            qos = qos_for(topic)
+            return QoSProfile(depth=DEEP, reliability=qos.reliability,
+                              durability=qos.durability, history=qos.history)
+
         self.lock = threading.Lock()
         self.arbitrations, self.poses = self.run.arbitrations, self.run.poses
         self.subs = [
-            self.node.create_subscription(ArbiterState, "/arbiter/state", self._on_state, deep),
+            self.node.create_subscription(ArbiterState, "/arbiter/state", self._on_state,
+                                          deep("/arbiter/state")),
             # /odom every tick: read raw, only its stamp and pose (conversions.odom_pose).
-            self.node.create_subscription(Odometry, "/odom", self._on_odom, deep, raw=True),
+            self.node.create_subscription(Odometry, "/odom", self._on_odom, deep("/odom"),
+                                          raw=True),
         ]
         # Tell the sim (ready_topic) once our readers are matched with the graph's writers, so
         # no message of the run is published before we can receive it.

@@ -44,6 +44,7 @@ from idiotypic_robot.nodes.sim_support import (
     Counted,
     Pacer,
     SimExecutor,
+    doubled_arbiter,
     parse_pace_topics,
     parse_start_subscribers,
     silence_message,
@@ -93,6 +94,7 @@ class SimNode(ManagedNode):
         self.rtf = p["real_time_factor"]
 
         self.published: dict[str, int] = {}  # messages sent per topic (logged at the end)
+        self._own: dict[str, Counted] = {}
         pub = self._counted_publisher
         self.pub_clock = pub(Clock, "/clock", qos_for("/clock"))
         self.pub_scan = pub(LaserScan, "/scan", qos_for("/scan"))
@@ -134,9 +136,10 @@ class SimNode(ManagedNode):
         self.pacer = Pacer(parse_pace_topics(p["pace_topics"]) if self.lockstep else [],
                            round(p["pace_window"] * graph.NS))
         self.pacer.subscribe(self, Clock, qos_for("/world"))  # latched progress
-        self.ready_signal = not p["ready_topic"]
-        if p["ready_topic"]:
-            self.create_subscription(Bool, p["ready_topic"], self._on_ready, qos_for("/world"))
+        self.ready_waiting = set(parse_pace_topics(p["ready_topic"], "ready_topic"))
+        for topic in self.ready_waiting:  # latched Bools (a monitor, the writers' gates)
+            self.create_subscription(Bool, topic, lambda m, t=topic: self.ready_waiting.discard(
+                t) if m.data else None, qos_for("/world"))
         self.started = False
         self.done = False
         self.start_wall = time.monotonic()
@@ -147,8 +150,6 @@ class SimNode(ManagedNode):
             f"world {self.sim.world.name}, seed {self.sim.seed}, lockstep {self.lockstep}, "
             f"real_time_factor {self.rtf}, timeout {self.timeout} s"
         )
-
-    # ---- set-up ----------------------------------------------------------------------------
 
     def _make_sim(self) -> Any:
         from idiotypic_robot.sim import Simulator, load_world
@@ -161,7 +162,13 @@ class SimNode(ManagedNode):
 
     def _counted_publisher(self, msg_type: Any, topic: str, qos: Any) -> Counted:
         self.published[topic] = 0
-        return Counted(self.create_publisher(msg_type, topic, qos), topic, self.published)
+        self._own[topic] = Counted(self.create_publisher(msg_type, topic, qos), topic,
+                                   self.published)
+        return self._own[topic]
+
+    def _readers_of(self, topic: str) -> int:  # our writer's matched readers, or the graph's
+        own = self._own.get(topic)
+        return own.get_subscription_count() if own else self.count_subscribers(topic)
 
     def _publish_world(self) -> None:
         from visualization_msgs.msg import MarkerArray
@@ -169,11 +176,6 @@ class SimNode(ManagedNode):
         stamp = self.m_clock.clock
         graph.set_stamp(stamp, self.clock.stamp_ns(0))
         self.pub_world.publish(MarkerArray(markers=world_markers(self.sim.world, stamp)))
-
-    # ---- callbacks ---------------------------------------------------------------------------
-
-    def _on_ready(self, msg: Any) -> None:
-        self.ready_signal = self.ready_signal or bool(msg.data)
 
     def _on_cmd(self, msg: Any) -> None:
         self.cmd_vel = (msg.linear.x, msg.angular.z)
@@ -236,22 +238,17 @@ class SimNode(ManagedNode):
             executor.spin_once(timeout_sec=0)
 
     def _start_gate(self, executor: Any) -> None:
-        """Tick 0 waits until every sensor stream has a reader (and, in lockstep, the arbiter)
-        and that has held for start_settle, and for the ready topic's true. The settle counts
-        from the sim's own conditions, so it runs alongside a monitor's own settle before its
-        ready, not after it."""
+        """Tick 0 waits until every sensor stream's writer has matched a reader (and
+        start_subscribers' counts; in lockstep, the arbiter and the paced readers are there),
+        that has held for start_settle, and for the ready topic's true."""
         ready = all(pub.get_subscription_count() > 0 for pub in self._sensor_pubs)
         if self.lockstep:  # the arbiter, and the antigen stream the silent-node check reads
             ready = ready and self.state_sub.get_publisher_count() > 0
             ready = ready and self.antigens_sub.get_publisher_count() > 0
-        ready = ready and all(self.count_subscribers(t) >= n for t, n in self.start_counts)
-        ready = ready and all(self.count_publishers(t) > 0 for t in self.pacer.taken)
+        ready = ready and all(self._readers_of(t) >= n for t, n in self.start_counts) and all(
+            self.count_publishers(t) > 0 for t in self.pacer.taken)
         if ready and self.lockstep and self.state_sub.get_publisher_count() > 1:
-            nodes = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in
-                            self.get_publishers_info_by_topic("/arbiter/state")})
-            self._abort(f"lockstep: {self.state_sub.get_publisher_count()} publishers on "
-                        f"/arbiter/state at the start ({', '.join(nodes)}): another graph is on "
-                        "this ROS_DOMAIN_ID")
+            self._abort(doubled_arbiter(self.get_publishers_info_by_topic("/arbiter/state")))
             return
         now = time.monotonic()
         waited = now - self.start_wall
@@ -262,7 +259,7 @@ class SimNode(ManagedNode):
             executor.spin_once(timeout_sec=min(0.05, self.ready_since +
                                                self.params["start_settle"] - now))
             return
-        ready = ready and self.ready_signal
+        ready = ready and not self.ready_waiting
         if not ready and waited < self.params["start_timeout"]:
             executor.spin_once(timeout_sec=0.05)
             return

@@ -68,11 +68,12 @@ def parse_start_subscribers(text: str) -> list[tuple[str, int]]:
     return out
 
 
-def parse_pace_topics(text: str) -> list[str]:
+def parse_pace_topics(text: str, name: str = "pace_topics") -> list[str]:
+    """A comma-separated list of absolute topic names (parameter `name`)."""
     topics = [part.strip() for part in text.split(",") if part.strip()]
     for topic in topics:
         if not topic.startswith("/"):
-            raise InputError(f"parameter 'pace_topics': {topic!r} is not a topic name "
+            raise InputError(f"parameter '{name}': {topic!r} is not a topic name "
                              "(comma-separated absolute names, e.g. /launch/_progress/rec)")
     return topics
 
@@ -157,6 +158,13 @@ class SimExecutor:
 
     def shutdown(self, timeout_sec: float | None = None) -> bool:
         return bool(self._inner.shutdown(timeout_sec))
+
+
+def doubled_arbiter(infos: Any) -> str:
+    """The line that ends a lockstep run with two /arbiter/state publishers at its start."""
+    nodes = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos})
+    return (f"lockstep: {len(infos)} publishers on /arbiter/state at the start "
+            f"({', '.join(nodes)}): another graph is on this ROS_DOMAIN_ID")
 
 
 def silence_message(waiting: tuple[int, int] | None, every: int, learn_at: int,

@@ -162,12 +162,13 @@ SIM_GRAPH = Group("graph.yaml", SIM_NODE, (SIM_NODE,), (
     _d("start_timeout",
        "wall s to wait for subscribers (and, in lockstep, the arbiter) before tick 0", 0.0, 1e6),
     _d("start_settle", "wall s the start conditions must hold before tick 0: discovery is not "
-       "symmetric in time, so the other nodes see one another a moment later (in lockstep a "
-       "first /antigens sent before the arbiter's reader matched was lost)", 0.0, 60.0),
+       "symmetric in time, so the other nodes' writers may match their readers a moment later "
+       "(idiotypic launch passes 0: each writer's own matches gate the start instead)",
+       0.0, 60.0),
     _s("start_subscribers", "comma-separated TOPIC:N, e.g. '/odom:2': tick 0 also waits until "
        "TOPIC has N subscribers (a monitor that must see the whole run)"),
-    _s("ready_topic", "if set, tick 0 also waits for a std_msgs/Bool true on this (latched) "
-       "topic, e.g. from a monitor once it is connected; '' = no"),
+    _s("ready_topic", "comma-separated latched std_msgs/Bool topics: tick 0 also waits for a "
+       "true on each, e.g. from a monitor once it is connected; '' = none"),
     _s("pace_topics", "lockstep: comma-separated progress topics (rosgraph_msgs/Clock) of "
        "readers that must see every message (a recorder, a bridge); the sim waits for the "
        "slowest rather than run more than pace_window ahead of it; '' = none"),
@@ -181,8 +182,18 @@ SIM_GRAPH = Group("graph.yaml", SIM_NODE, (SIM_NODE,), (
        SENSOR_RATES),
 ))
 
+# A decision writer's start gate (antigen_node, arbiter_node; idiotypic launch sets them).
+WRITER_GATE = (
+    _s("start_subscribers", "comma-separated TOPIC:N of this node's own topics: once each "
+       "writer has matched N readers, `ready_output` says true (a reader a writer has not "
+       "matched would miss its messages)"),
+    _s("ready_output", "latched std_msgs/Bool topic saying true once start_subscribers hold "
+       "(the sim's ready_topic waits for it); '' = none"),
+)
+
 ANTIGEN_GRAPH = Group("graph.yaml", ANTIGEN_NODE, (ANTIGEN_NODE,), (
     _i("max_pending", "incomplete ticks kept while waiting for their last message", 1, 100000),
+    *WRITER_GATE,
 ))
 
 ARBITER_GRAPH = Group("graph.yaml", ARBITER_NODE, (ARBITER_NODE,), (
@@ -196,6 +207,7 @@ ARBITER_GRAPH = Group("graph.yaml", ARBITER_NODE, (ARBITER_NODE,), (
     _d("stale_periods",
        "stop the robot when /antigens is older than this many arbitration periods", 0.1, 1e6),
     _s("arbiter_id", "identity sent in /arbiter/state; '' = node name, pid and a random token"),
+    *WRITER_GATE,
 ))
 
 _SIM = "simulator parameter, sim.yaml"
