@@ -63,7 +63,12 @@ def test_the_launcher_gives_each_writer_the_readers_it_starts(
 ) -> None:
     over = _overrides(tmp_path, *(e.format(bag=tmp_path / "r.mcap") for e in extra))
     sim, antigen, arbiter = over["sim_node"], over["antigen_node"], over["arbiter_node"]
-    assert sim["start_subscribers"] == f"/odom:{odom}" and sim["start_settle"] == 0.0
+    counts = dict(item.split(":") for item in sim["start_subscribers"].split(","))
+    taps = odom - 2  # the recorder, the bridge: each reads every topic, and /clock twice
+    assert {t: counts[t] for t in ("/odom", "/run/status", "/clock", "/scan", "/sonar/rear_7")} \
+        == {"/odom": str(odom), "/run/status": str(odom), "/clock": str(2 + 2 * taps),
+            "/scan": str(1 + taps), "/sonar/rear_7": str(1 + taps)}
+    assert sim["start_settle"] == 0.0
     assert antigen["start_subscribers"] == f"/antigens:{antigens}"
     assert arbiter["start_subscribers"] == f"/arbiter/state:{state},/cmd_vel:{cmd}"
     gates = [GATE_TOPIC.format(node=n) for n in ("antigen_node", "arbiter_node")]
@@ -75,4 +80,4 @@ def test_a_params_files_start_subscribers_are_kept(tmp_path: Path) -> None:
     params = tmp_path / "p.yaml"
     params.write_text('sim_node:\n  ros__parameters:\n    start_subscribers: "/mine:1"\n')
     over = _overrides(tmp_path, "--lockstep", "--params", str(params))
-    assert over["sim_node"]["start_subscribers"] == "/mine:1,/odom:2"
+    assert over["sim_node"]["start_subscribers"].startswith("/mine:1,/odom:2,")

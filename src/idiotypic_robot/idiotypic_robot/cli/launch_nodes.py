@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from idiotypic_robot.cli.supervisor import ProcessSpec, node_command
+from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_TOPIC
 
 GRAPH_NODES = ("sim_node", "antigen_node", "arbiter_node")
 READY_TOPIC = "/launch/ready"  # the monitor's "connected" signal the sim waits for at tick 0
@@ -31,14 +32,21 @@ def start_gates(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     matched that reader, so each node's writers must have matched every reader the launch
     starts (the sim's, the launcher's monitor, the recorder and the bridge if there): the sim
     checks its own (start_subscribers), antigen_node and arbiter_node say so on a hidden
-    latched topic (their ready_output) the sim waits for, with the monitor's (ready_topic).
-    Each node's start_subscribers of the --params files are kept."""
+    latched topic (their ready_output) the sim waits for, with the monitor's (ready_topic); the
+    recorder then needs no settle of its own either. Each node's start_subscribers of the
+    --params files are kept. The counts are the launch's readers of each topic as `topic info
+    -v` lists them in a recording run (a node on sim time reads /clock too, so a recorder or a
+    bridge reads it twice); test_start_gates.py has them."""
     from idiotypic_robot.cli.foxglove_options import requested_port
     from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, SIM_NODE
 
     taps = bool(getattr(args, "record_path", None)) + (requested_port(args) is not None)
     lockstep = bool(used_value(args, "lockstep", SIM_NODE, True if args.lockstep else None))
-    wanted = {SIM_NODE: f"/odom:{2 + taps}",  # the antigen node, the monitor
+    sensors = ["/scan", "/blobs", "/stall", *(SONAR_TOPIC.format(i) for i in range(N_REAR_SONARS))]
+    sim = [f"/odom:{2 + taps}", f"/run/status:{2 + taps}",  # the monitor, antigen | arbiter
+           f"/clock:{2 + 2 * taps}",  # the two nodes on sim time; a tap's node is, with its reader
+           *(f"{t}:{1 + taps}" for t in sensors)]  # the antigen node
+    wanted = {SIM_NODE: ",".join(sim),
               ANTIGEN_NODE: f"/antigens:{1 + lockstep + taps}",  # the arbiter, the sim
               ARBITER_NODE: f"/arbiter/state:{2 + taps},/cmd_vel:{1 + taps}"}  # sim, monitor
     gates: dict[str, dict[str, Any]] = {}
@@ -220,6 +228,7 @@ def recorder_overrides(args: argparse.Namespace) -> dict[str, Any] | None:
             "ready_input": READY_TOPIC, "ready_output": RECORDER_READY_TOPIC,
             "exclude": ["/parameter_events", READY_TOPIC, RECORDER_READY_TOPIC],
             "drain_time": RECORDER_DRAIN, "run_metadata": json.dumps(meta),
+            "ready_settle": 0.0,  # the writers' own gates cover it (start_gates)
             "progress_topic": PROGRESS_TOPIC.format(node=RECORDER)
             if RECORDER in paced_readers(args) else "",
             # log time = simulated time of publication: a replay by log time moves as the run did
