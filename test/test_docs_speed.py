@@ -126,8 +126,9 @@ def _new_run() -> bench_record.Record:
     rec.started, rec.finished = "2027-01-02 10:00", "2027-01-02 10:14"
     rec.load_before, rec.load_after = [0.3, 0.2, 0.1], [1.1, 0.9, 0.5]
     for section in rec.sections:
-        section.lines = [re.sub(r"= \d+x real time", "= 2610x real time", ln)
-                         .replace("786.4 runs/min", "658.0 runs/min") for ln in section.lines]
+        section.lines = [re.sub(r"= \d+x real time", "= 2610x real time",
+                                re.sub(r"\d+\.\d runs/min$", "658.0 runs/min", ln))
+                         for ln in section.lines]
     return rec
 
 

@@ -27,7 +27,7 @@ HEADLINES = (
     ("whole", "idiotypic experiment"),
     ("core", "S3 selection step"),
     ("launch", "real-time launch:"),
-    ("calibration", "2 trials x 20 runs (up to 1200 s sim each), 2 workers, batch 2"),
+    ("calibration", "2 trials x 30 runs (up to 1200 s sim each), 2 workers, batch 2"),
     ("soak", "soak:"),
 )
 EXPERIMENTS = (
@@ -36,8 +36,8 @@ EXPERIMENTS = (
     ("whole", "idiotypic experiment"),
 )
 CALIBRATION = (
-    ("calibration", "2 trials x 20 runs (up to 1200 s sim each), 2 workers, batch 1"),
-    ("calibration", "2 trials x 20 runs (up to 1200 s sim each), 2 workers, batch 2"),
+    ("calibration", "2 trials x 30 runs (up to 1200 s sim each), 2 workers, batch 1"),
+    ("calibration", "2 trials x 30 runs (up to 1200 s sim each), 2 workers, batch 2"),
 )
 EVOLVE = (("evolve", "2 generations x 4"),)
 
