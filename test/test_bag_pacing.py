@@ -45,9 +45,9 @@ def _clock_cdr(ns: int) -> bytes:
 
 
 def test_clock_cdr_is_read() -> None:
-    from idiotypic_robot.bag.publication_time import clock_ns
+    from idiotypic_robot.topics.clock import cdr_stamp_ns
 
-    assert clock_ns(_clock_cdr(12_300_000_001)) == 12_300_000_001
+    assert cdr_stamp_ns(_clock_cdr(12_300_000_001)) == 12_300_000_001
 
 
 def test_messages_take_the_clock_in_force_when_they_were_published() -> None:

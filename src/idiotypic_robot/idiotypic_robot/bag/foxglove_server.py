@@ -37,6 +37,7 @@ from foxglove.websocket import Capability, ServerListener
 from idiotypic_robot.bag import foxglove_derived as derived
 from idiotypic_robot.bag.msgdefs import MessageDefinition, full_definition
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.topics.clock import cdr_stamp_ns
 
 PARAMS_FILE = "foxglove.yaml"
 NODE_NAME = "foxglove_node"
@@ -107,13 +108,6 @@ def check_port(host: str, port: int) -> None:
                 raise InputError(f"Foxglove port {port} on {host} is already in use "
                                  "(choose another with --foxglove PORT)") from None
             raise InputError(f"Foxglove port {port} on {host}: {exc.strerror}") from None
-
-
-def clock_ns(data: bytes) -> int:
-    """The time of a serialized rosgraph_msgs/Clock (CDR: 4-byte header, int32 sec, uint32 ns)."""
-    order = "<" if len(data) > 1 and data[1] & 1 else ">"
-    sec, nsec = struct.unpack_from(order + "iI", data, 4)
-    return sec * 1_000_000_000 + nsec
 
 
 def is_latched(qos_profiles: list[dict[str, Any]]) -> bool:
@@ -223,7 +217,7 @@ class FoxgloveSink:
         opts = self.options
         if topic == opts.time_topic:
             with contextlib.suppress(struct.error):
-                self._clock_now = clock_ns(data)
+                self._clock_now = cdr_stamp_ns(data)
                 if self.server is not None:
                     self.server.broadcast_time(self._clock_now)
         if self._clock_now is not None:

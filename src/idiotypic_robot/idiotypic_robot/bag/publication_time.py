@@ -17,20 +17,12 @@ from __future__ import annotations
 
 import bisect
 import heapq
-import struct
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
 NS = 1_000_000_000
 KEEP_NS = 10 * NS  # wall ns of /clock history kept for messages that arrive late
-
-
-def clock_ns(data: bytes) -> int:
-    """The time in a serialised rosgraph_msgs/Clock (CDR: header, int32 sec, uint32 nanosec)."""
-    little = len(data) > 1 and data[1] & 1
-    sec, nanosec = struct.unpack_from("<iI" if little else ">iI", data, 4)
-    return sec * NS + nanosec
 
 
 @dataclass(order=True)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from idiotypic_robot.bag import qos as qosmod
-from idiotypic_robot.bag.publication_time import PublicationClock, clock_ns
+from idiotypic_robot.bag.publication_time import PublicationClock
 from idiotypic_robot.bag.tf import (
     TF_STATIC_TOPIC,
     TF_TOPIC,
@@ -31,6 +31,7 @@ from idiotypic_robot.bag.tf import (
 from idiotypic_robot.bag.writer import BagWriter
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.params.table import LOG_TIMES
+from idiotypic_robot.topics.clock import cdr_stamp_ns
 
 QUIET_S = 0.1  # wall s with no new message after which the shutdown drain stops
 DRAIN_BATCH = 256  # messages a reader's callback takes at most in one go (others get a turn)
@@ -205,15 +206,15 @@ class Recorder:
 
     def on_message(self, topic: str, data: bytes, source_ns: int, is_odom: bool = False) -> None:
         self.received[topic] += 1
-        if topic == CLOCK_TOPIC and self.on_progress is not None:
-            taken = clock_ns(data)
-            if taken - self._progress_ns >= self.options.progress_period * 1e9:
-                self._progress_ns = taken
-                self.on_progress(taken)
+        clock = cdr_stamp_ns(data) if topic == CLOCK_TOPIC else None
+        if clock is not None and self.on_progress is not None \
+                and clock - self._progress_ns >= self.options.progress_period * 1e9:
+            self._progress_ns = clock
+            self.on_progress(clock)
         if self._publication is not None:
             source = source_ns or time.time_ns()
-            if topic == CLOCK_TOPIC:
-                self._publication.on_clock(source, clock_ns(data))
+            if clock is not None:
+                self._publication.on_clock(source, clock)
             self._publication.hold((topic, data, source_ns, is_odom), source, time.monotonic())
             self._release()
             return

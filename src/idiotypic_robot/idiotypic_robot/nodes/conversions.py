@@ -166,15 +166,6 @@ def fill_run_status(s: Any, sim: Any, ns: int, stalls: int, error: str,
     s.doorways_passed = int(sim.doorways_passed)
 
 
-def header_stamp_ns(data: bytes) -> int | None:
-    """header.stamp of a serialised message that starts with a std_msgs/Header (CDR: 4-byte
-    encapsulation, then int32 sec, uint32 nanosec); None if too short."""
-    if len(data) < CDR_HEADER + 8:
-        return None
-    sec, nanosec = struct.unpack_from("<iI" if data[1] else ">iI", data, CDR_HEADER)
-    return sec * NS + nanosec
-
-
 def odom_pose(data: bytes) -> OdomPose:
     """The stamp and pose of a serialised nav_msgs/Odometry (a raw subscription's bytes):
     the same values as the message rclpy would build from them, without building it (the

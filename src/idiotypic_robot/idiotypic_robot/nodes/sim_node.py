@@ -36,7 +36,6 @@ from idiotypic_robot.nodes.conversions import (
     fill_odometry,
     fill_run_status,
     fill_sensors,
-    header_stamp_ns,
     sensor_templates,
     world_markers,
 )
@@ -53,6 +52,7 @@ from idiotypic_robot.nodes.sim_support import (
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_timing
 from idiotypic_robot.timeline import mark
+from idiotypic_robot.topics.clock import cdr_stamp_ns
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_FRAME, SONAR_TOPIC
 
 NODE = table.SIM_NODE
@@ -182,9 +182,8 @@ class SimNode(ManagedNode):
         self.cmd_time = self.sim.time
 
     def _on_antigens(self, data: bytes) -> None:
-        ns = header_stamp_ns(data)  # raw /antigens: only its stamp
-        if ns is not None:
-            self.antigens_tick = self.clock.tick_of(ns)
+        if len(data) >= 12:  # raw /antigens: only its header's stamp
+            self.antigens_tick = self.clock.tick_of(cdr_stamp_ns(data))
 
     def _on_state(self, msg: Any) -> None:
         if self.done:

@@ -6,6 +6,7 @@ so every process maps a stamp back to the same tick exactly.
 
 from __future__ import annotations
 
+import struct
 from typing import Any
 
 from idiotypic_robot.params import table
@@ -34,6 +35,15 @@ class TickClock:
 
     def sim_seconds(self, stamp_ns: int) -> float:
         return (stamp_ns - self.offset_ns) / NS
+
+
+def cdr_stamp_ns(data: bytes) -> int:
+    """The builtin_interfaces/Time a serialised message starts with: a rosgraph_msgs/Clock's, or
+    the stamp of a std_msgs/Header (CDR: 4-byte encapsulation whose byte 1 is 1 for little
+    endian, then int32 sec, uint32 nanosec). struct.error if the bytes are too short."""
+    little = len(data) > 1 and data[1] & 1
+    sec, nanosec = struct.unpack_from("<iI" if little else ">iI", data, 4)
+    return sec * NS + nanosec
 
 
 def to_ns(stamp: Any) -> int:
