@@ -26,7 +26,8 @@ import sys
 import threading
 import time
 
-from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, node_command
+from idiotypic_robot.cli.child_commands import node_command
+from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec
 from idiotypic_robot.discovery import default_discovery_range
 from idiotypic_robot.paths import config_path, world_path
 from idiotypic_robot.sim import SimParams

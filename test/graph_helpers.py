@@ -62,7 +62,7 @@ class FakeSim:
     def __init__(self, env: dict[str, str], ros_args: list[str] | None = None) -> None:
         import subprocess
 
-        from idiotypic_robot.cli.supervisor import node_command
+        from idiotypic_robot.cli.child_commands import node_command
 
         self.proc = subprocess.Popen(node_command("antigen_node", ros_args=ros_args or []),
                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -13,7 +13,8 @@ from pathlib import Path
 import pytest
 from graph_helpers import PARATOPE, ROOT, FakeSim, close, ros_node, spin_until
 
-from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, node_command
+from idiotypic_robot.cli.child_commands import node_command
+from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec
 
 
 def test_nan_and_inf_readings_do_not_crash_antigen_node(ros_env: dict[str, str]) -> None:

@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 from graph_helpers import PARATOPE, ROOT, ros_node, spin_until
 
-from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, node_command
+from idiotypic_robot.cli.child_commands import node_command
+from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec
 from idiotypic_robot.nodes.common import TOPICS
 
 

@@ -8,6 +8,7 @@ appearing, a log line) with generous limits: the machine is shared.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -15,7 +16,9 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 from graph_helpers import FINISHING_RUN, ROOT, close, finishing_run_args, ros_node, spin_until
@@ -97,11 +100,12 @@ def _summary(out: str) -> dict:
     return json.loads(next(ln for ln in out.splitlines() if ln.startswith("{")))
 
 
-def _wait_for_sim_time(launch: Launch, seconds: float, timeout: float) -> None:
-    """Until the graph's /clock has passed `seconds` of simulated time (the run is going)."""
+@contextlib.contextmanager
+def _watched_clock(name: str) -> Iterator[tuple[Any, list[float]]]:
+    """A node of the test reading the graph's /clock: its executor and [latest ROS time, s]."""
     from rosgraph_msgs.msg import Clock
 
-    ctx, node, ex = ros_node("clock_watch")
+    ctx, node, ex = ros_node(name)
     latest = [0.0]
 
     def on_clock(m: Clock) -> None:
@@ -109,11 +113,17 @@ def _wait_for_sim_time(launch: Launch, seconds: float, timeout: float) -> None:
 
     node.create_subscription(Clock, "/clock", on_clock, 10)
     try:
+        yield ex, latest
+    finally:
+        close(ctx, node, ex)
+
+
+def _wait_for_sim_time(launch: Launch, seconds: float, timeout: float) -> None:
+    """Until the graph's /clock has passed `seconds` of simulated time (the run is going)."""
+    with _watched_clock("clock_watch") as (ex, latest):
         going = spin_until(ex, lambda: latest[0] > 1.0 + seconds or launch.proc.poll()
                            is not None, timeout) and launch.proc.poll() is None
         assert going, f"the run never went: {launch.lines[-20:]}"
-    finally:
-        close(ctx, node, ex)
 
 
 @pytest.mark.timeout(240)
@@ -267,7 +277,7 @@ def test_sim_refuses_a_state_from_another_arbiter(ros_env: dict[str, str]) -> No
     """Publisher identity in the sim itself: a lockstep sim expecting arbiter 'ours' ends the
     run at the first /arbiter/state from another arbiter, with the error in /run/status."""
     from idiotypic_interfaces.msg import ArbiterState, RunStatus
-    from idiotypic_robot.cli.supervisor import node_command
+    from idiotypic_robot.cli.child_commands import node_command
     from idiotypic_robot.nodes.common import qos_for
 
     sim = subprocess.Popen(node_command("sim_node", ros_args=[
@@ -308,8 +318,6 @@ def test_a_recorder_paused_mid_run_holds_the_lockstep_sim_and_misses_nothing(
     A stopped process also stops its DDS threads, which acknowledge what arrives, so the
     latched /run/status (the writer keeps the latest one only) may lose the statuses published
     while it was stopped; a recorder that is merely slow loses none (the other tests)."""
-    from rosgraph_msgs.msg import Clock
-
     from idiotypic_robot.params import table
 
     window = table.default("pace_window", table.SIM_NODE)
@@ -317,14 +325,7 @@ def test_a_recorder_paused_mid_run_holds_the_lockstep_sim_and_misses_nothing(
     launch = Launch([*RUN, "--lockstep", "--real-time-factor", "0", "--timeout", "600",
                      "--sensor-rate", "decision", "--record", str(bag)], ros_env)
     recorder = launch.child("recorder_node")
-    ctx, node, ex = ros_node("pace_watch")
-    latest = [0.0]
-
-    def on_clock(m: Clock) -> None:
-        latest[0] = m.clock.sec + m.clock.nanosec * 1e-9
-
-    node.create_subscription(Clock, "/clock", on_clock, 10)
-    try:
+    with _watched_clock("pace_watch") as (ex, latest):
         assert spin_until(ex, lambda: latest[0] > 30.0 or launch.proc.poll() is not None, 120)
         os.kill(recorder, signal.SIGSTOP)
         try:
@@ -334,8 +335,6 @@ def test_a_recorder_paused_mid_run_holds_the_lockstep_sim_and_misses_nothing(
             ran_on = latest[0] - paused_at
         finally:
             os.kill(recorder, signal.SIGCONT)
-    finally:
-        close(ctx, node, ex)
     code, _out, log = launch.finish(timeout=180)
     assert ran_on <= 2 * window, (paused_at, ran_on)
     short = [ln for ln in log.splitlines() if "is incomplete" in ln]

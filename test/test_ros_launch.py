@@ -13,13 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from idiotypic_robot.cli.supervisor import (
-    BOOTSTRAP_FLAG,
-    ProcessGroup,
-    ProcessSpec,
-    child_environment,
-    run_group,
-)
+from idiotypic_robot.cli.child_commands import BOOTSTRAP_FLAG, child_environment
+from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, run_group
 
 # A child that logs on both streams, then waits; on SIGINT it says so and exits 0.
 WAITER = textwrap.dedent(

@@ -117,13 +117,9 @@ def _prepare(where: Layout) -> None:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
+    from idiotypic_robot.cli.child_commands import node_command
     from idiotypic_robot.cli.launch_nodes import RECORDER, ros_arguments
-    from idiotypic_robot.cli.supervisor import (
-        ProcessGroup,
-        ProcessSpec,
-        describe_returncode,
-        node_command,
-    )
+    from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, describe_returncode
 
     topics = topic_choice(args.all_topics, args.topics)
     where = layout(args.output, datetime.now())

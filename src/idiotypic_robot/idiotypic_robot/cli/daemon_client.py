@@ -85,7 +85,7 @@ def ask(env: Mapping[str, str], message: Mapping[str, Any], timeout: float
 def start(env: Mapping[str, str]) -> subprocess.Popen[bytes] | None:
     """Start the daemon of `env`'s graph in the background (its own session: a terminal's
     Ctrl-C does not reach it; it outlives this process). None if it cannot be."""
-    from idiotypic_robot.cli.supervisor import child_environment
+    from idiotypic_robot.cli.child_commands import child_environment
 
     path = socket_path(env)
     if not _private_dir(path.parent) or _held(path.with_suffix(".lock")):

@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 
 from idiotypic_robot.cli.argtypes import port_number
-from idiotypic_robot.cli.supervisor import ProcessSpec, node_command
+from idiotypic_robot.cli.child_commands import node_command
+from idiotypic_robot.cli.supervisor import ProcessSpec
 
 BRIDGE = "foxglove_node"
 

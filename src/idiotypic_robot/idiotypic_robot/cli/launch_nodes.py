@@ -13,7 +13,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from idiotypic_robot.cli.supervisor import ProcessSpec, node_command
+from idiotypic_robot.cli.child_commands import node_command
+from idiotypic_robot.cli.supervisor import ProcessSpec
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_TOPIC
 
 GRAPH_NODES = ("sim_node", "antigen_node", "arbiter_node")

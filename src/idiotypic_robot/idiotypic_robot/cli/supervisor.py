@@ -2,9 +2,10 @@
 
 `ProcessGroup` starts each process, prefixes every line of its stdout/stderr with `[name]`,
 forwards Ctrl-C/SIGTERM, and when a process dies unexpectedly stops the others and reports
-which one died; `run_group` is start-wait-stop in one call. `node_command` and
-`child_environment` build a node's command line and environment. `idiotypic launch`
-(cli/launch.py) starts the node graph through it; the graph tests and benchmarks use it too.
+which one died; `run_group` is start-wait-stop in one call. A node's command line and
+environment come from cli/child_commands.py (`node_command`, `child_environment`).
+`idiotypic launch` (cli/launch.py) starts the node graph through it; the graph tests and
+benchmarks use it too.
 """
 
 from __future__ import annotations
@@ -18,13 +19,10 @@ import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import IO, Any
 
-from idiotypic_robot.discovery import default_discovery_range
+from idiotypic_robot.cli.child_commands import child_environment
 from idiotypic_robot.lifetime import GATE_STDIN, START_GATE_ENV, die_with_parent
-
-BOOTSTRAP_FLAG = "_ROS_WHEELS_BOOTSTRAP_COMPLETE"
 
 
 @dataclass(frozen=True)
@@ -78,66 +76,6 @@ def describe_returncode(code: int | None) -> str:
         except ValueError:
             return f"killed by signal {-code}"
     return f"exit status {code}"
-
-
-def node_command(module: str, name: str | None = None, ros_args: Sequence[str] = ()) -> list[str]:
-    """Command line starting `idiotypic_robot.nodes.<module>` with this interpreter."""
-    argv = [sys.executable, "-m", f"idiotypic_robot.nodes.{module}"]
-    extra = list(ros_args)
-    if name:
-        extra = ["-r", f"__node:={name}", *extra]
-    if extra:
-        argv += ["--ros-args", *extra]
-    return argv
-
-
-def _interpreter_of(argv0: str) -> Path | None:
-    """The Python interpreter a command runs: itself, or a script's shebang interpreter."""
-    import shutil
-
-    found = shutil.which(argv0)
-    if found is None:
-        return None
-    path = Path(found)
-    if path.name.startswith("python"):
-        return path
-    try:
-        with open(path, "rb") as handle:
-            first = handle.readline(512)
-    except OSError:
-        return None
-    if not first.startswith(b"#!"):
-        return None
-    words = first[2:].decode(errors="replace").split()
-    if not words:
-        return None
-    if Path(words[0]).name == "env" and len(words) > 1:
-        resolved = shutil.which(words[1])
-        return Path(resolved) if resolved else None
-    return Path(words[0])
-
-
-def child_environment(
-    argv: Sequence[str], base: Mapping[str, str] | None = None, extra: Mapping[str, str] = ()
-) -> dict[str, str]:
-    """The environment for one child.
-
-    - ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless set;
-    - unbuffered Python output so log lines arrive as they are written;
-    - the wheel bootstrapper's "done" flag is dropped when the child runs another
-      interpreter (another venv's library path must be computed by that interpreter), or
-      one we cannot identify.
-    """
-    env = dict(os.environ if base is None else base)
-    env.update(extra)
-    default_discovery_range(env)
-    env.setdefault("PYTHONUNBUFFERED", "1")
-    interpreter = _interpreter_of(argv[0]) if argv else None
-    # Same bin directory = same installation (python, python3, python3.11 are aliases).
-    ours = Path(sys.executable).absolute().parent
-    if interpreter is None or interpreter.absolute().parent != ours:
-        env.pop(BOOTSTRAP_FLAG, None)
-    return env
 
 
 def _die_with_parent() -> None:
