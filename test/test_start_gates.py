@@ -81,3 +81,14 @@ def test_a_params_files_start_subscribers_are_kept(tmp_path: Path) -> None:
     params.write_text('sim_node:\n  ros__parameters:\n    start_subscribers: "/mine:1"\n')
     over = _overrides(tmp_path, "--lockstep", "--params", str(params))
     assert over["sim_node"]["start_subscribers"].startswith("/mine:1,/odom:2,")
+
+
+def test_lockstep_is_the_flags_as_the_sim_gets_it(tmp_path: Path) -> None:
+    """A params file's lockstep: true is overridden by the launcher's -p lockstep:=false, so
+    the gates count a free-running sim's readers (it reads no /antigens)."""
+    params = tmp_path / "p.yaml"
+    params.write_text("sim_node:\n  ros__parameters:\n    lockstep: true\n")
+    over = _overrides(tmp_path, "--params", str(params), "--record", str(tmp_path / "r.mcap"))
+    assert over["sim_node"]["lockstep"] is False
+    assert over["antigen_node"]["start_subscribers"] == "/antigens:2"  # the arbiter, the recorder
+    assert "pace_topics" not in over["sim_node"]

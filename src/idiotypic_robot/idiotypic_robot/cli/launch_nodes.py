@@ -42,7 +42,7 @@ def start_gates(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, SIM_NODE
 
     taps = bool(getattr(args, "record_path", None)) + (requested_port(args) is not None)
-    lockstep = bool(used_value(args, "lockstep", SIM_NODE, True if args.lockstep else None))
+    lockstep = bool(args.lockstep)  # node_overrides gives the sim -p lockstep from the flag
     sensors = ["/scan", "/blobs", "/stall", *(SONAR_TOPIC.format(i) for i in range(N_REAR_SONARS))]
     sim = [f"/odom:{2 + taps}", f"/run/status:{2 + taps}",  # the monitor, antigen | arbiter
            f"/clock:{2 + 2 * taps}",  # the two nodes on sim time; a tap's node is, with its reader
@@ -63,9 +63,8 @@ def paced_readers(args: argparse.Namespace) -> list[str]:
     """The readers of this launch that must see every message: in lockstep, the recorder
     (--record) and the Foxglove bridge (--foxglove)."""
     from idiotypic_robot.cli.foxglove_options import BRIDGE, requested_port
-    from idiotypic_robot.params.table import SIM_NODE
 
-    if not used_value(args, "lockstep", SIM_NODE, True if args.lockstep else None):
+    if not args.lockstep:  # the sim's lockstep is the flag's (node_overrides passes it)
         return []
     return ([RECORDER] if getattr(args, "record_path", None) else []) + (
         [BRIDGE] if requested_port(args) is not None else [])
