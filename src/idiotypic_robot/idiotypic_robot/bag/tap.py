@@ -34,6 +34,9 @@ from idiotypic_robot.params.table import LOG_TIMES
 from idiotypic_robot.topics.clock import cdr_stamp_ns
 
 QUIET_S = 0.1  # wall s with no new message after which the shutdown drain stops
+# Wall s a waiting tap lets pass once a message is there, so that one round takes many (nothing
+# waits on the tap: a lockstep sim paces itself on its progress, seconds ahead).
+GATHER_S = 0.005
 DRAIN_BATCH = 256  # messages a reader's callback takes at most in one go (others get a turn)
 CLOCK_TOPIC = "/clock"
 ODOM_TYPE = "nav_msgs/msg/Odometry"
@@ -99,6 +102,8 @@ class Recorder:
         self.subscriptions: dict[str, Any] = {}
         self._readers: dict[str, tuple[Any, type, bool]] = {}  # topic: subscription, type, odom
         self.received: dict[str, int] = {}
+        self.total_received = 0
+        self._wait_set: tuple[int, Any] | None = None  # (readers in it, rclpy WaitSet)
         self._skipped: set[str] = set()
         self._clock = node.get_clock()
         self._sim_time = bool(node.get_parameter("use_sim_time").value) \
@@ -189,6 +194,34 @@ class Recorder:
         return True
 
     # -- data ---------------------------------------------------------------------------------
+    def wait(self, timeout: float) -> int:
+        """Wait at most `timeout` wall s for a message on any reader; once one is there, let
+        GATHER_S pass and take what every reader holds (drain). Returns how many were taken.
+        One wait set over the readers alone: the Python executor rebuilds one at every call
+        over each entity of the node and its QoS event handlers, which cost most of a
+        recorder's CPU (rclpy's EventsExecutor, cheaper, gives a callback no message info, so
+        no source timestamp)."""
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+        readers = [sub for sub, _type, _odom in self._readers.values()]
+        if not readers:  # nothing to wait on yet (rcl refuses an empty wait set)
+            time.sleep(max(0.0, timeout))
+            return 0
+        if self._wait_set is None or self._wait_set[0] != len(readers):
+            self._wait_set = (len(readers), _rclpy.WaitSet(
+                len(readers), 0, 0, 0, 0, 0, self.node.context.handle))
+        wait_set = self._wait_set[1]
+        wait_set.clear_entities()
+        for sub in readers:  # none is destroyed before close(), in this thread
+            wait_set.add_subscription(sub.handle)
+        wait_set.wait(int(max(0.0, timeout) * 1e9))
+        if not wait_set.get_ready_entities("subscription"):
+            return 0
+        time.sleep(GATHER_S)
+        before = self.total_received
+        self.drain()
+        return self.total_received - before
+
     def drain(self) -> None:
         """Take what every reader holds now (up to DRAIN_BATCH messages each): one executor
         round for all that arrived since the last, instead of one per message (rclpy's Python
@@ -206,6 +239,7 @@ class Recorder:
 
     def on_message(self, topic: str, data: bytes, source_ns: int, is_odom: bool = False) -> None:
         self.received[topic] += 1
+        self.total_received += 1
         clock = cdr_stamp_ns(data) if topic == CLOCK_TOPIC else None
         if clock is not None and self.on_progress is not None \
                 and clock - self._progress_ns >= self.options.progress_period * 1e9:
@@ -259,10 +293,6 @@ class Recorder:
         if self._publication is not None:
             self._release()
         self.writer.tick()
-
-    @property
-    def total_received(self) -> int:
-        return sum(self.received.values())
 
     def close(self) -> None:
         """Write anything held back (stamped 0 if no clock ever came) and finalise the file."""

@@ -22,7 +22,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import Bool
 
 from idiotypic_robot.bag.tap import (
@@ -34,10 +34,14 @@ from idiotypic_robot.bag.tap import (
     sensor_frames,
 )
 from idiotypic_robot.bag.writer import BagWriter
+from idiotypic_robot.nodes import graph
 from idiotypic_robot.nodes.common import QOS_LATCHED, ManagedNode, exit_process, run_node
+from idiotypic_robot.nodes.node_main import SPIN_S
 from idiotypic_robot.paths import share_dir
 
 NODE_NAME = "recorder_node"
+READY_CHECK_S = 0.05  # wall s between looks at whether every wait topic is matched
+SERVICE_S = 0.05  # wall s between executor rounds once recording (parameter services, ...)
 
 
 def default_output() -> Path:
@@ -78,13 +82,16 @@ class RecorderNode(ManagedNode):
         self.recorder = Recorder(self, writer, options)
         self.recorder.on_progress = self.progress_reporter(p["progress_topic"])
         self.drain_time = p["drain_time"]
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(p["discovery_period"], self.recorder.discover, clock=steady)
-        self.create_timer(min(0.1, p["flush_period"]), self.recorder.tick, clock=steady)
+        # Run from the node's own loop (advance), not timers: see graph.LoopExecutor.
+        self.periodic = graph.Periodic()
+        self.periodic.add(p["discovery_period"], self.recorder.discover)
+        self.periodic.add(min(0.1, p["flush_period"]), self.recorder.tick)
         self.recorder.discover()
         self.wait_topics = [t for t in p["wait_topics"] if t]
         self.ready_settle = p["ready_settle"]
         self.ready_pub = None
+        self.ready_pending = bool(p["ready_output"])
+        self.next_service = 0.0
         self.input_ready = not p["ready_input"]
         self.matched_since: float | None = None
         if p["ready_output"]:
@@ -92,11 +99,13 @@ class RecorderNode(ManagedNode):
             if p["ready_input"]:
                 self.create_subscription(Bool, p["ready_input"], self._on_ready_input,
                                          QOS_LATCHED)
-            self.ready_timer = self.create_timer(0.05, self._check_ready, clock=steady)
+            self.periodic.add(READY_CHECK_S, self._check_ready)
         self.get_logger().info(f"writing {output}")
 
     def _on_ready_input(self, msg: Any) -> None:
         self.input_ready = self.input_ready or bool(msg.data)
+        if self.ready_pending:
+            self._check_ready()
 
     def _check_ready(self) -> None:
         """Say ready once every wait topic has been matched for ready_settle s."""
@@ -113,8 +122,24 @@ class RecorderNode(ManagedNode):
         if self.input_ready and now - self.matched_since >= self.ready_settle:
             assert self.ready_pub is not None
             self.ready_pub.publish(Bool(data=True))
-            self.ready_timer.cancel()
+            self.periodic.cancel(self._check_ready)
+            self.ready_pending = False
             self.get_logger().info(f"ready: recording {len(subs)} topics")
+
+    def advance(self, executor: Any) -> None:
+        """One pass of the node's loop: the periodic jobs that are due, then what arrived,
+        waiting at most until the next job (or SPIN_S, for run_node's signals). Until it has
+        said ready, the executor runs everything; then the tap waits on its readers alone and
+        the executor gets the rest (parameter services, ...) every SERVICE_S."""
+        wait = max(0.0, min(self.periodic.run_due(), SPIN_S))
+        if self.ready_pending:
+            executor.spin_once(timeout_sec=wait)
+            return
+        self.recorder.wait(wait)
+        now = time.monotonic()
+        if now >= self.next_service:
+            self.next_service = now + SERVICE_S
+            executor.spin_once(timeout_sec=0.0)
 
     def on_stop(self) -> None:
         """Take what is still queued, then finalise the file. SIGINT and SIGTERM end the
@@ -124,14 +149,11 @@ class RecorderNode(ManagedNode):
         previous = {s: signal.signal(s, lambda signum, _f: hurry.append(signum))
                     for s in (signal.SIGINT, signal.SIGTERM)}
         try:
-            executor = self.executor
             deadline = time.monotonic() + self.drain_time
             quiet_since = time.monotonic()
-            while executor is not None and not hurry and time.monotonic() < deadline \
+            while not hurry and time.monotonic() < deadline \
                     and time.monotonic() - quiet_since < QUIET_S:
-                before = self.recorder.total_received
-                executor.spin_once(timeout_sec=0.02)
-                if self.recorder.total_received != before:
+                if self.recorder.wait(SPIN_S):
                     quiet_since = time.monotonic()
             self.recorder.close()
         finally:
@@ -142,9 +164,10 @@ class RecorderNode(ManagedNode):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    # The Python executor: rclpy's EventsExecutor does not run this node's steady-clock
-    # discovery timers while it waits (measured: topics found only at shutdown).
-    return run_node(RecorderNode, argv, prog=NODE_NAME)
+    # The Python executor inside: the tap's callbacks need each message's info, which the
+    # EventsExecutor does not give (bag/tap.py Recorder.wait).
+    return run_node(RecorderNode, argv, prog=NODE_NAME,
+                    executor_factory=lambda: graph.LoopExecutor(SingleThreadedExecutor))
 
 
 if __name__ == "__main__":

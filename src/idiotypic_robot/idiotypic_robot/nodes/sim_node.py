@@ -18,7 +18,8 @@ the run. Free-running mode keeps the /cmd_vel watchdog.
 /arbiter/state is taken from one `arbiter_id` only (the parameter, or the first that answers);
 another one, or two publishers at the lockstep start, end the run with an error. The final
 /run/status counts the messages published per topic (a recording is checked complete by it).
-`SimExecutor.spin_once` drives the loop (run_node's signal handling and parameter errors apply).
+`graph.LoopExecutor.spin_once` drives the loop (run_node's signal handling and parameter
+errors apply).
 """
 
 from __future__ import annotations
@@ -42,7 +43,6 @@ from idiotypic_robot.nodes.conversions import (
 from idiotypic_robot.nodes.sim_support import (
     Counted,
     Pacer,
-    SimExecutor,
     doubled_arbiter,
     parse_pace_topics,
     parse_start_subscribers,
@@ -387,7 +387,7 @@ class SimNode(ManagedNode):
 def main(argv: list[str] | None = None) -> int:
     import idiotypic_robot.sim  # noqa: F401 - imported at once, not after a start gate opens
 
-    return run_node(SimNode, argv, prog=NODE, executor_factory=SimExecutor, preload=(
+    return run_node(SimNode, argv, prog=NODE, executor_factory=graph.LoopExecutor, preload=(
         "geometry_msgs.msg", "nav_msgs.msg", "rosgraph_msgs.msg", "sensor_msgs.msg",
         "std_msgs.msg", "visualization_msgs.msg", "idiotypic_interfaces.msg"))
 

@@ -1,6 +1,6 @@
 """What sim_node needs besides its node class: the simulator's inputs from parameter values
 (shared with `idiotypic launch`'s preflight), a counting publisher, the start-gate parser, the
-lockstep pacer and the executor whose spin_once drives the simulation (no message imports)."""
+lockstep pacer (no message imports)."""
 
 from __future__ import annotations
 
@@ -131,33 +131,6 @@ class Pacer:
         return (f"lockstep paced: {who} {said}, the sim is at {stamp_ns / graph.NS:.1f} s "
                 f"(pace_window {self.window_ns / graph.NS} s) and it did not catch up within "
                 f"sync_timeout = {timeout} s")
-
-
-class SimExecutor:
-    """Drives the simulation from `spin_once`, the call run_node makes in its loop.
-
-    It wraps the graph's fast executor (graph.fast_executor: rclpy's C++ EventsExecutor, whose
-    wait and dispatch cost a fraction of the Python executor's wait set rebuilt at every call;
-    IDIOTYPIC_EXECUTOR=single selects the Python one): the sim node's `advance` gets the inner
-    executor, whose own spin_once runs the callbacks that arrived (<= timeout)."""
-
-    def __init__(self) -> None:
-        self._inner = graph.fast_executor()
-        self._sim_node: Any = None
-
-    def add_node(self, node: Any) -> bool:
-        if hasattr(node, "advance"):  # the SimNode: its advance() runs the loop
-            self._sim_node = node
-        return bool(self._inner.add_node(node))
-
-    def spin_once(self, timeout_sec: float | None = None) -> None:
-        if self._sim_node is None:
-            self._inner.spin_once(timeout_sec)
-        else:
-            self._sim_node.advance(self._inner)
-
-    def shutdown(self, timeout_sec: float | None = None) -> bool:
-        return bool(self._inner.shutdown(timeout_sec))
 
 
 def doubled_arbiter(infos: Any) -> str:
