@@ -145,6 +145,11 @@ def fill_sensors(scan: Any, sonars: Sequence[Any], blobs: Any, frame: Any, ns: i
     for msg, value in zip(sonars, frame.rear.tolist(), strict=True):
         set_stamp(msg.header.stamp, ns)
         msg.range = value
+    fill_blobs(blobs, frame, ns)
+
+
+def fill_blobs(blobs: Any, frame: Any, ns: int) -> None:
+    """The sim's BlobArray (in place) from a sensor frame, stamped `ns`."""
     set_stamp(blobs.header.stamp, ns)
     blobs.blobs = [blob_to_msg(b) for b in frame.blobs]
 

@@ -17,6 +17,7 @@ from typing import Any
 
 from idiotypic_robot.nodes import graph
 from idiotypic_robot.nodes.conversions import odom_pose
+from idiotypic_robot.params import table
 from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.run import RunTopics
 
@@ -40,6 +41,7 @@ class GraphMonitor:
         self.args = args
         self.run = RunTopics()  # the clock and period of the project's config/params
         self.every, self.clock = self.run.every, self.run.clock
+        self.learn_at = int(table.default("learning_offset"))
         if context is None:
             context = rclpy.Context()
             rclpy.init(context=context, args=[])
@@ -162,12 +164,16 @@ class GraphMonitor:
         return self.run.clock_rate()
 
     def complete(self) -> bool:
-        """Every message of the ended run has arrived (odometry of each tick, each state)."""
+        """Every message of the ended run has arrived: the odometry of each tick, the state of
+        each arbitration and learning tick (ticks 0 .. n-1 sensed; a lockstep sim does not
+        wait for the learning states, so the last may come after its end)."""
         with self.lock:
             n = self.final_tick()
             periods = (n - 1) // self.every + 1 if n > 0 else 0
+            learnt = (n - 1 - self.learn_at) // self.every + 1 if n > self.learn_at else 0
             return (all(k in self.poses for k in range(1, n + 1))
-                    and all(p in self.arbitrations for p in range(periods)))
+                    and all(p in self.arbitrations for p in range(periods))
+                    and all(p in self.run.learning for p in range(learnt)))
 
     def wait_complete(self, grace: float) -> bool:
         deadline = time.monotonic() + grace

@@ -5,9 +5,11 @@ stamped `clock_offset + k / control_rate`, then steps the simulator with the cur
 
 Commands: normally the last /cmd_vel, replaced by zero once it is older than `cmd_timeout`
 simulated seconds (the watchdog). In lockstep mode the sim stops after publishing an
-arbitration or learning tick until the arbiter's /arbiter/state for that period and phase
-arrives, and drives with the command that state carries (a /cmd_vel may arrive before or after
-it). That is the headless loop's exact sequence, so a lockstep run reproduces `idiotypic run`.
+arbitration tick until the arbiter's /arbiter/state for that period arrives, and drives with
+the command that state carries (a /cmd_vel may arrive before or after it). A learning tick's
+state is not waited for: learning changes no command, and the antigen node and the arbiter
+take their readings in order, so the arbiter has learnt before it answers the next
+arbitration. The headless loop's exact sequence, so a lockstep run reproduces `idiotypic run`.
 A lockstep run that loses sync is not the run that was asked for: if no answer comes within
 `sync_timeout` wall seconds, the run ends with an error naming the silent node (antigen_node if
 its /antigens of that tick never came, else the arbiter), published in the final /run/status.
@@ -32,11 +34,11 @@ from typing import Any
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.nodes import graph
+from idiotypic_robot.nodes import sim_messages as cdr
 from idiotypic_robot.nodes.common import ManagedNode, ParamSpec, exit_process, qos_for, run_node
 from idiotypic_robot.nodes.conversions import (
-    fill_odometry,
+    fill_blobs,
     fill_run_status,
-    fill_sensors,
     sensor_templates,
     world_markers,
 )
@@ -111,11 +113,13 @@ class SimNode(ManagedNode):
         self._sensor_pubs = [self.pub_scan, *self.pub_sonar, self.pub_blobs, self.pub_odom,
                              self.pub_stall]
 
-        # Reused messages: publish() serialises at once, so mutating them afterwards is safe.
-        self.m_clock = Clock()
-        self.m_scan, self.m_sonar, self.m_blobs, self.m_odom = sensor_templates(
+        # Each tick's messages as bytes (nodes/sim_messages.py); the blobs and the status are
+        # reused messages (publish() serialises at once, so mutating them after is safe).
+        scan, sonars, self.m_blobs, odom = sensor_templates(
             sp, [SONAR_FRAME.format(i) for i in range(N_REAR_SONARS)])
-        self.m_stall = Bool()
+        self.w_scan, self.w_odom = cdr.ScanWriter(scan, sp.laser_beams), cdr.OdometryWriter(odom)
+        self.w_sonar = [cdr.RangeWriter(m) for m in sonars]
+        self.b_stall = cdr.bool_bytes(Bool)
         self.m_status = RunStatus()
         self._last_status: tuple[Any, ...] | None = None
 
@@ -171,9 +175,10 @@ class SimNode(ManagedNode):
         return own.get_subscription_count() if own else self.count_subscribers(topic)
 
     def _publish_world(self) -> None:
+        from builtin_interfaces.msg import Time
         from visualization_msgs.msg import MarkerArray
 
-        stamp = self.m_clock.clock
+        stamp = Time()
         graph.set_stamp(stamp, self.clock.stamp_ns(0))
         self.pub_world.publish(MarkerArray(markers=world_markers(self.sim.world, stamp)))
 
@@ -201,11 +206,10 @@ class SimNode(ManagedNode):
         if not self.lockstep:
             return
         if self.waiting == key:
-            if msg.phase == graph.PHASE_ARBITRATE:
-                self.command = (msg.linear, msg.angular)
+            self.command = (msg.linear, msg.angular)
             self.waiting = None
             self._step()
-        else:
+        elif msg.phase == graph.PHASE_ARBITRATE:
             self.answered.add(key)
 
     # ---- the loop ----------------------------------------------------------------------------
@@ -278,7 +282,7 @@ class SimNode(ManagedNode):
             self._publish_sensors(k)
         if phase == graph.PHASE_ARBITRATE:
             self._publish_status(k, force=False)
-        if self.lockstep and phase != graph.PHASE_CONTROL:
+        if self.lockstep and phase == graph.PHASE_ARBITRATE:  # (a learning point: see above)
             key = (k // self.every, phase)
             if key not in self.answered:
                 self.waiting = key
@@ -349,26 +353,22 @@ class SimNode(ManagedNode):
 
     def _publish_clock_odom(self, k: int) -> None:
         ns = self.clock.stamp_ns(k)
-        graph.set_stamp(self.m_clock.clock, ns)
-        self.pub_clock.publish(self.m_clock)
-        fill_odometry(self.m_odom, self.sim.pose, self.sim.velocity, ns)
-        self.pub_odom.publish(self.m_odom)
+        self.pub_clock.publish(cdr.clock_bytes(ns))
+        self.pub_odom.publish(self.w_odom(self.sim.pose, self.sim.velocity, ns))
 
     def _publish_sensors(self, k: int) -> None:
         frame = self.sim.sense()
         ns = self.clock.stamp_ns(k)
-        fill_sensors(self.m_scan, self.m_sonar, self.m_blobs, frame, ns)
-        graph.set_stamp(self.m_clock.clock, ns)
-        self.pub_clock.publish(self.m_clock)
-        self.pub_scan.publish(self.m_scan)
-        for pub, msg in zip(self.pub_sonar, self.m_sonar, strict=True):
-            pub.publish(msg)
+        self.pub_clock.publish(cdr.clock_bytes(ns))
+        self.pub_scan.publish(self.w_scan(frame.ranges, ns))
+        for pub, write, value in zip(self.pub_sonar, self.w_sonar, frame.rear.tolist(),
+                                     strict=True):
+            pub.publish(write(value, ns))
+        fill_blobs(self.m_blobs, frame, ns)
         self.pub_blobs.publish(self.m_blobs)
         # sim.pose now = the pose the frame was sensed at
-        fill_odometry(self.m_odom, self.sim.pose, self.sim.velocity, ns)
-        self.pub_odom.publish(self.m_odom)
-        self.m_stall.data = bool(frame.stalled)
-        self.pub_stall.publish(self.m_stall)
+        self.pub_odom.publish(self.w_odom(self.sim.pose, self.sim.velocity, ns))
+        self.pub_stall.publish(self.b_stall[bool(frame.stalled)])
 
     def _publish_status(self, k: int, *, force: bool) -> None:
         sim = self.sim

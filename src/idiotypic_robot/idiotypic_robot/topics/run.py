@@ -40,6 +40,7 @@ class RunTopics:
         self.clock = clock or TickClock.from_config()
         self.arbitrations: dict[int, Any] = {}
         self.learned: dict[int, float] = {}
+        self.learning: set[int] = set()  # periods whose learning state came (reward or NaN)
         self.last_state: Any = None
         self.poses: dict[int, tuple[float, float, float]] = {}
         self.status: Any = None
@@ -47,8 +48,10 @@ class RunTopics:
     def on_state(self, msg: Any) -> None:
         if msg.phase == PHASE_ARBITRATE:
             self.arbitrations[msg.period] = msg
-        elif not math.isnan(msg.reward):
-            self.learned[msg.period] = msg.reward
+        else:
+            self.learning.add(msg.period)
+            if not math.isnan(msg.reward):
+                self.learned[msg.period] = msg.reward
         self.last_state = msg
 
     def on_odom(self, msg: Any) -> None:
