@@ -119,7 +119,8 @@ class BagWriter:
             self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         except OSError as exc:
             raise WriteError(f"bag output {self.path}: {reason(exc)}", reason(exc)) from None
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
+                              enable_data_crcs=True)  # bag/verify.py counts from the summary
         try:
             self._writer.start(profile=PROFILE, library=library_string())
             if self.run_metadata:
