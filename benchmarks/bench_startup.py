@@ -41,6 +41,7 @@ CALLS = int(os.environ.get("BENCH_TOPIC_CALLS", "10"))
 TARGET_SHORT_S = 2.5
 TARGET_RATIO = 80.0
 TARGET_CALL_S = 1.0
+SLOW_RUN = 1.5  # a launch this many times its case's median gets its timeline printed
 ISSUE = ["--lockstep", "--sensor-rate", "decision", "--real-time-factor", "0", "--world",
          "maze", "--system", "S3", "--paratope", "P2", "--seed", "3", "--json"]
 IDIOTYPIC = [sys.executable, "-m", "idiotypic_robot.cli.main"]
@@ -82,6 +83,7 @@ class Launched:
     summary: dict[str, Any]
     recorded: bool
     code: int  # the launch's exit status (1: e.g. its bag is incomplete)
+    timeline: list[str]  # its timeline, rendered (printed for a run far slower than the rest)
 
 
 def timed_launch(args: list[str], env: dict[str, str]) -> Launched:
@@ -102,7 +104,8 @@ def timed_launch(args: list[str], env: dict[str, str]) -> Launched:
     last = next(e.at for e in events if e.who == "sim_node" and e.what.startswith("last tick"))
     return Launched(end - start, last - first, first - start, end - last,
                     json.loads(out.stdout.strip().splitlines()[-1]),
-                    "every message the sim published is in it" in out.stderr, out.returncode)
+                    "every message the sim published is in it" in out.stderr, out.returncode,
+                    timeline.render(events, start))
 
 
 def headless(args: list[str]) -> dict[str, Any]:
@@ -135,6 +138,10 @@ def bench_launch() -> dict[str, float]:
         want = headless([*ISSUE, *cases[name]])
         same = all(r.summary[k] == want[k] for r in runs for k in COMPARED)
         wall = statistics.median(r.wall for r in runs)
+        for r in runs:
+            if r.wall > SLOW_RUN * wall:
+                print(f"a run of '{name}'{' --record' if record else ''} took {r.wall:.2f} s "
+                      f"(median {wall:.2f} s); its timeline:", *r.timeline, sep="\n")
         window = statistics.median(r.window for r in runs)
         startup = statistics.median(r.startup for r in runs)
         shutdown = statistics.median(r.shutdown for r in runs)

@@ -186,8 +186,9 @@ def frame_of(t: _Tick, stalled: bool) -> SensorFrame:
 
 def main(argv: list[str] | None = None) -> int:
     return run_node(AntigenNode, argv, prog=NODE, executor_factory=graph.fast_executor,
-                    preload=("nav_msgs.msg", "sensor_msgs.msg", "std_msgs.msg",
-                             "idiotypic_interfaces.msg"))
+                    preload=("nav_msgs.msg.Odometry", "sensor_msgs.msg.LaserScan",
+                             "sensor_msgs.msg.Range", "std_msgs.msg.Bool",
+                             "idiotypic_interfaces.msg.Antigens", "rosgraph_msgs.msg.Clock"))
 
 
 if __name__ == "__main__":

@@ -165,7 +165,8 @@ class ArbiterNode(ManagedNode):
 
 def main(argv: list[str] | None = None) -> int:
     return run_node(ArbiterNode, argv, prog=NODE, executor_factory=graph.fast_executor,
-                    preload=("geometry_msgs.msg", "idiotypic_interfaces.msg"))
+                    preload=("geometry_msgs.msg.Twist", "idiotypic_interfaces.msg.ArbiterState",
+                             "rosgraph_msgs.msg.Clock"))
 
 
 if __name__ == "__main__":

@@ -41,16 +41,31 @@ _TIMELINE_NAME: str | None = None  # the node's name on a timeline (run_node set
 SPIN_S = 0.02  # wall s run_node's loop waits at most: a signal is handled this soon
 
 
-def _warm_up(modules: Sequence[str]) -> None:
+# The interfaces every rclpy node's own entities use (parameter services and events, rosout,
+# the type description service): their type support is loaded by the node's first moments.
+NODE_INTERFACES = ("rcl_interfaces.msg.ParameterEvent", "rcl_interfaces.msg.Log",
+                   "rcl_interfaces.srv.DescribeParameters",
+                   "type_description_interfaces.srv.GetTypeDescription")
+
+
+def _warm_up(names: Sequence[str]) -> None:
     """Pay before the start gate what the node's first moments would pay after it: the
-    modules its constructor imports (`modules`, e.g. its message types) and inspect's map of
+    modules its constructor imports (`names`: a module, or `module.Type` for a message or
+    service type whose C type support is loaded too, as its first publisher, subscription
+    or service would: 5-80 ms a package), those of NODE_INTERFACES, and inspect's map of
     modules by file, which rclpy's logger builds on a process's first log call (it looks up
     the caller's source: ~50 ms with the graph's modules loaded)."""
     import importlib
     import inspect
 
-    for name in modules:
-        importlib.import_module(name)
+    from rclpy.type_support import check_for_type_support
+
+    for name in (*names, *NODE_INTERFACES):
+        module, _, last = name.rpartition(".")
+        if last[:1].isupper():
+            check_for_type_support(getattr(importlib.import_module(module), last))
+        else:
+            importlib.import_module(name)
     inspect.getframeinfo(sys._getframe(), context=0)
 
 

@@ -166,8 +166,14 @@ class RecorderNode(ManagedNode):
 def main(argv: Sequence[str] | None = None) -> int:
     # The Python executor inside: the tap's callbacks need each message's info, which the
     # EventsExecutor does not give (bag/tap.py Recorder.wait).
+    # The graph's types are loaded before the start gate (run_node's preload), not as the
+    # topics are found.
+    from idiotypic_robot.nodes.common import TOPICS
+
+    types = sorted({t.type_name.replace("/", ".") for t in TOPICS.values()})
     return run_node(RecorderNode, argv, prog=NODE_NAME,
-                    executor_factory=lambda: graph.LoopExecutor(SingleThreadedExecutor))
+                    executor_factory=lambda: graph.LoopExecutor(SingleThreadedExecutor),
+                    preload=(*types, "tf2_msgs.msg.TFMessage", "std_msgs.msg.Bool"))
 
 
 if __name__ == "__main__":

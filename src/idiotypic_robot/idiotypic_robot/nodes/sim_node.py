@@ -388,8 +388,9 @@ def main(argv: list[str] | None = None) -> int:
     import idiotypic_robot.sim  # noqa: F401 - imported at once, not after a start gate opens
 
     return run_node(SimNode, argv, prog=NODE, executor_factory=graph.LoopExecutor, preload=(
-        "geometry_msgs.msg", "nav_msgs.msg", "rosgraph_msgs.msg", "sensor_msgs.msg",
-        "std_msgs.msg", "visualization_msgs.msg", "idiotypic_interfaces.msg"))
+        "geometry_msgs.msg.Twist", "nav_msgs.msg.Odometry", "rosgraph_msgs.msg.Clock",
+        "sensor_msgs.msg.LaserScan", "sensor_msgs.msg.Range", "std_msgs.msg.Bool",
+        "visualization_msgs.msg.MarkerArray", "idiotypic_interfaces.msg.BlobArray"))
 
 
 if __name__ == "__main__":

@@ -25,7 +25,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Protocol
 
-from idiotypic_robot.sim.contacts.physics import PhysicsContacts
 from idiotypic_robot.sim.contacts.stage import StageContacts
 from idiotypic_robot.sim.contacts.stage201_exact import Stage201Contacts
 from idiotypic_robot.sim.contacts.stage201_raster import RasterContacts
@@ -48,13 +47,32 @@ class Contacts(Protocol):
     def step(self, v: float, w: float, dv: float, dw: float) -> bool: ...
 
 
-MODELS: dict[str, type] = {"stage-2.0.1": RasterContacts, "stage-2.0.1-exact": Stage201Contacts,
-                           "stage": StageContacts, "physics": PhysicsContacts}
+# name: the model's class, or (module, class) for one imported only when used (pymunk's import
+# costs every process that loads the simulator about 30 ms).
+MODELS: dict[str, type | tuple[str, str]] = {
+    "stage-2.0.1": RasterContacts, "stage-2.0.1-exact": Stage201Contacts,
+    "stage": StageContacts, "physics": ("idiotypic_robot.sim.contacts.physics", "PhysicsContacts")}
+
+
+def model_class(name: str) -> type:
+    """The class of contact model `name` (imported now if it is one imported when used)."""
+    model = MODELS[name]
+    if isinstance(model, tuple):
+        import importlib
+
+        model = MODELS[name] = getattr(importlib.import_module(model[0]), model[1])
+    return model
 
 
 def make_contacts(world: World, params: SimParams) -> Contacts:
     """The contact model sim.yaml's `contact_model` (params.contact_model) names, for `world`."""
-    return MODELS[params.contact_model](world, params)
+    return model_class(params.contact_model)(world, params)
+
+
+def __getattr__(name: str) -> type:
+    if name == "PhysicsContacts":
+        return model_class("physics")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["MODELS", "Contacts", "PhysicsContacts", "RasterContacts", "Stage201Contacts",
