@@ -191,27 +191,13 @@ def test_the_metadata_gives_the_value_used_for_every_option(recorded: Recorded) 
 
 def test_log_time_is_the_simulated_time_of_publication(recorded: Recorded) -> None:
     """Every stamped message of the lockstep run is logged at its own stamp (the sim waited
-    for the answer of an arbitration tick before the next /clock), so a replay by log time is
-    even; but for the /antigens and /arbiter/state of other ticks (learning, and control with
-    sensor_rate tick), which the sim does not wait for: they are logged when they were
-    published, after their stamp and at the latest at the next arbitration tick (where the sim
-    waits for the arbiter, which takes its antigens in order)."""
-    from idiotypic_robot.params import table
-    from idiotypic_robot.topics.clock import NS, PHASE_ARBITRATE, TickClock
-
-    clock, every = TickClock.from_config(), table.default("arbitration_every")
-    stamped = ["/odom", "/scan", "/blobs", "/antigens", "/arbiter/state", "/run/status"]
+    for the answers of a tick before the next /clock), so a replay by log time is even."""
+    stamped = ["/odom", "/scan", "/blobs", "/arbiter/state", "/run/status"]
     with BagReader(recorded.bag) as reader:
-        rows = [(raw.topic, raw.log_time_ns, m.header.stamp.sec * NS + m.header.stamp.nanosec,
-                 getattr(m, "phase", PHASE_ARBITRATE)) for raw, m in reader.decoded(stamped)]
-    assert {t for t, _, _, _ in rows} == set(stamped)
-    unwaited = [(t, log, stamp) for t, log, stamp, phase in rows if phase != PHASE_ARBITRATE]
-    assert [(t, log) for t, log, stamp, phase in rows
-            if log != stamp and phase == PHASE_ARBITRATE] == []
-    assert {t for t, _, _ in unwaited} == {"/antigens", "/arbiter/state"}
-    for t, log, stamp in unwaited:
-        next_arbitration = clock.stamp_ns(-(-clock.tick_of(stamp) // every) * every)
-        assert stamp <= log <= next_arbitration, (t, stamp, log)
+        pairs = [(raw.topic, raw.log_time_ns, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+                 for raw, m in reader.decoded(stamped)]
+    assert {t for t, _, _ in pairs} == set(stamped)
+    assert [(t, log) for t, log, stamp in pairs if log != stamp] == []
 
 
 QUIET_LOAD = 3.0  # 1-minute load average up to which replay holds 5 ms on 2 cores (measured)

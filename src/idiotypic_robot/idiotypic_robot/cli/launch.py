@@ -65,9 +65,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     rtf = table.default("real_time_factor", table.SIM_NODE)
     parser.add_argument("--lockstep", action="store_true",
-                        help="the sim waits for the arbiter's answer at every arbitration "
-                        "point (and the arbiter learns in order): deterministic, same result as "
-                        "`idiotypic run`. It still runs "
+                        help="the sim waits for the arbiter at every arbitration and learning "
+                        "point: deterministic, same result as `idiotypic run`. It still runs "
                         f"at --real-time-factor ({rtf:g} by default, config/params/graph.yaml):"
                         " add --real-time-factor 0 to run as fast as the nodes answer")
     parser.add_argument("--sensor-rate", type=param_type("sensor_rate"), metavar="RATE",

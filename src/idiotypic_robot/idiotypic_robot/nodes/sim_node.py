@@ -5,11 +5,9 @@ stamped `clock_offset + k / control_rate`, then steps the simulator with the cur
 
 Commands: normally the last /cmd_vel, replaced by zero once it is older than `cmd_timeout`
 simulated seconds (the watchdog). In lockstep mode the sim stops after publishing an
-arbitration tick until the arbiter's /arbiter/state for that period arrives, and drives with
-the command that state carries (a /cmd_vel may arrive before or after it). A learning tick's
-state is not waited for: learning changes no command, and the antigen node and the arbiter
-take their readings in order, so the arbiter has learnt before it answers the next
-arbitration. The headless loop's exact sequence, so a lockstep run reproduces `idiotypic run`.
+arbitration or learning tick until the arbiter's /arbiter/state for that period and phase
+arrives, and drives with the command that state carries (a /cmd_vel may arrive before or after
+it). That is the headless loop's exact sequence, so a lockstep run reproduces `idiotypic run`.
 A lockstep run that loses sync is not the run that was asked for: if no answer comes within
 `sync_timeout` wall seconds, the run ends with an error naming the silent node (antigen_node if
 its /antigens of that tick never came, else the arbiter), published in the final /run/status.
@@ -206,10 +204,11 @@ class SimNode(ManagedNode):
         if not self.lockstep:
             return
         if self.waiting == key:
-            self.command = (msg.linear, msg.angular)
+            if msg.phase == graph.PHASE_ARBITRATE:
+                self.command = (msg.linear, msg.angular)
             self.waiting = None
             self._step()
-        elif msg.phase == graph.PHASE_ARBITRATE:
+        else:
             self.answered.add(key)
 
     # ---- the loop ----------------------------------------------------------------------------
@@ -282,7 +281,7 @@ class SimNode(ManagedNode):
             self._publish_sensors(k)
         if phase == graph.PHASE_ARBITRATE:
             self._publish_status(k, force=False)
-        if self.lockstep and phase == graph.PHASE_ARBITRATE:  # (a learning point: see above)
+        if self.lockstep and phase != graph.PHASE_CONTROL:
             key = (k // self.every, phase)
             if key not in self.answered:
                 self.waiting = key
