@@ -1,12 +1,13 @@
 """Lockstep flow control, its plain parts by hand-made values: the sim's Pacer (how far ahead
 of its slowest paced reader a tick may be, and the line that names a reader that never caught
 up), the pace_topics parser, and the recorder tap's progress reports (one per
-progress_period of /clock taken). The whole graph under a paused recorder is in
-test_launch_reliability.py."""
+progress_period of /clock taken), and the periodic jobs of the recorder's loop. The whole
+graph under a paused recorder is in test_launch_reliability.py."""
 
 from __future__ import annotations
 
 import struct
+import time
 from pathlib import Path
 from typing import Any
 
@@ -88,3 +89,29 @@ def test_the_tap_reports_its_progress_once_per_period_of_clock_taken(tmp_path: P
     assert reports == [1 * S, 2 * S, 3 * S]
     tap.close()
     assert tap.writer.message_count == 26  # reporting takes nothing from the recording
+
+
+def test_periodic_jobs_run_when_due_and_say_when_the_next_is() -> None:
+    """graph.Periodic, which the recorder's loop runs its discovery, flush and ready check
+    from: a job runs once its period has passed, not before; a cancelled one never again."""
+    from idiotypic_robot.nodes.graph import Periodic
+
+    calls: list[str] = []
+    jobs = Periodic()
+    jobs.add(0.05, lambda: calls.append("fast"))
+
+    def slow() -> None:
+        calls.append("slow")
+
+    jobs.add(0.2, slow)
+    wait = jobs.run_due()
+    assert calls == [] and 0.0 < wait <= 0.05
+    time.sleep(0.06)
+    assert jobs.run_due() <= 0.05 and calls == ["fast"]
+    time.sleep(0.16)
+    jobs.run_due()
+    assert calls.count("slow") == 1 and calls.count("fast") == 2
+    jobs.cancel(slow)
+    time.sleep(0.21)
+    jobs.run_due()
+    assert calls.count("slow") == 1 and calls.count("fast") == 3
