@@ -10,5 +10,9 @@ imports only those below it):
 - bag: MCAP recording, reading, replay and reports; experiments: protocols, statistics, report
 - nodes: thin ROS 2 nodes translating messages to and from the core
 - cli: the `idiotypic` command; docs: the generated parts of the README and docs/ pages
-errors, paths and discovery are below them all.
+errors, paths, discovery and lifetime are below them all.
 """
+
+from idiotypic_robot.lifetime import arm_from_environment as _arm
+
+_arm()  # first thing in a child its parent could not arm before exec (lifetime.PARENT_ENV)

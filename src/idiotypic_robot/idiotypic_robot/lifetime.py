@@ -4,7 +4,10 @@
 process pool): on Linux the kernel sends it `signum` when its parent dies
 (prctl PR_SET_PDEATHSIG); elsewhere a daemon thread checks the parent pid every
 `PARENT_POLL_S` and exits the process when it changes. Either way a parent killed with SIGKILL
-leaves no orphan behind.
+leaves no orphan behind. A parent that forks while it has threads cannot run code in the child
+before exec (preexec_fn is unsafe then): it names itself in `PARENT_ENV` and the child arms
+itself as it imports this package (`arm_from_environment`); one that died meanwhile is seen
+then (the child's parent is no longer the one named) and the child ends at once.
 
 A child may also be started gated (`START_GATE_ENV`=stdin): it does what may be done before
 the parent says go (imports, reading files; a node also joins its domain under a hidden
@@ -17,7 +20,6 @@ its topics) before the check has passed.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import os
 import signal
 import sys
@@ -26,6 +28,7 @@ import time
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 PARENT_POLL_S = 1.0
+PARENT_ENV = "IDIOTYPIC_DIE_WITH"  # the pid a child must not outlive (it arms itself)
 START_GATE_ENV = "IDIOTYPIC_START_GATE"
 GATE_STDIN = "stdin"  # the gate's one kind: a line on stdin
 
@@ -56,6 +59,8 @@ def die_with_parent(parent: int | None = None, signum: int = signal.SIGTERM,
     parent = os.getppid() if parent is None else parent
     armed = False
     if sys.platform.startswith("linux"):
+        import ctypes  # here: every process imports this module (the package's __init__)
+
         with contextlib.suppress(Exception):
             libc = ctypes.CDLL(None, use_errno=True)
             armed = libc.prctl(PR_SET_PDEATHSIG, int(signum), 0, 0, 0) == 0
@@ -64,6 +69,14 @@ def die_with_parent(parent: int | None = None, signum: int = signal.SIGTERM,
     if not armed and watchdog:
         threading.Thread(target=_watch, args=(parent, signum), daemon=True,
                          name="parent-watchdog").start()
+
+
+def arm_from_environment() -> None:
+    """In a child started with `PARENT_ENV`: die with that parent (see the module docstring).
+    The variable is removed, so the child's own children do not inherit it."""
+    value = os.environ.pop(PARENT_ENV, "")
+    if value.isdigit():
+        die_with_parent(int(value))
 
 
 def _watch(parent: int, signum: int) -> None:

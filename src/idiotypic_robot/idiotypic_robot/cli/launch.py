@@ -172,23 +172,24 @@ def _launch(args: argparse.Namespace) -> int:
     # Bad input is one line, exit 2, before anything started or joined the domain.
     extra = checked_extra(args)
     mark(LAUNCHER, "inputs checked")
-    # The nodes start gated (lifetime.wait_for_start): they import and join the domain as
-    # hidden placeholders while the launcher looks at it (in this process, once they are
-    # forked); none creates its graph node before the look has found the domain free.
-    group = start_group(args, extra, gated=True)
-    mark(LAUNCHER, "nodes started (gated)")
-    look = None
+    # The look at the domain starts first (in this process: its window is the longest wait
+    # of a start); the nodes start gated (lifetime.wait_for_start) while it looks: they
+    # import and join the domain as hidden placeholders, and none creates its graph node
+    # before the look has found the domain free.
+    _import_monitor()
+    mark(LAUNCHER, "monitor's modules imported")
+    look = guard.start_look()
+    mark(LAUNCHER, "look joined the domain")
+    group = None
     try:
-        _import_monitor()
-        mark(LAUNCHER, "monitor's modules imported")
-        look = guard.start_look()
-        mark(LAUNCHER, "look joined the domain")
+        group = start_group(args, extra, gated=True)
+        mark(LAUNCHER, "nodes started (gated)")
         guard.finish_look(look)
         mark(LAUNCHER, "look done: the domain is free")
     except BaseException:
-        if look is not None:
-            look.cancel()
-        group.call_off()
+        look.cancel()
+        if group is not None:
+            group.call_off()
         raise
     group.release()
     mark(LAUNCHER, "nodes released")
@@ -225,7 +226,8 @@ def start_group(args: argparse.Namespace, extra: list[ProcessSpec] | None,
     """The node processes of this launch, started (all together)."""
     specs = graph_process_specs(args) + recorder_specs(args) + list(extra or [])
     group = ProcessGroup(specs, gated=gated)
-    # Children are forked before any ROS thread exists in this process (see ProcessGroup).
+    # Ungated, they are forked before any ROS thread exists in this process; gated, they arm
+    # themselves to die with it (see ProcessGroup.start).
     group.start()
     return group
 

@@ -35,7 +35,7 @@ def set_domain(choice: int | None) -> None:
 
 def start_look() -> Any:
     """The look at this launch's domain (ROS_DOMAIN_ID, set already), in this process (its
-    nodes are forked already, gated: none creates its graph node before the look has passed);
+    nodes start gated while it looks: none creates its graph node before it has passed);
     `finish_look` waits for it, `look.cancel()` ends it, `look.context` is kept for the
     launcher's monitor."""
     from idiotypic_robot.nodes import isolation

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from typing import IO, Any
 
 from idiotypic_robot.cli.child_commands import child_environment
-from idiotypic_robot.lifetime import GATE_STDIN, START_GATE_ENV, die_with_parent
+from idiotypic_robot.lifetime import GATE_STDIN, PARENT_ENV, START_GATE_ENV, die_with_parent
 
 
 @dataclass(frozen=True)
@@ -160,14 +160,21 @@ class ProcessGroup:
     def start(self) -> None:
         """Start every child, then the threads that read their output.
 
-        All children are forked before any reader thread exists (preexec_fn is only safe
-        without threads); the pipes buffer early output meanwhile.
+        Ungated children are armed to die with this process before exec (preexec_fn), so
+        they are all forked before any reader thread exists (preexec_fn is only safe without
+        threads); the pipes buffer early output meanwhile. Gated children (project processes:
+        the gate is lifetime's) arm themselves (lifetime.PARENT_ENV) and get their own
+        process group from the kernel, so no code runs between fork and exec: this process
+        may have threads (a launcher's look at its ROS domain) when it starts them.
         """
         try:
             for spec in self.specs:
                 env = child_environment(spec.argv, self.base_env, spec.env)
                 if self.gated:
                     env[START_GATE_ENV] = GATE_STDIN
+                    env[PARENT_ENV] = str(os.getpid())
+                lifetime: dict[str, Any] = {"process_group": 0} if self.gated else \
+                    {"preexec_fn": _die_with_parent}  # safe: no reader threads yet
                 try:
                     self.procs[spec.name] = subprocess.Popen(
                         list(spec.argv),
@@ -175,7 +182,7 @@ class ProcessGroup:
                         stdout=subprocess.PIPE,
                         stderr=subprocess.PIPE,
                         env=env,
-                        preexec_fn=_die_with_parent,  # safe: no reader threads yet
+                        **lifetime,
                     )
                 except OSError as exc:
                     from idiotypic_robot.errors import InputError

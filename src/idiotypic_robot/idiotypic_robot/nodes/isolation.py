@@ -184,7 +184,8 @@ def _watch(nodes: Sequence[tuple[int, Any]], end: float, stop_when: str
 class LocalLook:
     """`probe` of one domain in this process, started at once; its context is kept for the
     caller (the launcher's monitor joins the domain with it, already discovered by the
-    others). Only for a process whose children are already forked (ROS threads start here)."""
+    others). ROS threads start here: children forked later must not run code before exec
+    (a gated cli.supervisor.ProcessGroup)."""
 
     def __init__(self, domain: int, window: float) -> None:
         self.domain = domain
