@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from idiotypic_robot.discovery import default_discovery_range
+from idiotypic_robot.lifetime import PARENT_ENV
 
 BIN = Path(sys.executable).parent
 DOMAIN = os.environ.get("BENCH_BAG_DOMAIN", "97")
@@ -58,10 +59,12 @@ def record(count: int, keep_all: bool, rate: float | None, folder: Path) -> tupl
     from idiotypic_robot.bag.reader import BagReader
 
     bag = folder / f"bench-{'all' if keep_all else 'last'}-{time.monotonic_ns()}.mcap"
+    # Started after earlier rounds' ROS threads: it arms itself to die with the benchmark.
     rec = subprocess.Popen(
         [str(BIN / "recorder_node"), "--ros-args", "-p", f"output:={bag}", "-p",
          "all_topics:=false", "-p", "topics:=[/bench]", "-p", "tf_from_odom:=false"],
-        env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        env={**_env(), PARENT_ENV: str(os.getpid())}, stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL)
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node("bench_bag_pub", context=context)
