@@ -1,4 +1,5 @@
-"""MCAP writer laid out as rosbag2's MCAP storage plugin writes (so ROS tools and Foxglove open it).
+"""MCAP writer laid out as rosbag2's MCAP storage plugin writes (so ROS tools and Foxglove open it);
+the file format itself is bag/mcap_writer.py's.
 
 - header profile `ros2`, library naming this project;
 - one schema per type: encoding `ros2msg`, the full concatenated definition (see msgdefs);
@@ -25,9 +26,8 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
-from mcap.writer import CompressionType, Writer
-
 from idiotypic_robot.bag import qos as qosmod
+from idiotypic_robot.bag.mcap_writer import McapWriter
 from idiotypic_robot.bag.msgdefs import MessageDefinition, full_definition
 from idiotypic_robot.errors import InputError
 from idiotypic_robot.outputs import WriteError, reason
@@ -50,7 +50,7 @@ def library_string() -> str:
         mcap_version = version("mcap")
     except PackageNotFoundError:  # pragma: no cover
         mcap_version = "?"
-    return f"idiotypic_robot {own} bag writer (mcap-python {mcap_version})"
+    return f"idiotypic_robot {own} bag writer (records encoded by mcap-python {mcap_version})"
 
 
 def check_output(path: str | Path, min_free: int = MIN_FREE_BYTES, overwrite: bool = False) -> Path:
@@ -119,8 +119,8 @@ class BagWriter:
             self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         except OSError as exc:
             raise WriteError(f"bag output {self.path}: {reason(exc)}", reason(exc)) from None
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
-                              enable_data_crcs=True)  # bag/verify.py counts from the summary
+        # zstd chunks, every index, data and summary CRCs (bag/verify.py counts from the summary)
+        self._writer = McapWriter(self._file, chunk_size)
         try:
             self._writer.start(profile=PROFILE, library=library_string())
             if self.run_metadata:
@@ -182,11 +182,8 @@ class BagWriter:
                 raise RuntimeError("bag writer is closed")
             entry = self.topics[topic]
             self._writer.add_message(
-                channel_id=entry.channel_id,
-                log_time=log_time_ns,
-                data=data,
-                publish_time=log_time_ns if publish_time_ns is None else publish_time_ns,
-            )
+                entry.channel_id, log_time_ns, data,
+                log_time_ns if publish_time_ns is None else publish_time_ns)
             entry.count += 1
             stats = self._stats
             stats.count += 1
