@@ -248,7 +248,9 @@ def bench_topic() -> dict[str, float]:
           f"{'met' if max(calls) <= TARGET_CALL_S else 'MISSED'}); answers all the same and "
           f"right: {'yes' if ok else 'NO'}; the first call after a /scan reader started "
           f"({after_start[0]:.2f} s) and after it stopped ({after_stop[0]:.2f} s) right: "
-          f"{'yes' if live else 'NO'}")
+          f"{'yes' if live else 'NO'} (subscribers of /scan: {base}, then "
+          f"{count(after_start[1], 'Subscription count')}, then "
+          f"{count(after_stop[1], 'Subscription count')})")
     return {"whole process: topic call after the first, median s": round(median, 2)}
 
 
