@@ -60,4 +60,4 @@ idiotypic_topic:
     # graph between calls, as the ros2 daemon does: the first call starts it, later calls ask
     # it (its graph is trusted once it has been up settle_time) and answer at once.
     daemon_idle_timeout: 600.0 # wall s without a call, then the daemon exits
-    daemon_quiet: 0.3          # wall s its graph must be unchanged before it answers
+    daemon_quiet: 0.2          # wall s its graph must be unchanged, and since the request came, before it answers

@@ -7,9 +7,10 @@ out of every answer, as each call's own node is) and serves requests on a Unix s
 (topics/graph_cache.py: key, paths, protocol). rclpy has no graph-event API, so the daemon
 reads rmw's graph cache, which discovery updates as it happens, every POLL_S to note when the
 graph last changed; a "graph" request is answered from that cache once the graph may be
-trusted (graph_cache.Settling: up settle_time, unchanged for daemon_quiet), waiting at most
-the request's max_wait. It exits after `daemon_idle_timeout` s without a request, on "stop",
-on SIGINT/SIGTERM, or when its socket file is gone or replaced.
+trusted (graph_cache.Settling: up settle_time, unchanged for daemon_quiet, and that long
+since the request came), waiting at most the request's max_wait. It exits after
+`daemon_idle_timeout` s without a request, on "stop", on SIGINT/SIGTERM, or when its socket
+file is gone or replaced.
 """
 
 from __future__ import annotations
@@ -99,8 +100,9 @@ class Daemon:
         while not self.stopping:
             timeout = POLL_S
             if self.pending:
-                timeout = min(timeout, max(0.0, self.settling.ready_at(self.quiet)
-                                           - time.monotonic()))
+                due = min(max(self.settling.ready_at(r["quiet"]), r["at"] + r["quiet"])
+                          for _c, r, _d in self.pending)
+                timeout = min(timeout, max(0.0, due - time.monotonic()))
             readable, _, _ = select.select([self.server], [], [], timeout)
             if readable:
                 self._accept()
@@ -131,7 +133,7 @@ class Daemon:
         if op == "graph":
             deadline = time.monotonic() + float(request.get("max_wait", 10.0))
             quiet = float(request.get("quiet", self.quiet))
-            self.pending.append((conn, {"quiet": quiet}, deadline))
+            self.pending.append((conn, {"quiet": quiet, "at": time.monotonic()}, deadline))
             return
         if op == "status":
             self._reply(conn, self.status())
@@ -148,7 +150,10 @@ class Daemon:
         still = []
         graph, named = None, True
         for conn, request, deadline in self.pending:
-            ready = self.settling.ready(now, request["quiet"])
+            # Quiet since the request came, too: a node that started or stopped just before
+            # the call may reach this graph a moment after it (discovery on a loaded machine).
+            ready = self.settling.ready(now, request["quiet"]) \
+                and now - request["at"] >= request["quiet"]
             if ready and graph is None:
                 graph, named = view(self.node)
                 if not named:  # a name arrives a moment after its endpoints: wait for it
