@@ -32,8 +32,9 @@ TOPIC_TOOLS = Group("graph.yaml", TOPIC_SECTION, (), (
               "discovery to settle"),
     _positive("daemon_idle_timeout", "wall s without a call after which the graph daemon of "
               "a domain exits (`idiotypic daemon`)"),
-    _non_negative("daemon_quiet", "wall s the daemon's graph must have stayed unchanged before "
-                  "it answers (a node that just started or stopped is seen whole)"),
+    _non_negative("daemon_quiet", "wall s the daemon's graph must have stayed unchanged, and "
+                  "since the request came, before it answers (a node that just started or "
+                  "stopped is seen whole)"),
 ))
 
 # `idiotypic anatomy` (experiments/anatomy.py): what counts as stuck and as a repeated cycle.
