@@ -26,10 +26,10 @@ from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Sche
 from mcap.stream_reader import breakup_chunk
 
 from idiotypic_robot.bag import qos as qosmod
+from idiotypic_robot.bag.mcap_writer import MAGIC  # the format's one statement of it
 from idiotypic_robot.bag.reader_types import BagInfo, Gap, RawMessage, Recovery, TopicInfo
 from idiotypic_robot.errors import InputError
 
-MAGIC = bytes([137, 77, 67, 65, 80, 48, 13, 10])
 _RECORD_HEAD = struct.Struct("<BQ")
 _FOOTER_LEN = 9 + 20  # opcode + length + (summary_start, summary_offset_start, crc)
 _OPCODES = frozenset(int(op) for op in Opcode)

@@ -16,7 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from idiotypic_robot.bag.reader import MAGIC, BagReader
+from mcap.opcode import Opcode
+
+from idiotypic_robot.bag.mcap_writer import MAGIC
+from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.bag.reader_types import Recovery
 from idiotypic_robot.errors import InputError
 
@@ -76,7 +79,6 @@ def _compare(out: Verdict, counts: Mapping[str, int], published: Mapping[str, in
 
 _FOOTER = struct.Struct("<BQQQI")  # opcode, record length, summary_start, summary offsets, CRC
 _DATA_END = struct.Struct("<BQI")  # opcode, record length, data_section_crc
-FOOTER_OPCODE, DATA_END_OPCODE = 0x02, 0x0F
 
 
 def checked_summary(path: Path) -> tuple[dict[str, int], int, int] | None:
@@ -95,7 +97,7 @@ def checked_summary(path: Path) -> tuple[dict[str, int], int, int] | None:
             f.seek(footer_at)
             opcode, _length, summary_at, _offsets, summary_crc = _FOOTER.unpack(
                 f.read(_FOOTER.size))
-            if opcode != FOOTER_OPCODE or not summary_at or not summary_crc or \
+            if opcode != Opcode.FOOTER or not summary_at or not summary_crc or \
                     f.read(magic) != MAGIC:
                 return None
             f.seek(summary_at)
@@ -106,7 +108,7 @@ def checked_summary(path: Path) -> tuple[dict[str, int], int, int] | None:
             f.seek(data_end_at)
             opcode, _length, data_crc = _DATA_END.unpack(f.read(_DATA_END.size))
             f.seek(0)
-            if opcode != DATA_END_OPCODE or not data_crc or \
+            if opcode != Opcode.DATA_END or not data_crc or \
                     _crc_of(f, data_end_at) != data_crc:
                 return None
             f.seek(0)
