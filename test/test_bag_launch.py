@@ -362,7 +362,7 @@ def test_replay_into_fresh_nodes_reproduces_the_selections(
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     assert len(expected) == len(expected_states(tick_count(recorded.summary)))
-    assert "pacing stopped" not in play_err, play_err
+    assert "pacing stopped" not in play_err, "\n".join([play_err, *errors])
     assert got == expected, "\n".join([play_err, *errors])
 
 

@@ -57,6 +57,13 @@ class _Tick:
         return (self.scan is not None and self.n_sonar == N_REAR_SONARS and self.blobs is not None
                 and self.odom is not None)
 
+    def missing(self) -> list[str]:
+        """The topics of this tick not yet received (for the warning of a dropped tick)."""
+        gone = [] if self.scan is not None else ["/scan"]
+        gone += [SONAR_TOPIC.format(i) for i, m in enumerate(self.sonar) if m is None]
+        gone += [] if self.blobs is not None else ["/blobs"]
+        return gone + ([] if self.odom is not None else ["/odom"])
+
 
 class AntigenNode(ManagedNode):
     def __init__(self) -> None:
@@ -106,11 +113,12 @@ class AntigenNode(ManagedNode):
 
     def _evict(self) -> None:
         oldest = min(self.pending)
-        del self.pending[oldest]
+        missing = self.pending.pop(oldest).missing() or ["/stall"]
         if self.stalls:  # keep stall flags aligned with the ticks they belong to
             self.stalls.popleft()
         self.get_logger().warning(
-            f"dropped incomplete tick {self.clock.tick_of(oldest)} (a sensor message is missing)",
+            f"dropped incomplete tick {self.clock.tick_of(oldest)} (missing: "
+            f"{', '.join(missing)})",
             throttle_duration_sec=5.0,
         )
 
