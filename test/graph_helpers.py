@@ -43,7 +43,7 @@ def spin_until(ex: Any, cond: Callable[[], bool], timeout: float) -> bool:
 # bridge). S1 on a seed outside every evaluation protocol; the tests check it finishes. If a
 # calibration changes that, pick another S1 run that reaches the goal (S1 only: never choose
 # it by looking at S2/S3).
-FINISHING_RUN = {"system": "S1", "paratope": "P2", "seed": 150}  # goal at 216.5 s
+FINISHING_RUN = {"system": "S1", "paratope": "P2", "seed": 150}  # goal at 470.3 s
 
 
 def finishing_run_args() -> list[str]:

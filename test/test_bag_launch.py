@@ -1,5 +1,6 @@
 """`idiotypic launch --record` on a Maze World lockstep run: nothing lost, report = summary,
-replay into fresh antigen/arbiter nodes reproduces the recorded selections.
+replay into fresh antigen/arbiter nodes reproduces the recorded selections, also from a bag
+whose recorder lagged on one topic.
 
 One recorded whole run (graph_helpers.FINISHING_RUN, start to goal, as fast as lockstep goes)
 per sensor mode of sim_node (`sensor_rate` tick, and decision: sensor topics only at
@@ -10,7 +11,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 import os
 import subprocess
 import sys
@@ -23,7 +23,9 @@ from typing import Any
 import pytest
 from conftest import DomainLease, _start_slot
 from graph_helpers import FINISHING_RUN
+from replay_helpers import SENSORS, Replay, lagged_copy, replay_into_fresh_nodes, state_key
 
+from idiotypic_robot.bag.play import PlayOptions
 from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.cli.main import main
 from idiotypic_robot.discovery import default_discovery_range
@@ -35,12 +37,7 @@ PARATOPE = config_path("paratope", f"{FINISHING_RUN['paratope']}.csv")  # the re
 SEED = FINISHING_RUN["seed"]
 SYSTEM = FINISHING_RUN["system"]
 TIMEOUT_S = 600.0  # simulated seconds at most: the recorded run is expected to finish before
-SENSORS = ["/clock", "/scan", *(f"/sonar/rear_{i}" for i in range(8)), "/blobs", "/odom",
-           "/stall"]
 PUBLISHED_LOG = "published per topic:"
-# Paced replay (--pace /arbiter/state) cannot outrun the fresh nodes, so the rate only caps
-# its speed: the run replays about as fast as the nodes answer.
-REPLAY_RATE = "100"
 
 
 @dataclass
@@ -294,76 +291,36 @@ def test_replay_by_log_time_is_smooth(recorded: Recorded, ros_env: dict[str, str
     assert max(abs(g - 0.1) for g in gaps) < received_bound, (gaps, why)
 
 
-def _state_key(m: Any) -> tuple[Any, ...]:
-    reward = None if math.isnan(m.reward) else round(float(m.reward), 9)
-    return (int(m.period), int(m.phase), int(m.dominant), int(m.stage1_winner),
-            int(m.winner), reward)
+def _replay(recorded: Recorded, bag: Path, ros_env: dict[str, str]
+            ) -> tuple[list[tuple[Any, ...]], Replay]:
+    with BagReader(recorded.bag) as reader:
+        expected = [state_key(m) for _r, m in reader.decoded(["/arbiter/state"])]
+    assert len(expected) == len(expected_states(tick_count(recorded.summary)))
+    return expected, replay_into_fresh_nodes(bag, ros_env, PARATOPE, SYSTEM, len(expected))
 
 
 def test_replay_into_fresh_nodes_reproduces_the_selections(
     recorded: Recorded, ros_env: dict[str, str]
 ) -> None:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    expected, replay = _replay(recorded, recorded.bag, ros_env)
+    report = "\n".join([replay.player_err, *replay.node_errs])
+    assert "pacing stopped" not in replay.player_err, report
+    assert replay.states == expected, report
 
-    from idiotypic_interfaces.msg import ArbiterState
 
-    with BagReader(recorded.bag) as reader:
-        expected = [_state_key(m) for _r, m in reader.decoded(["/arbiter/state"])]
-    paratope = PARATOPE
-    nodes = [
-        subprocess.Popen([str(BIN / "antigen_node"), "--ros-args", "-p", "use_sim_time:=true"],
-                         env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE),
-        subprocess.Popen([str(BIN / "arbiter_node"), "--ros-args", "-p", "use_sim_time:=true",
-                          "-p", f"paratope_file:={paratope}", "-p", f"system:={SYSTEM}"],
-                         env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE),
-    ]
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node("replay_check", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    got: list[tuple[Any, ...]] = []
-    deep = QoSProfile(depth=10_000, reliability=ReliabilityPolicy.RELIABLE,
-                      history=HistoryPolicy.KEEP_LAST)
-    sub = node.create_subscription(ArbiterState, "/arbiter/state",
-                                   lambda m: got.append(_state_key(m)), deep)
-    try:
-        deadline = time.monotonic() + 30
-        while not (sub.get_publisher_count() > 0 and node.count_subscribers("/scan") > 0
-                   and node.count_subscribers("/stall") > 0):
-            assert time.monotonic() < deadline, "fresh antigen/arbiter nodes did not appear"
-            assert all(p.poll() is None for p in nodes), "a fresh node exited"
-            executor.spin_once(timeout_sec=0.05)
-        play = subprocess.Popen(
-            [str(BIN / "idiotypic"), "bag", "play", str(recorded.bag), "--rate", REPLAY_RATE,
-             "--wait-for-subscribers", "20", "--delay", "1.0",
-             "--no-progress", "--pace", "/arbiter/state", "--topics", *SENSORS],
-            env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 180  # paced: as long as the nodes take
-        while play.poll() is None:
-            assert time.monotonic() < deadline, "bag play did not end"
-            executor.spin_once(timeout_sec=0.05)
-        end = time.monotonic() + 2.0
-        while len(got) < len(expected) and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        play_err = play.stderr.read() if play.stderr else ""
-        assert play.returncode == 0, play_err
-    finally:
-        for p in nodes:
-            p.terminate()
-        errors = []
-        for p in nodes:
-            try:
-                errors.append(p.communicate(timeout=10)[1].decode(errors="replace"))
-            except subprocess.TimeoutExpired:
-                p.kill()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-    assert len(expected) == len(expected_states(tick_count(recorded.summary)))
-    assert "pacing stopped" not in play_err, "\n".join([play_err, *errors])
-    assert got == expected, "\n".join([play_err, *errors])
+def test_paced_replay_outlasts_a_recorder_that_lagged_on_one_topic(
+    recorded: Recorded, ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    # /odom written 1 s of run time further behind than the player re-sorts: each tick's
+    # answer needs its /odom, which comes in the file after messages held for that answer.
+    lagged = tmp_path / "lagged.mcap"
+    lag_ns = round((PlayOptions.pace_window + 1.0) * 1e9)
+    assert lagged_copy(recorded.bag, lagged, "/odom", lag_ns) == tick_count(recorded.summary) + 1
+    expected, replay = _replay(recorded, lagged, ros_env)
+    report = "\n".join([replay.player_err, *replay.node_errs])
+    assert "pacing stopped" not in replay.player_err, report
+    assert "sent ahead of their place in the file" in replay.player_err, report
+    assert replay.states == expected, report
 
 
 def test_unwritable_record_path_fails_before_any_node_starts(

@@ -1,8 +1,9 @@
-"""bag.pacing: publication-time order within a receive-time window, answers to wait for."""
+"""bag.pacing: publication-time order within a receive-time window, answers to wait for, a
+held message overtaken by what its answer needs."""
 
 from __future__ import annotations
 
-from idiotypic_robot.bag.pacing import Pacer, reorder
+from idiotypic_robot.bag.pacing import Overtaking, Pacer, reorder
 from idiotypic_robot.bag.reader_types import RawMessage
 
 
@@ -34,6 +35,48 @@ def test_without_publication_times_the_receive_order_is_kept() -> None:
 def test_pacer_counts_the_answers_recorded_before_a_message() -> None:
     pacer = Pacer([_msg("/arbiter/state", 5, t) for t in (250, 120)])
     assert [pacer.needed(_msg("/scan", 0, t)) for t in (100, 130, 260)] == [0, 1, 2]
+
+
+def _lagged_stream() -> tuple[Pacer, list[RawMessage]]:
+    """Answer 1 (pub 150) needs tick 1's /scan and /odom; the recorder wrote /odom of tick 1
+    (pub 110) after tick 2 (pub 200, needs answer 1)."""
+    pacer = Pacer([_msg("/arbiter/state", 0, t) for t in (50, 150, 250)])
+    return pacer, [_msg("/scan", 0, 100), _msg("/scan", 0, 200), _msg("/clock", 0, 210),
+                   _msg("/odom", 0, 110), _msg("/odom", 0, 205)]
+
+
+def test_a_held_message_is_overtaken_by_what_its_answer_needs() -> None:
+    pacer, msgs = _lagged_stream()
+    stream = Overtaking(iter(msgs), pacer, batch=8)
+    assert next(stream).publish_time_ns == 100
+    held = next(stream)  # /scan of tick 2: needs 2 answers, the graph has given 1
+    assert pacer.needed(held) == 2
+    early = stream.overtaking(held, answers=1)
+    assert [(m.topic, m.publish_time_ns) for m in early] == [("/odom", 110)]
+    assert stream.overtaking(held, answers=1) == []  # nothing else is ready
+    # once answered, the rest follows in file order: nothing lost, nothing twice
+    assert [m.publish_time_ns for m in stream] == [210, 205]
+
+
+def test_a_topic_never_overtakes_itself_nor_the_held_topic() -> None:
+    pacer = Pacer([_msg("/arbiter/state", 0, 150)])
+    msgs = [_msg("/scan", 0, 200), _msg("/odom", 0, 300), _msg("/odom", 0, 100),
+            _msg("/scan", 0, 120)]
+    stream = Overtaking(iter(msgs), pacer, batch=8)
+    held = next(stream)
+    # /odom at 100 is ready but follows an /odom that is not; /scan at 120 is the held topic
+    assert stream.overtaking(held, answers=0) == []
+    assert [m.publish_time_ns for m in stream] == [300, 100, 120]
+
+
+def test_overtaking_reads_at_most_the_limit_ahead() -> None:
+    pacer = Pacer([_msg("/arbiter/state", 0, 150)])
+    msgs = [_msg("/scan", 0, 200), *(_msg("/blobs", 0, 300 + i) for i in range(10)),
+            _msg("/odom", 0, 100)]
+    stream = Overtaking(iter(msgs), pacer, limit=4, batch=8)
+    held = next(stream)
+    assert stream.overtaking(held, answers=0) == []  # /odom is beyond the limit
+    assert [m.topic for m in stream][-1] == "/odom"
 
 
 # ---- bag.publication_time: log time = simulated time at publication ---------------------------

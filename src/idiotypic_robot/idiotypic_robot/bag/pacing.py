@@ -9,7 +9,12 @@ message of TOPIC is held until the live graph has published TOPIC n times.
 Order comes from the messages' publication times (the DDS source timestamps the recorder
 stores), which follow the sim's causality; the receive-time order of a bag can interleave
 neighbouring ticks when the recorder lagged, so messages are re-sorted within a window of
-receive time (`reorder`).
+receive time (`reorder`). A recorder can lag on one topic further than that window (its
+queues hold 1000 messages a topic; a lockstep recording's /odom was seen written 4.1 s of run
+time after later messages), and a message held for an answer would then wait for ever on
+messages behind it in the file that the answer needs: while a message is held, later ones that
+were recorded before the answers already given overtake it (`Overtaking`), each topic in its
+own order.
 
 The player's own timing. Reading a bag parses a whole chunk at a time (about 20 s of a run:
 measured 0.2-0.5 s on a loaded 2-core machine), so the messages are read on a thread of their
@@ -29,6 +34,7 @@ import heapq
 import queue
 import sys
 import threading
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 
 from idiotypic_robot.bag.reader_types import RawMessage
@@ -36,6 +42,10 @@ from idiotypic_robot.bag.reader_types import RawMessage
 GC_MIN_IDLE = 0.02  # s to the next deadline at least, for a young-generation collection
 SWITCH_INTERVAL = 0.0005  # s the reading thread may keep the interpreter from the player
 READ_AHEAD = 4096  # messages read ahead of the one being played
+# Messages a held one may be overtaken from: more than a recorder's backlog (1000 a topic, 13
+# topics of a lockstep run); read OVERTAKE_BATCH at a time while it is held.
+OVERTAKE_LIMIT = 16384
+OVERTAKE_BATCH = 256
 
 
 def reorder(messages: Iterable[RawMessage], window_ns: int,
@@ -66,6 +76,61 @@ class Pacer:
     def needed(self, msg: RawMessage) -> int:
         """Recorded answers published before `msg` was (the live count to wait for)."""
         return bisect.bisect_left(self.times, _order_key(msg))
+
+
+class Overtaking:
+    """`messages` in their order, but a message held for answers may be overtaken by later
+    ones that were recorded before the answers the graph has given (`overtaking`): a topic's
+    messages never overtake one another, nor the held message's topic."""
+
+    def __init__(self, messages: Iterator[RawMessage], pacer: Pacer,
+                 limit: int = OVERTAKE_LIMIT, batch: int = OVERTAKE_BATCH) -> None:
+        self._source = messages
+        self._pacer = pacer
+        self._limit, self._batch = limit, batch
+        self._buffer: deque[RawMessage] = deque()  # read past a held message, in order
+        self._scanned = 0  # buffer entries already found not ready at `_answers`
+        self._answers = -1
+        self._blocked: set[str] = set()  # topics with a message in the scanned part
+        self._exhausted = False
+
+    def __iter__(self) -> Iterator[RawMessage]:
+        return self
+
+    def __next__(self) -> RawMessage:
+        if self._buffer:
+            self._scanned = max(0, self._scanned - 1)
+            msg = self._buffer.popleft()
+            if not self._scanned:
+                self._blocked.clear()
+            return msg
+        return next(self._source)
+
+    def overtaking(self, held: RawMessage, answers: int) -> list[RawMessage]:
+        """The messages after `held` that may go before it with `answers` answers given,
+        taken out of the stream (in order); reads up to `batch` more of it."""
+        for _ in range(self._batch):
+            if self._exhausted or len(self._buffer) >= self._limit:
+                break
+            try:
+                self._buffer.append(next(self._source))
+            except StopIteration:
+                self._exhausted = True
+        if answers != self._answers:  # what was not ready may be now
+            self._answers, self._scanned = answers, 0
+            self._blocked.clear()
+        self._blocked.add(held.topic)
+        ready: list[RawMessage] = []
+        kept = list(self._buffer)[:self._scanned]
+        for msg in list(self._buffer)[self._scanned:]:
+            if msg.topic not in self._blocked and self._pacer.needed(msg) <= answers:
+                ready.append(msg)
+            else:
+                self._blocked.add(msg.topic)
+                kept.append(msg)
+        self._buffer = deque(kept)
+        self._scanned = len(kept)
+        return ready
 
 
 @contextlib.contextmanager

@@ -29,6 +29,7 @@ from typing import Any
 from idiotypic_robot.bag import qos as qosmod
 from idiotypic_robot.bag.compat import transcoder
 from idiotypic_robot.bag.pacing import (
+    Overtaking,
     Pacer,
     ReadAhead,
     collect_if_due,
@@ -67,6 +68,7 @@ class PlayResult:
     lateness: list[float] = field(default_factory=list)  # s, actual - scheduled, per message
     loops: int = 0
     interrupted: bool = False
+    overtaken: int = 0  # paced: messages sent before a held one they followed in the file
 
 
 def parse_remaps(items: Sequence[str]) -> dict[str, str]:
@@ -151,6 +153,7 @@ class Player:
         self._clock_pub: Any = None
         self._make_publishers()
         self._pacer: Pacer | None = None
+        self._stream: Overtaking | None = None
         self._answers = 0
         if options.pace is not None:
             self._start_pacing(options.pace)
@@ -217,6 +220,9 @@ class Player:
         start = self.now()
         deadline = start + self.options.pace_timeout
         while self._answers < needed:
+            for early in self._stream.overtaking(msg, self._answers) if self._stream else ():
+                self._publish(early)
+                self.result.overtaken += 1
             if self.now() > deadline:
                 print(f"idiotypic bag play: warning: {self.options.pace} answered "
                       f"{self._answers} times, {needed} recorded before this message; no answer "
@@ -225,6 +231,11 @@ class Player:
                 break
             self._executor.spin_once(timeout_sec=0.01)
         return self.now() - start
+
+    def _publish(self, msg: RawMessage) -> None:
+        convert = self.transcoders.get(msg.topic)
+        self.publishers[msg.topic].publish(msg.data if convert is None else convert(msg.data))
+        self.result.published[msg.topic] += 1
 
     def _messages(self) -> Iterator[RawMessage]:
         start = self.info.start_ns + int(self.options.start_offset * 1e9)
@@ -290,7 +301,9 @@ class Player:
 
     def _play_once(self, keys: _Keyboard) -> None:
         with ReadAhead(self._messages()) as reading:
-            self._play_messages(iter(reading), keys)
+            self._stream = (Overtaking(iter(reading), self._pacer) if self._pacer is not None
+                            else None)
+            self._play_messages(self._stream or iter(reading), keys)
 
     def _play_messages(self, messages: Iterator[RawMessage], keys: _Keyboard) -> None:
         opts = self.options
@@ -350,10 +363,8 @@ class Player:
             t0 += waited
             next_clock += waited
             due += waited
-            convert = self.transcoders.get(msg.topic)
-            self.publishers[msg.topic].publish(msg.data if convert is None else convert(msg.data))
+            self._publish(msg)
             self.result.lateness.append(self.now() - due)
-            self.result.published[msg.topic] += 1
             bag_now = msg.log_time_ns
         if opts.progress:
             self._progress("DONE   ", end_ns, first_ns, span)

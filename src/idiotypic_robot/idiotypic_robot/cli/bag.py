@@ -214,6 +214,8 @@ def cmd_play(args: argparse.Namespace) -> int:
         timing = f"; lateness median {median:.3f} ms, p99 {p99:.3f} ms"
     else:
         timing = ""
+    if result.overtaken:  # the recorder wrote them late: sent as soon as their answers came
+        timing += f"; {result.overtaken} sent ahead of their place in the file"
     print(f"published {total} messages on {len(result.published)} topics{timing}",
           file=sys.stderr)
     return 130 if result.interrupted else 0
