@@ -9,7 +9,8 @@ in-run window of the same run.
   timeline (idiotypic_robot/timeline.py), so start-up and shut-down are the difference. A
   recorded run counts only if the launch said its bag is complete; every summary is compared
   with `idiotypic run`'s of the same arguments.
-- `idiotypic topic list` and `topic info /scan` against a running launch: the first call
+- `idiotypic topic list` and `topic info /scan` against a running launch, without and with
+  `--record` (that bag complete after the launch is interrupted): the first call
   (no daemon yet: a fresh discovery, and it starts the graph daemon), then BENCH_TOPIC_CALLS
   (default 10) of each in a row (target <= 1 s a call, every answer the same and right: one
   publisher of /scan, at least one subscriber), and the first call after a subscriber of /scan
@@ -195,15 +196,25 @@ def topic_call(env: dict[str, str], *argv: str) -> tuple[float, list[str]]:
 
 
 def bench_topic() -> dict[str, float]:
+    figures: dict[str, float] = {}
+    for record in (False, True):
+        with tempfile.TemporaryDirectory() as bags:
+            figures.update(topic_calls(Path(bags) / "topic.mcap" if record else None))
+    return figures
+
+
+def topic_calls(bag: Path | None) -> dict[str, float]:
+    """The topic calls against a running launch (recording to `bag` when given)."""
     from idiotypic_robot.cli import daemon_client
     from idiotypic_robot.discovery import default_discovery_range
 
     lock = free_domain()
     env = graph_env(lock.domain)
     default_discovery_range(env)
+    record = ["--record", str(bag)] if bag is not None else []
     launch = subprocess.Popen([*IDIOTYPIC, "launch", *ISSUE[ISSUE.index("--world"):-1],
-                               "--real-time-factor", "1", "--timeout", "600"], env=env,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                               "--real-time-factor", "1", "--timeout", "600", *record],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         started = subprocess.run([*IDIOTYPIC, "topic", "echo", "/run/status", "--once",
                                   "--timeout", "120"], env=env,
@@ -242,7 +253,8 @@ def bench_topic() -> dict[str, float]:
             and count(after_stop[1], "Subscription count") == base)
     calls = [s for s, _ in lists + infos]
     median = statistics.median(calls)
-    print(f"topic list / info /scan against a running launch (load {load()}): first call "
+    what = "a running launch" + (" --record" if bag is not None else "")
+    print(f"topic list / info /scan against {what} (load {load()}): first call "
           f"{first_s:.2f} s (fresh discovery; starts the daemon); then {CALLS} of each: median "
           f"{median:.2f} s, max {max(calls):.2f} s a call (target <= {TARGET_CALL_S:g} s: "
           f"{'met' if max(calls) <= TARGET_CALL_S else 'MISSED'}); answers all the same and "
@@ -250,8 +262,18 @@ def bench_topic() -> dict[str, float]:
           f"({after_start[0]:.2f} s) and after it stopped ({after_stop[0]:.2f} s) right: "
           f"{'yes' if live else 'NO'} (subscribers of /scan: {base}, then "
           f"{count(after_start[1], 'Subscription count')}, then "
-          f"{count(after_stop[1], 'Subscription count')})")
-    return {"whole process: topic call after the first, median s": round(median, 2)}
+          f"{count(after_stop[1], 'Subscription count')})" + (
+              f"; the interrupted launch's bag complete: {'yes' if bag_complete(bag) else 'NO'}"
+              if bag is not None else ""))
+    key = f"whole process: topic call after the first{', --record' if bag else ''}, median s"
+    return {key: round(median, 2)}
+
+
+def bag_complete(bag: Path) -> bool:
+    from idiotypic_robot.bag.reader import BagReader
+
+    with BagReader(bag) as reader:
+        return bool(reader.info().recovery.complete)
 
 
 PARTS = {"launch": bench_launch, "topic": bench_topic}

@@ -39,6 +39,7 @@ from idiotypic_robot.topics.graph_cache import (
 )
 
 POLL_S = 0.1  # wall s between looks at the graph cache (and at the socket file)
+PENDING_POLL_S = 0.02  # the same while a request waits for the graph to be quiet
 READ_TIMEOUT = 2.0  # wall s a client has to send its request line
 
 
@@ -99,10 +100,10 @@ class Daemon:
     def serve(self) -> None:
         while not self.stopping:
             timeout = POLL_S
-            if self.pending:
+            if self.pending:  # a change is seen at the next look: look often meanwhile
                 due = min(max(self.settling.ready_at(r["quiet"]), r["at"] + r["quiet"])
                           for _c, r, _d in self.pending)
-                timeout = min(timeout, max(0.0, due - time.monotonic()))
+                timeout = min(PENDING_POLL_S, max(0.0, due - time.monotonic()))
             readable, _, _ = select.select([self.server], [], [], timeout)
             if readable:
                 self._accept()
