@@ -139,7 +139,8 @@ class ArbiterNode(ManagedNode):
             return
         if self.get_clock().now().nanoseconds - self.last_antigens_ns > self.stale_ns:
             self.get_logger().warning(
-                f"no /antigens for {self.params['stale_periods']} periods: stopping the robot")
+                f"no /antigens for {self.params['stale_periods']} periods: stopping the robot",
+                throttle_duration_sec=5.0)
             self.twist.linear.x = self.twist.angular.z = 0.0
             self.pub_cmd.publish(self.zero)
             self.stopped = True
