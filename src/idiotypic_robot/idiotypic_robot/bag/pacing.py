@@ -43,9 +43,11 @@ GC_MIN_IDLE = 0.02  # s to the next deadline at least, for a young-generation co
 SWITCH_INTERVAL = 0.0005  # s the reading thread may keep the interpreter from the player
 READ_AHEAD = 4096  # messages read ahead of the one being played
 # Messages a held one may be overtaken from: more than a recorder's backlog (1000 a topic, 13
-# topics of a lockstep run); read OVERTAKE_BATCH at a time while it is held.
+# topics of a lockstep run); read OVERTAKE_BATCH at a time once it has been held OVERTAKE_AFTER
+# wall s (an answer normally comes within ms: the stream is read ahead only when it may not).
 OVERTAKE_LIMIT = 16384
-OVERTAKE_BATCH = 256
+OVERTAKE_BATCH = 1024
+OVERTAKE_AFTER = 0.05
 
 
 def reorder(messages: Iterable[RawMessage], window_ns: int,
@@ -106,10 +108,12 @@ class Overtaking:
             return msg
         return next(self._source)
 
-    def overtaking(self, held: RawMessage, answers: int) -> list[RawMessage]:
+    def overtaking(self, held: RawMessage, answers: int, read: bool = True
+                   ) -> list[RawMessage]:
         """The messages after `held` that may go before it with `answers` answers given,
-        taken out of the stream (in order); reads up to `batch` more of it."""
-        for _ in range(self._batch):
+        taken out of the stream (in order) from what has been read past it; with `read`, up
+        to `batch` more of the stream are read first."""
+        for _ in range(self._batch if read else 0):
             if self._exhausted or len(self._buffer) >= self._limit:
                 break
             try:

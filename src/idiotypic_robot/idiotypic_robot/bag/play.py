@@ -29,6 +29,7 @@ from typing import Any
 from idiotypic_robot.bag import qos as qosmod
 from idiotypic_robot.bag.compat import transcoder
 from idiotypic_robot.bag.pacing import (
+    OVERTAKE_AFTER,
     Overtaking,
     Pacer,
     ReadAhead,
@@ -220,7 +221,9 @@ class Player:
         start = self.now()
         deadline = start + self.options.pace_timeout
         while self._answers < needed:
-            for early in self._stream.overtaking(msg, self._answers) if self._stream else ():
+            held = self.now() - start >= OVERTAKE_AFTER
+            for early in self._stream.overtaking(msg, self._answers, held) if self._stream \
+                    else ():
                 self._publish(early)
                 self.result.overtaken += 1
             if self.now() > deadline:
