@@ -101,8 +101,7 @@ class Daemon:
         while not self.stopping:
             timeout = POLL_S
             if self.pending:  # a change is seen at the next look: look often meanwhile
-                due = min(max(self.settling.ready_at(r["quiet"]), r["at"] + r["quiet"])
-                          for _c, r, _d in self.pending)
+                due = min(self._due(r) for _c, r, _d in self.pending)
                 timeout = min(PENDING_POLL_S, max(0.0, due - time.monotonic()))
             readable, _, _ = select.select([self.server], [], [], timeout)
             if readable:
@@ -114,6 +113,12 @@ class Daemon:
                 break
             if not self._socket_is_ours():
                 break
+
+    def _due(self, request: dict[str, float]) -> float:
+        """When `request` may be answered: the graph settled (graph_cache.Settling) and quiet
+        since the request came, too (a node that started or stopped just before the call may
+        reach this graph a moment after it: discovery on a loaded machine)."""
+        return max(self.settling.ready_at(request["quiet"]), request["at"] + request["quiet"])
 
     def _socket_is_ours(self) -> bool:
         try:
@@ -151,10 +156,7 @@ class Daemon:
         still = []
         graph, named = None, True
         for conn, request, deadline in self.pending:
-            # Quiet since the request came, too: a node that started or stopped just before
-            # the call may reach this graph a moment after it (discovery on a loaded machine).
-            ready = self.settling.ready(now, request["quiet"]) \
-                and now - request["at"] >= request["quiet"]
+            ready = now >= self._due(request)
             if ready and graph is None:
                 graph, named = view(self.node)
                 if not named:  # a name arrives a moment after its endpoints: wait for it
