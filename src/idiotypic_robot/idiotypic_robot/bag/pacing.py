@@ -124,16 +124,15 @@ class Overtaking:
             self._answers, self._scanned = answers, 0
             self._blocked.clear()
         self._blocked.add(held.topic)
-        ready: list[RawMessage] = []
-        kept = list(self._buffer)[:self._scanned]
-        for msg in list(self._buffer)[self._scanned:]:
+        buffer, ready = self._buffer, []
+        unscanned = [buffer.pop() for _ in range(len(buffer) - self._scanned)]
+        for msg in reversed(unscanned):
             if msg.topic not in self._blocked and self._pacer.needed(msg) <= answers:
                 ready.append(msg)
             else:
                 self._blocked.add(msg.topic)
-                kept.append(msg)
-        self._buffer = deque(kept)
-        self._scanned = len(kept)
+                buffer.append(msg)
+        self._scanned = len(buffer)
         return ready
 
 
