@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import contextlib
 import itertools
-import os
-import select
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -28,6 +26,7 @@ from typing import Any
 
 from idiotypic_robot.bag import qos as qosmod
 from idiotypic_robot.bag.compat import transcoder
+from idiotypic_robot.bag.keyboard import Keyboard
 from idiotypic_robot.bag.pacing import (
     OVERTAKE_AFTER,
     Overtaking,
@@ -81,36 +80,6 @@ def parse_remaps(items: Sequence[str]) -> dict[str, str]:
             raise InputError(f"--remap {item!r}: expected FROM:=TO")
         out[src] = dst
     return out
-
-
-class _Keyboard:
-    """Non-blocking single-key reads from a terminal stdin (cbreak mode, restored on exit)."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self._saved: Any = None
-
-    def __enter__(self) -> _Keyboard:
-        if self.enabled:
-            import termios
-            import tty
-
-            fd = sys.stdin.fileno()
-            self._saved = termios.tcgetattr(fd)
-            tty.setcbreak(fd)
-        return self
-
-    def key(self) -> str | None:
-        if not self.enabled:
-            return None
-        ready, _, _ = select.select([sys.stdin], [], [], 0)
-        return os.read(sys.stdin.fileno(), 1).decode(errors="ignore") if ready else None
-
-    def __exit__(self, *exc: object) -> None:
-        if self._saved is not None:
-            import termios
-
-            termios.tcsetattr(sys.stdin.fileno(), termios.TCSADRAIN, self._saved)
 
 
 class Player:
@@ -197,7 +166,7 @@ class Player:
 
         from idiotypic_robot.bag.msgdefs import resolve_message_type
 
-        start = self.info.start_ns + int(self.options.start_offset * 1e9)
+        start = self._first_ns()
         with BagReader(self.path) as reader:
             self._pacer = Pacer(reader.messages([topic], start_ns=start))
         info = self.info.topics[topic]
@@ -217,13 +186,13 @@ class Player:
         returns the wall seconds waited (the schedule moves by them)."""
         if self._pacer is None:
             return 0.0
+        assert self._stream is not None  # made with the pacer (_play_once)
         needed = self._pacer.needed(msg)
         start = self.now()
         deadline = start + self.options.pace_timeout
         while self._answers < needed:
             held = self.now() - start >= OVERTAKE_AFTER
-            for early in self._stream.overtaking(msg, self._answers, held) if self._stream \
-                    else ():
+            for early in self._stream.overtaking(msg, self._answers, held):
                 self._publish(early)
                 self.result.overtaken += 1
             if self.now() > deadline:
@@ -235,21 +204,24 @@ class Player:
             self._executor.spin_once(timeout_sec=0.01)
         return self.now() - start
 
+    def _first_ns(self) -> int:
+        """Log time from which the bag is played (its start + --start-offset)."""
+        return self.info.start_ns + int(self.options.start_offset * 1e9)
+
     def _publish(self, msg: RawMessage) -> None:
         convert = self.transcoders.get(msg.topic)
         self.publishers[msg.topic].publish(msg.data if convert is None else convert(msg.data))
         self.result.published[msg.topic] += 1
 
     def _messages(self) -> Iterator[RawMessage]:
-        start = self.info.start_ns + int(self.options.start_offset * 1e9)
+        start = self._first_ns()
         with BagReader(self.path) as reader:
             messages = reader.messages(list(self.publishers), start_ns=start)
             window = int(self.options.pace_window * 1e9)
             # Paced: in publication order. Else by log time: a recorder that took a message
             # late wrote it after later ones (its log time is still right).
-            messages = reorder(messages, window, None if self._pacer is not None
+            yield from reorder(messages, window, None if self._pacer is not None
                                else lambda m: m.log_time_ns)
-            yield from messages
 
     def _publish_clock(self, bag_ns: int) -> None:
         from rosgraph_msgs.msg import Clock
@@ -267,7 +239,7 @@ class Player:
         self._wait_for_subscribers(opts.wait_subscribers)
         time.sleep(opts.delay)
         try:
-            with _Keyboard(interactive) as keys, quiet_interpreter():
+            with Keyboard(interactive) as keys, quiet_interpreter():
                 while True:
                     self._play_once(keys)
                     self.result.loops += 1
@@ -302,15 +274,15 @@ class Player:
                       f"after {timeout:g} s; pacing may wait for answers that never come",
                       file=sys.stderr)
 
-    def _play_once(self, keys: _Keyboard) -> None:
+    def _play_once(self, keys: Keyboard) -> None:
         with ReadAhead(self._messages()) as reading:
             self._stream = (Overtaking(iter(reading), self._pacer) if self._pacer is not None
                             else None)
             self._play_messages(self._stream or iter(reading), keys)
 
-    def _play_messages(self, messages: Iterator[RawMessage], keys: _Keyboard) -> None:
+    def _play_messages(self, messages: Iterator[RawMessage], keys: Keyboard) -> None:
         opts = self.options
-        first_ns = self.info.start_ns + int(opts.start_offset * 1e9)
+        first_ns = self._first_ns()
         end_ns = self.info.end_ns
         span = max(1, end_ns - first_ns)
         # The first message read before the clock starts: skipping to --start-offset scans
