@@ -5,17 +5,19 @@ from __future__ import annotations
 
 import math
 import subprocess
-import sys
 import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from conftest import VENV_BIN as BIN
+
+from idiotypic_robot.bag.mcap_writer import McapWriter
 from idiotypic_robot.bag.reader import BagReader
 from idiotypic_robot.bag.reader_types import RawMessage
+from idiotypic_robot.bag.writer import DEFAULT_CHUNK_SIZE
 
-BIN = Path(sys.executable).parent
 # Paced replay (--pace /arbiter/state) cannot outrun the fresh nodes, so the rate only caps
 # its speed: the run replays about as fast as the nodes answer.
 REPLAY_RATE = "100"
@@ -103,18 +105,15 @@ def lagged_copy(src: Path, dst: Path, topic: str, lag_ns: int) -> int:
     """`src` rewritten with each `topic` message placed after the messages logged up to
     `lag_ns` later (a recorder that fell behind on that topic writes so): the same messages,
     times and metadata. Returns how many `topic` messages were moved."""
-    from mcap.writer import Writer
-
     with BagReader(src) as reader, dst.open("wb") as out:
         messages = list(reader.messages())
-        writer = Writer(out)
+        writer = McapWriter(out, DEFAULT_CHUNK_SIZE)
         writer.start(profile="ros2", library="test_bag_launch")
-        ids: dict[int, int] = {}
-        for cid, channel in reader.channels.items():
-            schema = reader.schemas[channel.schema_id]
-            sid = writer.register_schema(schema.name, schema.encoding, schema.data)
-            ids[cid] = writer.register_channel(channel.topic, channel.message_encoding, sid,
-                                               dict(channel.metadata))
+        schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data)
+                      for sid, s in reader.schemas.items()}
+        ids = {cid: writer.register_channel(c.topic, c.message_encoding,
+                                            schema_ids[c.schema_id], dict(c.metadata))
+               for cid, c in reader.channels.items()}
 
         def write(m: RawMessage) -> None:
             writer.add_message(ids[m.channel_id], m.log_time_ns, m.data, m.publish_time_ns)
