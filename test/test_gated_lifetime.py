@@ -101,3 +101,54 @@ def test_a_child_of_its_named_parent_runs_on_and_its_own_children_are_not_armed(
                          env={**os.environ, PARENT_ENV: str(os.getpid())}, timeout=60)
     assert out.returncode == 0
     assert out.stdout.split() == ["ran", "on", "False"]
+
+
+# Starts a thread (as a node's ROS threads come after its imports), then prints the niceness of
+# every thread it has.
+THREADS_CHILD = textwrap.dedent(
+    """
+    import os, threading, time
+    threading.Thread(target=time.sleep, args=(5,), daemon=True).start()
+    tasks = os.listdir("/proc/self/task")
+    print(*sorted(os.getpriority(os.PRIO_PROCESS, int(t)) for t in tasks), flush=True)
+    """
+)
+
+
+def test_a_nice_spec_starts_every_thread_of_its_child_nicer(tmp_path: Path) -> None:
+    import io
+
+    from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec
+
+    child = tmp_path / "child.py"
+    child.write_text(THREADS_CHILD)
+    out = io.StringIO()
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    specs = [ProcessSpec("plain", [sys.executable, str(child)]),
+             ProcessSpec("nicer", [sys.executable, str(child)], nice=5)]
+    group = ProcessGroup(specs, stdout=out, stderr=sys.stderr)
+    group.start()
+    deadline = time.monotonic() + 30
+    while out.getvalue().count("\n") < 2 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    group.stop()
+    lines = dict(line.split("] ", 1) for line in out.getvalue().splitlines())
+    assert lines["[plain"].split() == [str(base)] * 2
+    assert lines["[nicer"].split() == [str(min(19, base + 5))] * 2
+
+
+def test_the_launch_starts_its_recorder_and_bridge_at_the_configured_niceness(
+        tmp_path: Path) -> None:
+    from idiotypic_robot.cli import foxglove_options
+    from idiotypic_robot.cli.launch_nodes import prepare_record, reader_nice, recorder_specs
+    from idiotypic_robot.cli.main import build_parser
+    from idiotypic_robot.params import table
+
+    assert reader_nice() == table.LAUNCH.load()["reader_nice"] > 0
+    args = build_parser().parse_args(["launch", "--lockstep", "--world", "maze", "--paratope",
+                                      "P2", "--record",
+                                      str(tmp_path / "x.mcap"), "--foxglove", "0"])
+    prepare_record(args)
+    (recorder,) = recorder_specs(args)
+    (bridge,) = foxglove_options.launch_specs(args)
+    assert recorder.nice == bridge.nice == reader_nice()
