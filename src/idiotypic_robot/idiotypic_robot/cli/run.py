@@ -5,10 +5,7 @@ import json
 import sys
 from typing import Any
 
-import numpy as np
-
 from idiotypic_robot.cli.argtypes import param_help, param_type, paratope_file, world_file
-from idiotypic_robot.core.tables import write_matrix
 from idiotypic_robot.outputs import checked_output
 from idiotypic_robot.params import table
 
@@ -76,6 +73,10 @@ def report(summary: dict[str, Any], args: argparse.Namespace) -> None:
     print_summary(summary, args)
     sys.stdout.flush()
     if args.save_paratope:
+        import numpy as np  # here: `launch` and `run` parse their options without numpy
+
+        from idiotypic_robot.core.tables import write_matrix
+
         with checked_output(args.save_paratope, "paratope") as tmp:
             write_matrix(
                 tmp,

@@ -178,7 +178,7 @@ def _watch(nodes: Sequence[tuple[int, Any]], end: float, stop_when: str
             return seen
         if all(decided):  # decided: a moment more to name more of what is there
             end = min(end, time.monotonic() + SETTLE_S)
-        time.sleep(POLL_S)
+        time.sleep(max(0.0, min(POLL_S, end - time.monotonic())))  # the last look at `end`
 
 
 class LocalLook:
