@@ -48,9 +48,6 @@ idiotypic_launch:
     guard_period: 0.5          # wall s between looks for foreign publishers during a run
     auto_domains: [1, 100]     # --domain-id auto: first free id in this range (inclusive)
     progress_every: 30.0       # simulated s between progress lines when stderr is not a terminal
-    # The recorder and the Foxglove bridge may lag the sim by its pace_window: started this
-    # much nicer, they take the CPU the lockstep sim, antigen and arbiter leave (docs/speed.md).
-    reader_nice: 10            # niceness of recorder_node and foxglove_node (0-19; 0 = as the launcher)
 idiotypic_topic:
   ros__parameters:
     # `idiotypic topic list|info|hz` answer once the graph they see stayed unchanged for

@@ -44,12 +44,7 @@ def launch_specs(args: argparse.Namespace) -> list[ProcessSpec]:
     if port is None:
         return []
     check_port(str(foxglove_params()["host"]), port)
-    from idiotypic_robot.cli.launch_nodes import (
-        PROGRESS_TOPIC,
-        RECORDER_DRAIN,
-        paced_readers,
-        reader_nice,
-    )
+    from idiotypic_robot.cli.launch_nodes import PROGRESS_TOPIC, RECORDER_DRAIN, paced_readers
 
     # Stopped before the graph's writers, as the recorder is (cli/launch.py stop_drains), with
     # the recorder's drain time: what a fast lockstep run queued still reaches the clients.
@@ -57,4 +52,4 @@ def launch_specs(args: argparse.Namespace) -> list[ProcessSpec]:
            f"drain_time:={RECORDER_DRAIN!r}"]
     if BRIDGE in paced_readers(args):  # a lockstep sim paces itself on the bridge
         ros += ["-p", f"progress_topic:={PROGRESS_TOPIC.format(node=BRIDGE)}"]
-    return [ProcessSpec(BRIDGE, node_command(BRIDGE, ros_args=ros), nice=reader_nice())]
+    return [ProcessSpec(BRIDGE, node_command(BRIDGE, ros_args=ros))]

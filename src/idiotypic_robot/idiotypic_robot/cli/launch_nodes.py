@@ -241,12 +241,4 @@ def recorder_specs(args: argparse.Namespace) -> list[ProcessSpec]:
         return []
     # The recorder gets no --params files: those are the graph nodes' parameters.
     return [ProcessSpec(RECORDER, node_command("recorder_node",
-                                               ros_args=ros_arguments([], values)),
-                        nice=reader_nice())]
-
-
-def reader_nice() -> int:
-    """The niceness the recorder and the Foxglove bridge start at (graph.yaml reader_nice)."""
-    from idiotypic_robot.params import table
-
-    return int(table.LAUNCH.load()["reader_nice"])
+                                               ros_args=ros_arguments([], values)))]

@@ -33,7 +33,6 @@ class ProcessSpec:
     argv: Sequence[str]
     env: Mapping[str, str] = field(default_factory=dict)  # added to the group's environment
     ends_run: bool = False  # exiting with status 0 ends the group normally (not a failure)
-    nice: int = 0  # added to the child's niceness as it starts (a launch-prefix `nice -n`)
 
 
 @dataclass
@@ -83,15 +82,6 @@ def _die_with_parent() -> None:
     """In the child before exec: get SIGTERM if the launcher dies (Linux), own group."""
     os.setpgid(0, 0)  # a terminal's Ctrl-C reaches only the launcher, which forwards it once
     die_with_parent(watchdog=False)
-
-
-def _renice(pid: int, increment: int) -> None:
-    """Make a child that has just been started nicer. It is still starting Python (its
-    first threads come with its imports, its ROS threads later), so every thread it will
-    have inherits the value. Not being allowed to is no reason to fail a launch."""
-    with contextlib.suppress(OSError):
-        os.setpriority(os.PRIO_PROCESS, pid,
-                       min(19, os.getpriority(os.PRIO_PROCESS, pid) + increment))
 
 
 class ProcessGroup:
@@ -200,8 +190,6 @@ class ProcessGroup:
                     raise InputError(
                         f"cannot start {spec.name} ({spec.argv[0]}): {exc.strerror}"
                     ) from None
-                if spec.nice:
-                    _renice(self.procs[spec.name].pid, spec.nice)
         except BaseException:
             self.stop()
             raise

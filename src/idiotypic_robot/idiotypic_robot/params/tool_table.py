@@ -21,9 +21,6 @@ LAUNCH = Group("graph.yaml", LAUNCH_SECTION, (), (
           (0, MAX_DOMAIN_ID)),
     _positive("progress_every", "simulated s between the launcher's progress lines when "
               "stderr is not a terminal (on a terminal one line is updated in place)"),
-    _i("reader_nice", "niceness the launcher starts the recorder and the Foxglove bridge at: "
-       "readers that may lag the sim (by its pace_window) yield the CPU to the lockstep "
-       "sim, antigen and arbiter nodes (0 = as the launcher)", 0, 19),
 ))
 
 # `idiotypic topic list|info|hz`: discovery has settled once the graph stayed unchanged this
