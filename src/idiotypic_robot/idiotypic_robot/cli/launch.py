@@ -172,9 +172,9 @@ def _launch(args: argparse.Namespace) -> int:
     # The look at the domain starts first (in this process: its window is the longest wait
     # of a start), as a hidden probe; the monitor's modules are imported and the inputs
     # are checked while it looks (bad input is one line, exit 2, before any node started).
-    # The nodes then start gated
-    # (lifetime.wait_for_start): they import and join the domain as hidden placeholders,
-    # and none creates its graph node before the look has found the domain free.
+    # The nodes then start gated (lifetime.wait_for_start): they import and join the domain
+    # as hidden placeholders, and none creates its graph node before the look has found the
+    # domain free.
     default_discovery_range()  # the look's participant too stays on this machine
     look = guard.start_look()
     mark(LAUNCHER, "look joined the domain")
