@@ -35,7 +35,9 @@ from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_FRAME, SONAR_TOPIC
 
 INT64_MAX = 2**63 - 1
-GATE_POLL_S = 0.005  # wall s between looks at a gated node's writers' matches
+# Wall s between looks at a start condition that no message announces (a writer's or a
+# reader's matches): the start of a graph waits on these, so they are looked at often.
+GATE_POLL_S = 0.005
 
 # --------------------------------------------------------------------------------------------
 # QoS and topics

@@ -22,6 +22,7 @@ from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.run import RunTopics
 
 READY_SETTLE = 0.0  # wall s our readers must have been matched before we tell the sim to go
+SPIN_S = 0.05  # wall s the monitor's loop waits at most for a message once the run is going
 DEEP = 100_000  # reader queue depth: the monitor must never drop a message of the run
 
 
@@ -109,10 +110,14 @@ class GraphMonitor:
     def _spin(self) -> None:
         from std_msgs.msg import Bool
 
+        from idiotypic_robot.nodes.common import GATE_POLL_S
+
         matched_since: float | None = None
         next_guard = time.monotonic() + self.guard_period
         while self._running and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
+            # Until the sim is told to go, matches are looked at often (no message says so).
+            gating = self.ready_pub is not None and not self.ready_sent
+            self.executor.spin_once(timeout_sec=GATE_POLL_S if gating else SPIN_S)
             if time.monotonic() >= next_guard:
                 next_guard = time.monotonic() + self.guard_period
                 self._guard()
@@ -122,10 +127,11 @@ class GraphMonitor:
             # not symmetric in time), so wait READY_SETTLE before saying we are connected.
             if not all(s.get_publisher_count() > 0 for s in self.subs):
                 matched_since = None
-            elif matched_since is None:
+                continue
+            if matched_since is None:
                 matched_since = time.monotonic()
                 mark("launch", "monitor: its readers matched")
-            elif time.monotonic() - matched_since >= READY_SETTLE:
+            if time.monotonic() - matched_since >= READY_SETTLE:
                 self.ready_pub.publish(Bool(data=True))
                 self.ready_sent = True
                 mark("launch", "monitor: ready sent")

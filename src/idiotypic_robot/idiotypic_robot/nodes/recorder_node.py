@@ -35,12 +35,17 @@ from idiotypic_robot.bag.tap import (
 )
 from idiotypic_robot.bag.writer import BagWriter
 from idiotypic_robot.nodes import graph
-from idiotypic_robot.nodes.common import QOS_LATCHED, ManagedNode, exit_process, run_node
+from idiotypic_robot.nodes.common import (
+    GATE_POLL_S,
+    QOS_LATCHED,
+    ManagedNode,
+    exit_process,
+    run_node,
+)
 from idiotypic_robot.nodes.node_main import SPIN_S
 from idiotypic_robot.paths import share_dir
 
 NODE_NAME = "recorder_node"
-READY_CHECK_S = 0.05  # wall s between looks at whether every wait topic is matched
 SERVICE_S = 0.05  # wall s between executor rounds once recording (parameter services, ...)
 
 
@@ -99,7 +104,7 @@ class RecorderNode(ManagedNode):
             if p["ready_input"]:
                 self.create_subscription(Bool, p["ready_input"], self._on_ready_input,
                                          QOS_LATCHED)
-            self.periodic.add(READY_CHECK_S, self._check_ready)
+            self.periodic.add(GATE_POLL_S, self._check_ready)  # the sim waits on it
         self.get_logger().info(f"writing {output}")
 
     def _on_ready_input(self, msg: Any) -> None:

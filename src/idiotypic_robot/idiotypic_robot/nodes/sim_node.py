@@ -31,7 +31,7 @@ from typing import Any
 
 from idiotypic_robot.core.antigens import STALL_ANTIGENS
 from idiotypic_robot.errors import InputError
-from idiotypic_robot.nodes import graph
+from idiotypic_robot.nodes import common, graph
 from idiotypic_robot.nodes import sim_messages as cdr
 from idiotypic_robot.nodes.common import ManagedNode, ParamSpec, exit_process, qos_for, run_node
 from idiotypic_robot.nodes.conversions import (
@@ -258,12 +258,12 @@ class SimNode(ManagedNode):
             mark(NODE, "start conditions hold")
         self.ready_since = (self.ready_since or now) if ready else None
         if ready and now - self.ready_since < self.params["start_settle"]:
-            executor.spin_once(timeout_sec=min(0.05, self.ready_since +
+            executor.spin_once(timeout_sec=min(common.GATE_POLL_S, self.ready_since +
                                                self.params["start_settle"] - now))
             return
         ready = ready and not self.ready_waiting
         if not ready and waited < self.params["start_timeout"]:
-            executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=common.GATE_POLL_S)  # no message says a reader matched
             return
         if not ready:
             self.get_logger().warning(
