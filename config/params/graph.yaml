@@ -41,7 +41,7 @@ idiotypic_launch:
   ros__parameters:
     # One graph per ROS_DOMAIN_ID (nodes/isolation.py): before starting, the launcher looks at
     # its domain this long for nodes with the graph's names or publishers on its topics.
-    # The project's processes announce themselves every 0.2 s (config/fastdds.xml): a graph
+    # The project's processes announce themselves every 0.1 s (config/fastdds.xml): a graph
     # already there was seen within 0.6 s here. A node of another program (Fast DDS's 3 s
     # period) may be seen only later, by the run's guard (guard_period).
     isolation_window: 1.0      # wall s of discovery before deciding the domain is free

@@ -1,6 +1,6 @@
 """Discovery stays on this machine and is quick: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and
 the project's Fast DDS profile (config/fastdds.xml: a participant announces itself every
-0.2 s, not every 3 s), each unless set.
+0.1 s, not every 3 s), each unless set.
 
 The project's rule for every process that starts a ROS node (nodes, launcher, demo, bag play,
 topic tools and their daemon); this module is the one place that applies it.

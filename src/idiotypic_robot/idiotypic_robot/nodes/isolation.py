@@ -15,7 +15,7 @@ both runs' stalls). So:
   no ROS thread may exist in it before the fork), and its context becomes the monitor's;
   `--domain-id auto` looks at its candidate domains in a child process
   (`python -m idiotypic_robot.nodes.isolation`) before anything is forked.
-- The project's processes announce themselves every 0.2 s (config/fastdds.xml), so a graph
+- The project's processes announce themselves every 0.1 s (config/fastdds.xml), so a graph
   started by this project is seen within the window; a node of another program announcing
   at Fast DDS's default 3 s may be seen later than the window, by the run's guard below.
 - `--domain-id auto` takes the first id of `auto_domains` whose lock file it can hold (the
