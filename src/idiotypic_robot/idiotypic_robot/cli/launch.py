@@ -161,6 +161,7 @@ def _launch(args: argparse.Namespace) -> int:
 
     if not os.environ.get(KERNELS_ENV):  # the launcher only checks worlds: skip the numba load
         use_ray_kernels("numpy")
+    default_discovery_range()  # for the look, the nodes and every child: on this machine
     if args.domain_id == "auto":  # the nodes are told their domain once it is chosen
         extra = checked_extra(args)
         lock = guard.use_domain(args.domain_id)
@@ -175,7 +176,6 @@ def _launch(args: argparse.Namespace) -> int:
     # The nodes then start gated (lifetime.wait_for_start): they import and join the domain
     # as hidden placeholders, and none creates its graph node before the look has found the
     # domain free.
-    default_discovery_range()  # the look's participant too stays on this machine
     look = guard.start_look()
     mark(LAUNCHER, "look joined the domain")
     group = None
@@ -208,9 +208,7 @@ def checked_extra(args: argparse.Namespace) -> list[ProcessSpec]:
     guard.check_node_parameters(params_files(args), node_overrides(args),
                                 recorder_overrides(args))
     # Extra processes check their own inputs (a Foxglove port in use) before the domain check.
-    extra = foxglove_options.launch_specs(args)
-    default_discovery_range()
-    return extra
+    return foxglove_options.launch_specs(args)
 
 
 def _import_monitor() -> None:

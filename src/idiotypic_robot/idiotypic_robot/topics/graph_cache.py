@@ -102,7 +102,7 @@ class Settling:
             self.signature, self.changed_at = signature, now
 
     def ready(self, now: float, quiet: float) -> bool:
-        return now - self.started >= self.mature_after and now - self.changed_at >= quiet
+        return now >= self.ready_at(quiet)
 
     def ready_at(self, quiet: float) -> float:
         """The earliest time `ready` can be true if nothing changes any more."""
