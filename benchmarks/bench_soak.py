@@ -77,7 +77,8 @@ def same_as_headless(graph: dict[str, Any], headless: dict[str, Any]) -> bool:
         for g, h in zip(a, b, strict=True))
 
 
-def _bag_complete(bag: Path) -> bool:
+def bag_complete(bag: Path) -> bool:
+    """Whether a recording is whole: read to its summary (an unreadable one is not)."""
     from idiotypic_robot.bag.reader import BagReader
     from idiotypic_robot.errors import InputError
 
@@ -134,7 +135,7 @@ def soak(launches: int, sim_s: float) -> dict[str, Any]:
                 walls.append(time.monotonic() - started)
                 ok = proc.returncode == 0
                 failures += not ok
-                whole = bag.is_file() and _bag_complete(bag)
+                whole = bag.is_file() and bag_complete(bag)
                 complete += whole
                 lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
                 same = bool(lines) and same_as_headless(json.loads(lines[-1]),

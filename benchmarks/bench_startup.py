@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from benchmarks.bench_soak import bag_complete
 from idiotypic_robot import timeline
 
 REPEAT = int(os.environ.get("BENCH_STARTUP_REPEAT", "5"))
@@ -267,13 +268,6 @@ def topic_calls(bag: Path | None) -> dict[str, float]:
               if bag is not None else ""))
     key = f"whole process: topic call after the first{', --record' if bag else ''}, median s"
     return {key: round(median, 2)}
-
-
-def bag_complete(bag: Path) -> bool:
-    from idiotypic_robot.bag.reader import BagReader
-
-    with BagReader(bag) as reader:
-        return bool(reader.info().recovery.complete)
 
 
 PARTS = {"launch": bench_launch, "topic": bench_topic}
