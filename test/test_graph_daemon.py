@@ -280,3 +280,90 @@ def test_answers_from_a_view() -> None:
     assert graph_cache.publisher_policies(VIEW, "/chatter") == [("RELIABLE", "VOLATILE")]
     message = {"op": "graph", "quiet": 0.3}
     assert graph_cache.decode(graph_cache.encode(message)) == message
+
+
+class HandMadeGraph:
+    """What the daemon reads of its node's graph cache: /chatter with one subscription whose
+    node is not named yet (rmw learns names after endpoints), until `name` is set."""
+
+    def __init__(self) -> None:
+        self.name = "_NODE_NAME_UNKNOWN_"
+
+    def get_node_names_and_namespaces(self) -> list[tuple[str, str]]:
+        return [] if self.name.startswith("_") else [(self.name, "/")]
+
+    def get_topic_names_and_types(self) -> list[tuple[str, list[str]]]:
+        return [("/chatter", ["std_msgs/msg/String"])]
+
+    def count_publishers(self, _topic: str) -> int:
+        return 0
+
+    def count_subscribers(self, _topic: str) -> int:
+        return 1
+
+    def get_publishers_info_by_topic(self, _topic: str) -> list[object]:
+        return []
+
+    def get_subscriptions_info_by_topic(self, _topic: str) -> list[object]:
+        from rclpy.qos import QoSProfile
+        from rclpy.topic_endpoint_info import TopicEndpointInfo, TopicEndpointTypeEnum
+
+        return [TopicEndpointInfo(node_name=self.name, node_namespace="/",
+                                  topic_type="std_msgs/msg/String",
+                                  endpoint_type=TopicEndpointTypeEnum.SUBSCRIPTION,
+                                  endpoint_gid=[0] * 16, qos_profile=QoSProfile(depth=10))]
+
+
+def test_only_an_answer_that_prints_node_names_waits_for_them(tmp_path: Path) -> None:
+    """A new node's name can come a second after its endpoints: `list`, `info` and `hz`
+    (names false) are answered once the endpoints are quiet; `info -v` (names true) waits for
+    the name, and at its max_wait answers what it has, marked unsettled."""
+    import socket
+
+    from idiotypic_robot.nodes.graph_daemon import Daemon
+
+    path = tmp_path / "graph.sock"
+    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    server.bind(str(path))
+    server.listen(4)
+    graph = HandMadeGraph()
+    daemon = Daemon(path, idle_timeout=60.0, settle_time=0.01, quiet=0.1, node=graph,
+                    server=server)
+
+    def ask(names: bool, max_wait: float) -> socket.socket:
+        client = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        client.connect(str(path))
+        client.sendall(graph_cache.encode({"op": "graph", "quiet": 0.1, "max_wait": max_wait,
+                                           "names": names}))
+        daemon._accept()
+        client.setblocking(False)
+        return client
+
+    def answer(client: socket.socket, within: float) -> dict[str, object] | None:
+        end = time.monotonic() + within
+        while time.monotonic() < end:
+            daemon.look()
+            daemon._answer_pending()
+            try:
+                return graph_cache.decode(client.recv(65536))
+            except BlockingIOError:
+                time.sleep(0.01)
+        return None
+
+    try:
+        counts = answer(ask(names=False, max_wait=5.0), within=1.0)
+        assert counts is not None and counts["settled"] is True
+        lines = graph_cache.info_lines(counts["view"], "/chatter", False)  # type: ignore[arg-type]
+        assert lines == ["Type: std_msgs/msg/String", "Publisher count: 0",
+                         "Subscription count: 1"]
+        verbose = ask(names=True, max_wait=5.0)
+        assert answer(verbose, within=0.5) is None  # the name is not known yet
+        graph.name = "listener"
+        named = answer(verbose, within=1.0)
+        assert named is not None and named["settled"] is True
+        assert named["view"]["nodes"] == [["listener", "/"]]  # type: ignore[index]
+        graph.name = "_NODE_NAME_UNKNOWN_"  # a name that never comes: answered at max_wait
+        late = answer(ask(names=True, max_wait=0.3), within=1.0)
+        assert late is not None and late["settled"] is False
+    finally:
+        daemon.close()

@@ -116,15 +116,17 @@ def _held(lock: Path) -> bool:
     return False
 
 
-def graph_view(quiet: float, max_wait: float, env: Mapping[str, str] | None = None
-               ) -> tuple[dict[str, Any], bool] | None:
+def graph_view(quiet: float, max_wait: float, env: Mapping[str, str] | None = None,
+               names: bool = True) -> tuple[dict[str, Any], bool] | None:
     """The daemon's view of this graph and whether it had settled, or None: discover afresh
-    (a daemon is started meanwhile for the next calls when there was none or a dead one)."""
+    (a daemon is started meanwhile for the next calls when there was none or a dead one).
+    `names` False: the answer prints no node names, so the daemon need not wait for them
+    (an endpoint whose node is not named yet is then in the view as _NODE_NAME_UNKNOWN_)."""
     graph_env = environment(env)
     if graph_env.get(NO_DAEMON_ENV):
         return None
-    state, reply = ask(graph_env, {"op": "graph", "quiet": quiet, "max_wait": max_wait},
-                       max_wait + ANSWER_MARGIN)
+    state, reply = ask(graph_env, {"op": "graph", "quiet": quiet, "max_wait": max_wait,
+                                   "names": names}, max_wait + ANSWER_MARGIN)
     if state == "ok" and reply is not None and same_key(reply, graph_key(graph_env)):
         return reply["view"], bool(reply.get("settled"))
     if state == "ok":  # another protocol: let it go and start ours

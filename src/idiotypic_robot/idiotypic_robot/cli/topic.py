@@ -270,7 +270,7 @@ def info_lines(args: argparse.Namespace) -> list[str]:
     from idiotypic_robot.topics import graph_cache
 
     topic = full_name(args.topic)
-    view = daemon_view(args, "info")
+    view = daemon_view(args, "info", names=args.verbose)
     if view is not None:
         lines = graph_cache.info_lines(view, topic, args.verbose)
         if lines is None:

@@ -107,15 +107,16 @@ def settle(node: Any, spin_time: float, settle_time: float | None = None) -> boo
         node.executor_for_cli.spin_once(timeout_sec=POLL)
 
 
-def daemon_view(args: Any, command: str) -> dict[str, Any] | None:
+def daemon_view(args: Any, command: str, names: bool = False) -> dict[str, Any] | None:
     """The graph daemon's view (cli/daemon_client.py), or None: discover afresh (--no-daemon,
     no daemon yet, a dead or stale one). A note on stderr if it had not settled within
-    --spin-time, as for a fresh discovery."""
+    --spin-time, as for a fresh discovery. `names`: the answer prints node names (the daemon
+    then waits for them, too)."""
     if getattr(args, "no_daemon", False):
         return None
     from idiotypic_robot.cli import daemon_client
 
-    got = daemon_client.graph_view(settings()["daemon_quiet"], args.spin_time)
+    got = daemon_client.graph_view(settings()["daemon_quiet"], args.spin_time, names=names)
     if got is None:
         return None
     view, was_settled = got

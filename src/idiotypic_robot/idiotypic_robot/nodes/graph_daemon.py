@@ -8,7 +8,10 @@ out of every answer, as each call's own node is) and serves requests on a Unix s
 reads rmw's graph cache, which discovery updates as it happens, every POLL_S to note when the
 graph last changed; a "graph" request is answered from that cache once the graph may be
 trusted (graph_cache.Settling: up settle_time, unchanged for daemon_quiet, and that long
-since the request came), waiting at most the request's max_wait. It exits after
+since the request came), waiting at most the request's max_wait. A request that prints no
+node names (`"names": false`: topic list, info without -v, the QoS that echo and hz adopt)
+waits only for the endpoints to be quiet, not for their nodes' names, which can come up to
+Fast DDS's 1 s endpoint-discovery heartbeat later (docs/topics.md). It exits after
 `daemon_idle_timeout` s without a request, on "stop", on SIGINT/SIGTERM, or when its socket
 file is gone or replaced.
 """
@@ -85,7 +88,8 @@ class Daemon:
         self.node, self.server = node, server
         self.key = graph_key(os.environ)
         now = time.monotonic()
-        self.settling = Settling(now, settle_time)
+        self.settling = Settling(now, settle_time)  # the whole graph, node names included
+        self.endpoints = Settling(now, settle_time)  # topics, types and endpoint counts only
         self.last_request = now
         self.inode = path.stat().st_ino
         self.pending: list[tuple[socket.socket, dict[str, Any], float]] = []
@@ -94,8 +98,10 @@ class Daemon:
 
     def look(self) -> None:
         """Note a change of the graph (an endpoint whose node is not named yet counts as one
-        when a request finds it, _answer_pending)."""
-        self.settling.observe(signature(self.node), time.monotonic())
+        when a request that needs names finds it, _answer_pending)."""
+        seen, now = signature(self.node), time.monotonic()
+        self.settling.observe(seen, now)
+        self.endpoints.observe(seen[1], now)
 
     def serve(self) -> None:
         while not self.stopping:
@@ -117,8 +123,10 @@ class Daemon:
     def _due(self, request: dict[str, float]) -> float:
         """When `request` may be answered: the graph settled (graph_cache.Settling) and quiet
         since the request came, too (a node that started or stopped just before the call may
-        reach this graph a moment after it: discovery on a loaded machine)."""
-        return max(self.settling.ready_at(request["quiet"]), request["at"] + request["quiet"])
+        reach this graph a moment after it: discovery on a loaded machine). Node names count
+        only for a request that prints them."""
+        settling = self.settling if request["names"] else self.endpoints
+        return max(settling.ready_at(request["quiet"]), request["at"] + request["quiet"])
 
     def _socket_is_ours(self) -> bool:
         try:
@@ -139,7 +147,9 @@ class Daemon:
         if op == "graph":
             deadline = time.monotonic() + float(request.get("max_wait", 10.0))
             quiet = float(request.get("quiet", self.quiet))
-            self.pending.append((conn, {"quiet": quiet, "at": time.monotonic()}, deadline))
+            names = bool(request.get("names", True))
+            self.pending.append((conn, {"quiet": quiet, "at": time.monotonic(),
+                                        "names": names}, deadline))
             return
         if op == "status":
             self._reply(conn, self.status())
@@ -157,14 +167,13 @@ class Daemon:
         graph, named = None, True
         for conn, request, deadline in self.pending:
             ready = now >= self._due(request)
-            if ready and graph is None:
-                graph, named = view(self.node)
-                if not named:  # a name arrives a moment after its endpoints: wait for it
-                    self.settling.observe(None, now, complete=False)
-                    ready = False
             if ready or now >= deadline:
                 if graph is None:
-                    graph, _named = view(self.node)
+                    graph, named = view(self.node)
+                if ready and request["names"] and not named:  # a name comes after its
+                    self.settling.observe(None, now, complete=False)  # endpoints: wait for it
+                    ready = False
+            if ready or now >= deadline:
                 self.served += 1
                 self._reply(conn, {**self.status(), "settled": ready, "view": graph})
             else:
