@@ -65,8 +65,9 @@ def test_the_launcher_gives_each_writer_the_readers_it_starts(
     sim, antigen, arbiter = over["sim_node"], over["antigen_node"], over["arbiter_node"]
     counts = dict(item.split(":") for item in sim["start_subscribers"].split(","))
     taps = odom - 2  # the recorder, the bridge: each reads every topic, and /clock twice
+    # /clock: the arbiter (antigen_node keeps no time: params.table CLOCKLESS_NODES), the taps
     assert {t: counts[t] for t in ("/odom", "/run/status", "/clock", "/scan", "/sonar/rear_7")} \
-        == {"/odom": str(odom), "/run/status": str(odom), "/clock": str(2 + 2 * taps),
+        == {"/odom": str(odom), "/run/status": str(odom), "/clock": str(1 + 2 * taps),
             "/scan": str(1 + taps), "/sonar/rear_7": str(1 + taps)}
     assert sim["start_settle"] == 0.0
     assert antigen["start_subscribers"] == f"/antigens:{antigens}"

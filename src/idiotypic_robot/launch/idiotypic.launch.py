@@ -57,7 +57,8 @@ NODES = {
     "foxglove_node": {"port": "foxglove"},
 }
 GATES = {"recorder_node": "record", "foxglove_node": "foxglove"}
-# Parameters every node but the clock (sim_node) gets: they run on the sim's /clock.
+# Parameters every node but those of params.table CLOCKLESS_NODES gets: they run on the sim's
+# /clock.
 SIM_TIME = {"use_sim_time": True}
 TAKES_PARAMS_FILE = ("sim_node", "antigen_node", "arbiter_node")
 
@@ -83,6 +84,7 @@ def _value(executable: str, parameter: str, text: str) -> object:
 
 def _nodes(context: object, *_args: object, **_kwargs: object) -> list[Node]:
     from idiotypic_robot.errors import InputError
+    from idiotypic_robot.params import table
     from idiotypic_robot.params.spec import ParameterError
 
     given = {name: LaunchConfiguration(name).perform(context).strip() for name in ARGUMENTS}
@@ -91,7 +93,7 @@ def _nodes(context: object, *_args: object, **_kwargs: object) -> list[Node]:
     for executable, parameters in NODES.items():
         if executable in GATES and not given[GATES[executable]]:
             continue
-        values = {} if executable == "sim_node" else dict(SIM_TIME)
+        values = {} if executable in table.CLOCKLESS_NODES else dict(SIM_TIME)
         for parameter, argument in parameters.items():
             if not given[argument] or (argument == "weak" and given[argument] == "false"):
                 continue

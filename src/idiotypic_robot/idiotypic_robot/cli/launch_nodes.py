@@ -36,8 +36,9 @@ def start_gates(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     latched topic (their ready_output) the sim waits for, with the monitor's (ready_topic); the
     recorder then needs no settle of its own either. Each node's start_subscribers of the
     --params files are kept. The counts are the launch's readers of each topic as `topic info
-    -v` lists them in a recording run (a node on sim time reads /clock too, so a recorder or a
-    bridge reads it twice); test_start_gates.py has them."""
+    -v` lists them in a recording run (a node on sim time, one not in params.table
+    CLOCKLESS_NODES, reads /clock too, so a recorder or a bridge reads it twice);
+    test_start_gates.py has them."""
     from idiotypic_robot.cli.foxglove_options import requested_port
     from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, SIM_NODE
 
@@ -45,7 +46,7 @@ def start_gates(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     lockstep = bool(args.lockstep)  # node_overrides gives the sim -p lockstep from the flag
     sensors = ["/scan", "/blobs", "/stall", *(SONAR_TOPIC.format(i) for i in range(N_REAR_SONARS))]
     sim = [f"/odom:{2 + taps}", f"/run/status:{2 + taps}",  # the monitor, antigen | arbiter
-           f"/clock:{2 + 2 * taps}",  # the two nodes on sim time; a tap's node is, with its reader
+           f"/clock:{1 + 2 * taps}",  # the arbiter (on sim time); a tap's node is, with its reader
            *(f"{t}:{1 + taps}" for t in sensors)]  # the antigen node
     wanted = {SIM_NODE: ",".join(sim),
               ANTIGEN_NODE: f"/antigens:{1 + lockstep + taps}",  # the arbiter, the sim
@@ -99,6 +100,8 @@ def ros_arguments(files: Sequence[str], overrides: Mapping[str, Any]) -> list[st
 
 def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     """The -p values `idiotypic launch` gives each graph node (checked by preflight first)."""
+    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, CLOCKLESS_NODES
+
     # Recording: the recorder passes the monitor's "ready" on once it records every topic.
     ready = RECORDER_READY_TOPIC if getattr(args, "record_path", None) else READY_TOPIC
     sim: dict[str, Any] = {"world": _resolved(args.world, "--world"), "seed": int(args.seed),
@@ -116,7 +119,7 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
         sim["real_time_factor"] = float(args.real_time_factor)
     if getattr(args, "sensor_rate", None):
         sim["sensor_rate"] = args.sensor_rate
-    arbiter: dict[str, Any] = {"use_sim_time": True,
+    arbiter: dict[str, Any] = {"use_sim_time": ARBITER_NODE not in CLOCKLESS_NODES,
                                "paratope_file": _resolved(args.paratope, "--paratope"),
                                "arbiter_id": args.arbiter_id, "seed": int(args.seed)}
     if args.system:
@@ -129,7 +132,8 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
         value = getattr(args, key)
         if value is not None:
             arbiter[key] = float(value)
-    return {"sim_node": sim, "antigen_node": {"use_sim_time": True, **gates["antigen_node"]},
+    antigen = {"use_sim_time": ANTIGEN_NODE not in CLOCKLESS_NODES, **gates["antigen_node"]}
+    return {"sim_node": sim, "antigen_node": antigen,
             "arbiter_node": {**arbiter, **gates["arbiter_node"]}}
 
 def params_files(args: argparse.Namespace) -> list[str]:

@@ -39,6 +39,10 @@ IDIOTOPE_MODES = ("fixed", "variable")
 SIM_NODE, ANTIGEN_NODE, ARBITER_NODE, RECORDER_NODE, FOXGLOVE_NODE = (
     "sim_node", "antigen_node", "arbiter_node", "recorder_node", "foxglove_node")
 GRAPH_NODES = (SIM_NODE, ANTIGEN_NODE, ARBITER_NODE)
+# The nodes both launchers start without use_sim_time (every other one runs on the sim's
+# /clock): the clock itself, and antigen_node, which keeps no time (its /antigens carry its
+# sensors' stamp), so it is spared a /clock message every tick.
+CLOCKLESS_NODES = (SIM_NODE, ANTIGEN_NODE)
 N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim.yaml lists 8
 # sim_node's `sensor_rate`: the sensor topics every control tick, or (lockstep only) only on
 # the arbitration and learning ticks the antigen node needs; /clock and /odom every tick.
