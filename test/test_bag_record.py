@@ -312,3 +312,27 @@ def test_sigint_and_sigterm_both_finalise_the_bag(
             reader.recovery.describe()
     assert values[:50] == list(range(50))  # everything sent before the first signal
     assert values == list(range(len(values))) and len(values) <= sent
+
+
+def test_the_shutdown_drain_knows_when_the_sims_messages_are_all_in() -> None:
+    """The recorder's drain ends at once (COMPLETE_QUIET_S, not QUIET_S) only when the sim's
+    final /run/status is recorded and every topic it counts has that many messages."""
+    from types import SimpleNamespace
+
+    from idiotypic_interfaces.msg import RunStatus
+    from rclpy.serialization import serialize_message
+
+    from idiotypic_robot.nodes.recorder_node import RecorderNode
+
+    def complete(status: RunStatus | None, received: dict[str, int]) -> bool:
+        last = {} if status is None else {"/run/status": serialize_message(status)}
+        node = SimpleNamespace(recorder=SimpleNamespace(last=last, received=received))
+        return RecorderNode.run_complete(node)  # type: ignore[arg-type]
+
+    final = RunStatus(finished=True, published_topics=["/odom", "/run/status"],
+                      published_counts=[50, 3])
+    assert complete(final, {"/odom": 50, "/run/status": 3, "/cmd_vel": 9})
+    assert not complete(final, {"/odom": 49, "/run/status": 3})  # one /odom still on its way
+    assert not complete(None, {"/odom": 50})  # no status yet
+    running = RunStatus(published_topics=["/odom"], published_counts=[1])
+    assert not complete(running, {"/odom": 50})  # not the final status

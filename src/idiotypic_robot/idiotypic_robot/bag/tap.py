@@ -34,6 +34,9 @@ from idiotypic_robot.params.table import LOG_TIMES
 from idiotypic_robot.topics.clock import cdr_stamp_ns
 
 QUIET_S = 0.1  # wall s with no new message after which the shutdown drain stops
+# The same once the sim's final /run/status is in and every message it counts with it: only
+# what other nodes sent at the very end (their last states, commands, log lines) can be left.
+COMPLETE_QUIET_S = 0.01
 # Wall s a waiting tap lets pass once a message is there, so that one round takes many (nothing
 # waits on the tap: a lockstep sim paces itself on its progress, seconds ahead).
 GATHER_S = 0.005
@@ -103,6 +106,7 @@ class Recorder:
         self._readers: dict[str, tuple[Any, type, bool]] = {}  # topic: subscription, type, odom
         self.received: dict[str, int] = {}
         self.total_received = 0
+        self.last: dict[str, bytes] = {}  # each topic's latest message (serialised)
         self._wait_set: tuple[int, Any] | None = None  # (readers in it, rclpy WaitSet)
         self._skipped: set[str] = set()
         self._clock = node.get_clock()
@@ -240,6 +244,7 @@ class Recorder:
     def on_message(self, topic: str, data: bytes, source_ns: int, is_odom: bool = False) -> None:
         self.received[topic] += 1
         self.total_received += 1
+        self.last[topic] = data
         clock = cdr_stamp_ns(data) if topic == CLOCK_TOPIC else None
         if clock is not None and self.on_progress is not None \
                 and clock - self._progress_ns >= self.options.progress_period * 1e9:

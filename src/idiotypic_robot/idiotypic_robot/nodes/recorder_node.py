@@ -23,9 +23,12 @@ from pathlib import Path
 from typing import Any
 
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Bool
 
+from idiotypic_interfaces.msg import RunStatus
 from idiotypic_robot.bag.tap import (
+    COMPLETE_QUIET_S,
     QUIET_S,
     Recorder,
     RecorderOptions,
@@ -44,6 +47,7 @@ from idiotypic_robot.nodes.common import (
 )
 from idiotypic_robot.nodes.node_main import SPIN_S
 from idiotypic_robot.paths import share_dir
+from idiotypic_robot.topics.names import RUN_STATUS
 
 NODE_NAME = "recorder_node"
 SERVICE_S = 0.05  # wall s between executor rounds once recording (parameter services, ...)
@@ -146,6 +150,20 @@ class RecorderNode(ManagedNode):
             self.next_service = now + SERVICE_S
             executor.spin_once(timeout_sec=0.0)
 
+    def run_complete(self) -> bool:
+        """The sim's final /run/status is recorded, and every message it counts (its own,
+        per topic) has been received."""
+        data = self.recorder.last.get(RUN_STATUS)
+        if data is None:
+            return False
+        status = deserialize_message(data, RunStatus)
+        if not (status.finished or status.timed_out or status.error):
+            return False
+        received = self.recorder.received
+        return all(received.get(topic, 0) >= count
+                   for topic, count in zip(status.published_topics, status.published_counts,
+                                           strict=True))
+
     def on_stop(self) -> None:
         """Take what is still queued, then finalise the file. SIGINT and SIGTERM end the
         recording alike; another one while finishing cuts the drain short but never the
@@ -156,9 +174,9 @@ class RecorderNode(ManagedNode):
         try:
             deadline = time.monotonic() + self.drain_time
             quiet_since = time.monotonic()
-            while not hurry and time.monotonic() < deadline \
-                    and time.monotonic() - quiet_since < QUIET_S:
-                if self.recorder.wait(SPIN_S):
+            while not hurry and time.monotonic() < deadline and time.monotonic() - quiet_since \
+                    < (COMPLETE_QUIET_S if self.run_complete() else QUIET_S):
+                if self.recorder.wait(min(SPIN_S, COMPLETE_QUIET_S)):
                     quiet_since = time.monotonic()
             self.recorder.close()
         finally:
