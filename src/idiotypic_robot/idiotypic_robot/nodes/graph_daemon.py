@@ -9,7 +9,7 @@ reads rmw's graph cache, which discovery updates as it happens, every POLL_S to 
 graph last changed; a "graph" request is answered from that cache once the graph may be
 trusted (graph_cache.Settling: up settle_time, unchanged for daemon_quiet, and that long
 since the request came), waiting at most the request's max_wait. A request that prints no
-node names (`"names": false`: topic list, info without -v, the QoS that echo and hz adopt)
+node names (`"names": false`: topic list, info without -v, hz's look at the publishers' QoS)
 waits only for the endpoints to be quiet, not for their nodes' names, which can come up to
 Fast DDS's 1 s endpoint-discovery heartbeat later (docs/topics.md). It exits after
 `daemon_idle_timeout` s without a request, on "stop", on SIGINT/SIGTERM, or when its socket

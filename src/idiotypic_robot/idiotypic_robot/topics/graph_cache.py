@@ -5,7 +5,9 @@ One daemon per graph a process can see: its key is the ROS domain, the discovery
 whatever else decides discovery (static peers, the Fast DDS profile, the rmw), so a daemon is
 never shared across domains. It listens on a Unix socket in a per-user runtime directory
 (mode 0700). The protocol is one JSON object per line each way: a request {"op": "graph" |
-"status" | "stop", ...} and its reply {"ok": true, ...} or {"ok": false, "error": ...}.
+"status" | "stop", ...} and its reply {"ok": true, ...} or {"ok": false, "error": ...}; a
+"graph" request has "quiet", "max_wait" and "names" (whether the answer prints node names,
+so the daemon must wait for them too; true if absent).
 
 A view is what `idiotypic topic list|info` need, as JSON: {"nodes": [[name, namespace]],
 "topics": [{"name", "types", "endpoints": [{"kind", "node", "namespace", "reliability",
