@@ -319,9 +319,9 @@ def test_the_shutdown_drain_knows_when_the_sims_messages_are_all_in() -> None:
     final /run/status is recorded and every topic it counts has that many messages."""
     from types import SimpleNamespace
 
-    from idiotypic_interfaces.msg import RunStatus
     from rclpy.serialization import serialize_message
 
+    from idiotypic_interfaces.msg import RunStatus
     from idiotypic_robot.nodes.recorder_node import RecorderNode
 
     def complete(status: RunStatus | None, received: dict[str, int]) -> bool:
