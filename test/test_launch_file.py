@@ -132,7 +132,9 @@ def test_started_nodes_get_values_they_accept(launch_file: types.ModuleType,
         *files, values = kwargs["parameters"]
         assert files == ([str(params)] if exe != "recorder_node" else [])
         checked = check_node_parameters(exe, files, values)
-        assert checked["use_sim_time"] is (exe != "sim_node")
+        # on the sim's /clock: all but the clock itself and antigen_node, which keeps no time
+        assert checked["use_sim_time"] is (exe not in ("sim_node", "antigen_node"))
+        assert checked["use_sim_time"] is (exe not in table.CLOCKLESS_NODES)
 
 
 @pytest.mark.parametrize(("argument", "text", "named"), [
