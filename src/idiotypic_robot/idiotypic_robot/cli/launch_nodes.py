@@ -40,13 +40,14 @@ def start_gates(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     CLOCKLESS_NODES, reads /clock too, so a recorder or a bridge reads it twice);
     test_start_gates.py has them."""
     from idiotypic_robot.cli.foxglove_options import requested_port
-    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, SIM_NODE
+    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, CLOCKLESS_NODES, SIM_NODE
 
     taps = bool(getattr(args, "record_path", None)) + (requested_port(args) is not None)
     lockstep = bool(args.lockstep)  # node_overrides gives the sim -p lockstep from the flag
+    on_sim_time = sum(n not in CLOCKLESS_NODES for n in (ANTIGEN_NODE, ARBITER_NODE))
     sensors = ["/scan", "/blobs", "/stall", *(SONAR_TOPIC.format(i) for i in range(N_REAR_SONARS))]
     sim = [f"/odom:{2 + taps}", f"/run/status:{2 + taps}",  # the monitor, antigen | arbiter
-           f"/clock:{1 + 2 * taps}",  # the arbiter (on sim time); a tap's node is, with its reader
+           f"/clock:{on_sim_time + 2 * taps}",  # a tap's node is on sim time, with its reader
            *(f"{t}:{1 + taps}" for t in sensors)]  # the antigen node
     wanted = {SIM_NODE: ",".join(sim),
               ANTIGEN_NODE: f"/antigens:{1 + lockstep + taps}",  # the arbiter, the sim
