@@ -171,6 +171,17 @@ def fill_run_status(s: Any, sim: Any, ns: int, stalls: int, error: str,
     s.doorways_passed = int(sim.doorways_passed)
 
 
+def run_ended(s: Any) -> bool:
+    """Whether a RunStatus is the final one: finished, timed out or ended by an error (the
+    one that carries the published counts, fill_run_status)."""
+    return bool(s.finished or s.timed_out or s.error)
+
+
+def published_counts(s: Any) -> dict[str, int]:
+    """The messages the sim published per topic, from its final RunStatus ({} before it)."""
+    return dict(zip(s.published_topics, (int(n) for n in s.published_counts), strict=True))
+
+
 def odom_pose(data: bytes) -> OdomPose:
     """The stamp and pose of a serialised nav_msgs/Odometry (a raw subscription's bytes):
     the same values as the message rclpy would build from them, without building it (the

@@ -16,7 +16,7 @@ import time
 from typing import Any
 
 from idiotypic_robot.nodes import graph
-from idiotypic_robot.nodes.conversions import odom_pose
+from idiotypic_robot.nodes.conversions import odom_pose, published_counts, run_ended
 from idiotypic_robot.params import table
 from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.run import RunTopics
@@ -152,16 +152,12 @@ class GraphMonitor:
             if self.foreign:
                 return True
             s = self.status
-            return s is not None and bool(s.finished or s.timed_out or s.error)
+            return s is not None and run_ended(s)
 
     def published(self) -> dict[str, int]:
         """The sim's own per-topic counts from the final /run/status ({} if none yet)."""
         with self.lock:
-            s = self.status
-            if s is None:
-                return {}
-            return dict(zip(s.published_topics, (int(n) for n in s.published_counts),
-                            strict=True))
+            return {} if self.status is None else published_counts(self.status)
 
     def final_tick(self) -> int:
         return round(self.status.time * self.clock_rate())

@@ -45,6 +45,7 @@ from idiotypic_robot.nodes.common import (
     exit_process,
     run_node,
 )
+from idiotypic_robot.nodes.conversions import published_counts, run_ended
 from idiotypic_robot.nodes.node_main import SPIN_S
 from idiotypic_robot.paths import share_dir
 from idiotypic_robot.topics.names import RUN_STATUS
@@ -157,12 +158,9 @@ class RecorderNode(ManagedNode):
         if data is None:
             return False
         status = deserialize_message(data, RunStatus)
-        if not (status.finished or status.timed_out or status.error):
-            return False
         received = self.recorder.received
-        return all(received.get(topic, 0) >= count
-                   for topic, count in zip(status.published_topics, status.published_counts,
-                                           strict=True))
+        return run_ended(status) and all(received.get(topic, 0) >= count
+                                         for topic, count in published_counts(status).items())
 
     def on_stop(self) -> None:
         """Take what is still queued, then finalise the file. SIGINT and SIGTERM end the
