@@ -188,13 +188,24 @@ def test_the_metadata_gives_the_value_used_for_every_option(recorded: Recorded) 
 
 def test_log_time_is_the_simulated_time_of_publication(recorded: Recorded) -> None:
     """Every stamped message of the lockstep run is logged at its own stamp (the sim waited
-    for the answers of a tick before the next /clock), so a replay by log time is even."""
+    for the arbitration answer of a tick before the next /clock), so a replay by log time is
+    even. A learning point's state is the exception: the sim runs on while the arbiter scores
+    it, so it is logged at most until the next arbitration tick."""
+    from idiotypic_interfaces.msg import ArbiterState
+    from idiotypic_robot.params.table import default
+
     stamped = ["/odom", "/scan", "/blobs", "/arbiter/state", "/run/status"]
+    run_on_ns = round((default("arbitration_every") - default("learning_offset"))
+                      / default("control_rate") * 1e9)
     with BagReader(recorded.bag) as reader:
-        pairs = [(raw.topic, raw.log_time_ns, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+        pairs = [(raw.topic, raw.log_time_ns, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
+                  raw.topic == "/arbiter/state" and m.phase == ArbiterState.PHASE_LEARN)
                  for raw, m in reader.decoded(stamped)]
-    assert {t for t, _, _ in pairs} == set(stamped)
-    assert [(t, log) for t, log, stamp in pairs if log != stamp] == []
+    assert {t for t, _, _, _ in pairs} == set(stamped)
+    assert [(t, log) for t, log, stamp, learn in pairs if not learn and log != stamp] == []
+    learned = [log - stamp for _t, log, stamp, learn in pairs if learn]
+    assert learned and all(0 <= lag <= run_on_ns for lag in learned), (min(learned),
+                                                                       max(learned))
 
 
 QUIET_LOAD = 3.0  # 1-minute load average up to which replay holds 5 ms on 2 cores (measured)

@@ -92,3 +92,35 @@ def test_lockstep_graph_equals_headless_with_a_variable_idiotope(
     rest = {k: v for k, v in graph.items() if k != "trajectory"}
     assert rest == {k: v for k, v in headless.items() if k != "trajectory"}
     assert list(graph) == list(headless)
+
+
+@pytest.mark.timeout(120)
+def test_a_run_ending_after_a_learning_point_waits_for_its_score(
+        ros_env: dict[str, str], tmp_path: Path) -> None:
+    """The sim runs on after a learning tick (its state changes no command) but not past the
+    run's end: ended between a learning tick and the next arbitration, its final /run/status
+    is published after the arbiter's state for that learning point (DDS source times in the
+    bag), and the summary, that reward included, equals the headless run's."""
+    from idiotypic_interfaces.msg import ArbiterState
+    from idiotypic_robot.bag.reader import BagReader
+    from idiotypic_robot.params.table import default
+
+    every, learn_at = default("arbitration_every"), default("learning_offset")
+    last_tick = 2 * every + learn_at + 2  # two ticks after the third learning point
+    timeout = repr(last_tick / default("control_rate"))
+    args = ["--world", str(ROOT / "worlds" / "maze.yaml"), *finishing_run_args(), "--json",
+            "--timeout", timeout]
+    headless = _json([*CLI, "run", *args], dict(os.environ), 60)
+    bag = tmp_path / "end.mcap"
+    graph = _json([*CLI, "launch", *args, "--lockstep", "--real-time-factor", "0",
+                   "--sensor-rate", "decision", "--record", str(bag)], ros_env, 90)
+    rest = {k: v for k, v in graph.items() if k != "trajectory"}
+    assert rest == {k: v for k, v in headless.items() if k != "trajectory"}
+    assert rest["selections"][-1]["reward"] is not None  # the last learning point's score
+    with BagReader(bag) as reader:
+        learned = [raw.publish_time_ns for raw, m in reader.decoded(["/arbiter/state"])
+                   if m.phase == ArbiterState.PHASE_LEARN and m.period == 2]
+        final = [raw.publish_time_ns for raw, m in reader.decoded(["/run/status"])
+                 if m.timed_out]
+    assert len(learned) == 1 and len(final) == 1
+    assert final[0] > learned[0]

@@ -9,7 +9,7 @@ sim_node:
   ros__parameters:
     world: worlds/maze.yaml    # world file (relative: cwd, then the package share dir)
     seed: 0                    # simulator noise seed
-    lockstep: false            # wait for the arbiter at every arbitration and learning point
+    lockstep: false            # wait for the arbiter at every arbitration point (and the last learning point)
     sensor_rate: tick          # tick = sensors every tick; decision = (lockstep) only at arbitration/learning ticks
     real_time_factor: 1.0      # 1.0 = real time, 2.0 = twice as fast, 0 = as fast as possible
     cmd_timeout: 0.15          # simulated s: a /cmd_vel older than this is replaced by zero (1.5 ticks)

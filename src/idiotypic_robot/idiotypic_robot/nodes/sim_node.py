@@ -5,9 +5,12 @@ stamped `clock_offset + k / control_rate`, then steps the simulator with the cur
 
 Commands: normally the last /cmd_vel, replaced by zero once it is older than `cmd_timeout`
 simulated seconds (the watchdog). In lockstep mode the sim stops after publishing an
-arbitration or learning tick until the arbiter's /arbiter/state for that period and phase
-arrives, and drives with the command that state carries (a /cmd_vel may arrive before or after
-it). That is the headless loop's exact sequence, so a lockstep run reproduces `idiotypic run`.
+arbitration tick until the arbiter's /arbiter/state for that period arrives, and drives with
+the command that state carries (a /cmd_vel may arrive before or after it). A learning tick's
+state changes no command, and the arbiter scores it before it arbitrates the next period (one
+reliable /antigens stream, in order), so the sim runs on after it and waits for it only where
+the run ends, before the final /run/status. That is the headless loop's exact sequence, so a
+lockstep run reproduces `idiotypic run`.
 A lockstep run that loses sync is not the run that was asked for: if no answer comes within
 `sync_timeout` wall seconds, the run ends with an error naming the silent node (antigen_node if
 its /antigens of that tick never came, else the arbiter), published in the final /run/status.
@@ -131,6 +134,8 @@ class SimNode(ManagedNode):
             Antigens, "/antigens", self._on_antigens, qos_for("/antigens"), raw=True
         ) if self.lockstep else None
         self.waiting: tuple[int, int] | None = None
+        self.learning: tuple[int, int] | None = None  # a learning point not answered yet
+        self.finishing = False  # the run has ended: waiting for the last learning point
         self.wait_deadline = 0.0
         self.answered: set[tuple[int, int]] = set()
         self.stall_periods: set[int] = set()
@@ -203,12 +208,17 @@ class SimNode(ManagedNode):
             self.stall_periods.add(msg.period)
         if not self.lockstep:
             return
+        if key == self.learning:
+            self.learning = None
         if self.waiting == key:
             if msg.phase == graph.PHASE_ARBITRATE:
                 self.command = (msg.linear, msg.angular)
             self.waiting = None
-            self._step()
-        else:
+            if self.finishing:
+                self._finish()
+            else:
+                self._step()
+        elif msg.phase == graph.PHASE_ARBITRATE:
             self.answered.add(key)
 
     # ---- the loop ----------------------------------------------------------------------------
@@ -281,14 +291,19 @@ class SimNode(ManagedNode):
             self._publish_sensors(k)
         if phase == graph.PHASE_ARBITRATE:
             self._publish_status(k, force=False)
-        if self.lockstep and phase != graph.PHASE_CONTROL:
+        if self.lockstep and phase == graph.PHASE_LEARN:
+            self.learning = (k // self.every, phase)  # no command in it: run on
+        elif self.lockstep and phase == graph.PHASE_ARBITRATE:
             key = (k // self.every, phase)
             if key not in self.answered:
-                self.waiting = key
-                self.wait_deadline = time.monotonic() + self.params["sync_timeout"]
+                self._wait_for(key)
                 return
             self.answered.discard(key)  # answered before we waited (cannot normally happen)
         self._step()
+
+    def _wait_for(self, key: tuple[int, int]) -> None:
+        self.waiting = key
+        self.wait_deadline = time.monotonic() + self.params["sync_timeout"]
 
     def _step(self) -> None:
         sim = self.sim
@@ -305,6 +320,10 @@ class SimNode(ManagedNode):
             if now - self.next_wall > 1.0:  # far behind (a long lockstep wait): do not race
                 self.next_wall = now
         if sim.finished or sim.time >= self.timeout - 1e-9:
+            if self.learning is not None:  # its reward is the run's too: before the status
+                self.finishing = True
+                self._wait_for(self.learning)
+                return
             self._finish()
 
     def _paced(self, executor: Any) -> bool:

@@ -157,7 +157,8 @@ CLOCK = Group("graph.yaml", ALL_NODES, GRAPH_NODES, (
 SIM_GRAPH = Group("graph.yaml", SIM_NODE, (SIM_NODE,), (
     _s("world", "world file"),
     _i("seed", "simulator noise seed", *SEED_RANGE),
-    Entry("lockstep", "bool", "wait for /arbiter/state at every arbitration and learning point"),
+    Entry("lockstep", "bool", "wait for /arbiter/state at every arbitration point (a learning "
+          "point's: at the run's end)"),
     _d("real_time_factor", "simulated s per wall s; 0 = as fast as possible", 0.0, 1e6),
     _d("cmd_timeout", "simulated s after which a /cmd_vel is stale and replaced by zero",
        0.0, 1e6),
