@@ -125,6 +125,45 @@ def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
         devnull.close()
 
 
+def test_an_arbiter_with_stale_periods_0_never_stops_the_robot(ros_env: dict[str, str]) -> None:
+    """stale_periods 0 (a lockstep launch's arbiter, without use_sim_time): no stale stop, so
+    no clock is read; with the stop on, this wall-clock arbiter stops within a timer period."""
+    from geometry_msgs.msg import Twist
+
+    from idiotypic_interfaces.msg import Antigens
+    from idiotypic_robot.params.table import STALE_OFF
+
+    specs = [ProcessSpec("arbiter_node", node_command("arbiter_node", ros_args=[
+        "-p", f"stale_periods:={STALE_OFF}", "-p", f"paratope_file:={PARATOPE}"]))]
+    devnull = open(os.devnull, "w")  # noqa: SIM115
+    group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
+    group.start()
+    ctx, node, ex = ros_node("fake_lockstep_graph")
+    cmds: list[Twist] = []
+    node.create_subscription(Twist, "/cmd_vel", cmds.append, 100)
+    antigens = node.create_publisher(Antigens, "/antigens", 10)
+    try:
+        assert spin_until(ex, lambda: antigens.get_subscription_count() > 0, 30)
+        msg = Antigens(dominant=3, min_range=5.0, min_sector=3, max_sector=4, average=5.0,
+                       rear_mean=5.0, image_width=80, image_height=60, period=0,
+                       phase=Antigens.PHASE_ARBITRATE)
+        msg.presenting = [False, False, False, True, False, False, False, False]
+        msg.header.stamp.sec = 10
+        deadline = time.monotonic() + 10
+        while not cmds and time.monotonic() < deadline:  # until matched both ways
+            antigens.publish(msg)
+            spin_until(ex, lambda: len(cmds) >= 1, 0.5)
+        assert cmds and math.hypot(cmds[0].linear.x, cmds[0].angular.z) > 0
+        spin_until(ex, lambda: False, 1.5)  # 3 timer periods of a stop that is on
+        assert all(math.hypot(c.linear.x, c.angular.z) > 0 for c in cmds), "stopped"
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+        group.stop()
+        devnull.close()
+
+
 @pytest.mark.parametrize(("settle", "lo", "hi"), [(3.0, 2.0, 10.0), (0.0, 0.0, 1.5)])
 def test_tick_0_waits_for_the_start_settle(ros_env: dict[str, str], settle: float, lo: float,
                                            hi: float) -> None:

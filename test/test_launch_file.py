@@ -132,9 +132,20 @@ def test_started_nodes_get_values_they_accept(launch_file: types.ModuleType,
         *files, values = kwargs["parameters"]
         assert files == ([str(params)] if exe != "recorder_node" else [])
         checked = check_node_parameters(exe, files, values)
-        # on the sim's /clock: all but the clock itself and antigen_node, which keeps no time
-        assert checked["use_sim_time"] is (exe not in ("sim_node", "antigen_node"))
-        assert checked["use_sim_time"] is (exe not in table.CLOCKLESS_NODES)
+        # lockstep:=true: on the sim's /clock are only the taps (antigen_node keeps no time,
+        # the lockstep arbiter's one clock reading, its stale stop, is off)
+        assert checked["use_sim_time"] is (exe not in table.GRAPH_NODES)
+        assert checked["use_sim_time"] is (exe not in table.clockless_nodes(True))
+    assert started["arbiter_node"]["parameters"][-1]["stale_periods"] == table.STALE_OFF
+
+
+def test_the_launch_file_keeps_the_arbiter_on_sim_time_when_free_running(
+        launch_file: types.ModuleType) -> None:
+    context = {"world": "maze", "paratope": "P2", "lockstep": ""}  # graph.yaml: false
+    started = {a.kwargs["executable"]: a.kwargs for a in launch_file._nodes(context)}
+    arbiter = started["arbiter_node"]["parameters"][-1]
+    assert arbiter["use_sim_time"] is True and "stale_periods" not in arbiter
+    assert "use_sim_time" not in started["antigen_node"]["parameters"][-1]
 
 
 @pytest.mark.parametrize(("argument", "text", "named"), [

@@ -14,6 +14,7 @@ from graph_helpers import close, ros_node, spin_until
 from idiotypic_robot.cli.launch_nodes import GATE_TOPIC, node_overrides, prepare_record
 from idiotypic_robot.cli.main import build_parser
 from idiotypic_robot.errors import InputError
+from idiotypic_robot.params.table import STALE_OFF
 
 
 def test_a_node_says_ready_only_once_its_writer_matched_every_reader(
@@ -52,24 +53,30 @@ def _overrides(tmp_path: Path, *extra: str) -> dict[str, dict]:
     return node_overrides(args)
 
 
-@pytest.mark.parametrize(("extra", "odom", "antigens", "state", "cmd"), [
-    ((), 2, 1, 2, 1),  # free running: the sim reads no /antigens
-    (("--lockstep",), 2, 2, 2, 1),
-    (("--lockstep", "--record", "{bag}"), 3, 3, 3, 2),
-    (("--lockstep", "--record", "{bag}", "--foxglove", "0"), 4, 4, 4, 3),
+@pytest.mark.parametrize(("extra", "odom", "antigens", "state", "cmd", "on_sim_time"), [
+    ((), 2, 1, 2, 1, 1),  # free running: the sim reads no /antigens; the arbiter's clock
+    (("--record", "{bag}"), 3, 2, 3, 2, 1),
+    (("--lockstep",), 2, 2, 2, 1, 0),  # lockstep: the arbiter reads no clock either
+    (("--lockstep", "--record", "{bag}"), 3, 3, 3, 2, 0),
+    (("--lockstep", "--record", "{bag}", "--foxglove", "0"), 4, 4, 4, 3, 0),
 ])
 def test_the_launcher_gives_each_writer_the_readers_it_starts(
-    tmp_path: Path, extra: tuple[str, ...], odom: int, antigens: int, state: int, cmd: int
-) -> None:
+    tmp_path: Path, extra: tuple[str, ...], odom: int, antigens: int, state: int, cmd: int,
+    on_sim_time: int) -> None:
     over = _overrides(tmp_path, *(e.format(bag=tmp_path / "r.mcap") for e in extra))
     sim, antigen, arbiter = over["sim_node"], over["antigen_node"], over["arbiter_node"]
     counts = dict(item.split(":") for item in sim["start_subscribers"].split(","))
     taps = odom - 2  # the recorder, the bridge: each reads every topic, and /clock twice
-    # /clock: the arbiter (antigen_node keeps no time: params.table CLOCKLESS_NODES), the taps
+    # /clock: the arbiter unless in lockstep (antigen_node keeps no time: params.table
+    # clockless_nodes), the taps
     assert {t: counts[t] for t in ("/odom", "/run/status", "/clock", "/scan", "/sonar/rear_7")} \
-        == {"/odom": str(odom), "/run/status": str(odom), "/clock": str(1 + 2 * taps),
+        == {"/odom": str(odom), "/run/status": str(odom),
+            "/clock": str(on_sim_time + 2 * taps),
             "/scan": str(1 + taps), "/sonar/rear_7": str(1 + taps)}
     assert sim["start_settle"] == 0.0
+    assert (arbiter["use_sim_time"], antigen["use_sim_time"]) == (bool(on_sim_time), False)
+    assert ("stale_periods" in arbiter) is (not on_sim_time)  # no clock, no stale stop
+    assert arbiter.get("stale_periods", STALE_OFF) == STALE_OFF
     assert antigen["start_subscribers"] == f"/antigens:{antigens}"
     assert arbiter["start_subscribers"] == f"/arbiter/state:{state},/cmd_vel:{cmd}"
     gates = [GATE_TOPIC.format(node=n) for n in ("antigen_node", "arbiter_node")]

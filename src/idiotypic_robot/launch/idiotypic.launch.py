@@ -57,8 +57,8 @@ NODES = {
     "foxglove_node": {"port": "foxglove"},
 }
 GATES = {"recorder_node": "record", "foxglove_node": "foxglove"}
-# Parameters every node but those of params.table CLOCKLESS_NODES gets: they run on the sim's
-# /clock.
+# Parameters every node but those of params.table clockless_nodes gets: they run on the sim's
+# /clock. A clockless arbiter (lockstep) also gets stale_periods STALE_OFF: no clock, no stop.
 SIM_TIME = {"use_sim_time": True}
 TAKES_PARAMS_FILE = ("sim_node", "antigen_node", "arbiter_node")
 
@@ -82,25 +82,36 @@ def _value(executable: str, parameter: str, text: str) -> object:
     return check_value(spec, value)
 
 
-def _nodes(context: object, *_args: object, **_kwargs: object) -> list[Node]:
+def _checked(executable: str, parameter: str, argument: str, text: str) -> object:
+    """_value, its error as the launch argument's."""
     from idiotypic_robot.errors import InputError
-    from idiotypic_robot.params import table
     from idiotypic_robot.params.spec import ParameterError
+
+    try:
+        return _value(executable, parameter, text)
+    except (InputError, ParameterError) as exc:
+        raise RuntimeError(f"{argument}:={text}: {exc}") from None
+
+
+def _nodes(context: object, *_args: object, **_kwargs: object) -> list[Node]:
+    from idiotypic_robot.params import table
 
     given = {name: LaunchConfiguration(name).perform(context).strip() for name in ARGUMENTS}
     files = [given["params"]] if given["params"] else []
+    lockstep = _checked("sim_node", "lockstep", "lockstep", given["lockstep"]) \
+        if given["lockstep"] else table.default("lockstep", table.SIM_NODE)
+    clockless = table.clockless_nodes(bool(lockstep))
     actions = []
     for executable, parameters in NODES.items():
         if executable in GATES and not given[GATES[executable]]:
             continue
-        values = {} if executable in table.CLOCKLESS_NODES else dict(SIM_TIME)
+        values: dict[str, object] = {} if executable in clockless else dict(SIM_TIME)
+        if executable == table.ARBITER_NODE and executable in clockless:
+            values["stale_periods"] = table.STALE_OFF
         for parameter, argument in parameters.items():
             if not given[argument] or (argument == "weak" and given[argument] == "false"):
                 continue
-            try:
-                values[parameter] = _value(executable, parameter, given[argument])
-            except (InputError, ParameterError) as exc:
-                raise RuntimeError(f"{argument}:={given[argument]}: {exc}") from None
+            values[parameter] = _checked(executable, parameter, argument, given[argument])
         actions.append(Node(package=PACKAGE, executable=executable, name=executable,
                             output="screen",
                             parameters=[*(files if executable in TAKES_PARAMS_FILE else []),

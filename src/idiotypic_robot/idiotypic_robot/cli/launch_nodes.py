@@ -37,14 +37,15 @@ def start_gates(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     recorder then needs no settle of its own either. Each node's start_subscribers of the
     --params files are kept. The counts are the launch's readers of each topic as `topic info
     -v` lists them in a recording run (a node on sim time, one not in params.table
-    CLOCKLESS_NODES, reads /clock too, so a recorder or a bridge reads it twice);
+    clockless_nodes, reads /clock too, so a recorder or a bridge reads it twice);
     test_start_gates.py has them."""
     from idiotypic_robot.cli.foxglove_options import requested_port
-    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, CLOCKLESS_NODES, SIM_NODE
+    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, SIM_NODE, clockless_nodes
 
     taps = bool(getattr(args, "record_path", None)) + (requested_port(args) is not None)
     lockstep = bool(args.lockstep)  # node_overrides gives the sim -p lockstep from the flag
-    on_sim_time = sum(n not in CLOCKLESS_NODES for n in (ANTIGEN_NODE, ARBITER_NODE))
+    clockless = clockless_nodes(lockstep)
+    on_sim_time = sum(n not in clockless for n in (ANTIGEN_NODE, ARBITER_NODE))
     sensors = ["/scan", "/blobs", "/stall", *(SONAR_TOPIC.format(i) for i in range(N_REAR_SONARS))]
     sim = [f"/odom:{2 + taps}", f"/run/status:{2 + taps}",  # the monitor, antigen | arbiter
            f"/clock:{on_sim_time + 2 * taps}",  # a tap's node is on sim time, with its reader
@@ -101,7 +102,7 @@ def ros_arguments(files: Sequence[str], overrides: Mapping[str, Any]) -> list[st
 
 def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     """The -p values `idiotypic launch` gives each graph node (checked by preflight first)."""
-    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, CLOCKLESS_NODES
+    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, STALE_OFF, clockless_nodes
 
     # Recording: the recorder passes the monitor's "ready" on once it records every topic.
     ready = RECORDER_READY_TOPIC if getattr(args, "record_path", None) else READY_TOPIC
@@ -120,9 +121,12 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
         sim["real_time_factor"] = float(args.real_time_factor)
     if getattr(args, "sensor_rate", None):
         sim["sensor_rate"] = args.sensor_rate
-    arbiter: dict[str, Any] = {"use_sim_time": ARBITER_NODE not in CLOCKLESS_NODES,
+    clockless = clockless_nodes(bool(args.lockstep))
+    arbiter: dict[str, Any] = {"use_sim_time": ARBITER_NODE not in clockless,
                                "paratope_file": _resolved(args.paratope, "--paratope"),
                                "arbiter_id": args.arbiter_id, "seed": int(args.seed)}
+    if ARBITER_NODE in clockless:  # no clock: no stale stop (the lockstep sim has its own)
+        arbiter["stale_periods"] = STALE_OFF
     if args.system:
         arbiter["system"] = args.system
     if args.idiotope:
@@ -133,7 +137,7 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
         value = getattr(args, key)
         if value is not None:
             arbiter[key] = float(value)
-    antigen = {"use_sim_time": ANTIGEN_NODE not in CLOCKLESS_NODES, **gates["antigen_node"]}
+    antigen = {"use_sim_time": ANTIGEN_NODE not in clockless, **gates["antigen_node"]}
     return {"sim_node": sim, "antigen_node": antigen,
             "arbiter_node": {**arbiter, **gates["arbiter_node"]}}
 

@@ -6,7 +6,8 @@ simulator drives with exactly it). At a LEARN tick it scores the action (Arbiter
 publishes /arbiter/state (phase LEARN, the reward). Every /antigens message republishes the
 current command, feeding the simulator's /cmd_vel watchdog at the control rate; a timer on the
 node clock (sim time with use_sim_time) stops the robot when /antigens goes quiet for
-`stale_periods` arbitration periods.
+`stale_periods` arbitration periods (0: never; a lockstep launch, whose sim watches /antigens
+itself, starts the node so and without use_sim_time: it reads no clock then).
 """
 
 from __future__ import annotations
@@ -89,7 +90,8 @@ class ArbiterNode(ManagedNode):
         self.create_subscription(Antigens, "/antigens", self._on_antigens, SUB_DEPTH)
         self.create_subscription(RunStatus, "/run/status", self._on_status,
                                  qos_for("/run/status"))
-        self.create_timer(self.period_s / 2.0, self._check_stale)
+        if p["stale_periods"] != table.STALE_OFF:
+            self.create_timer(self.period_s / 2.0, self._check_stale)
         self.announce_when_matched({"/cmd_vel": self.pub_cmd, "/arbiter/state": self.pub_state},
                                    p["start_subscribers"], p["ready_output"])
         self.get_logger().info(

@@ -43,6 +43,19 @@ GRAPH_NODES = (SIM_NODE, ANTIGEN_NODE, ARBITER_NODE)
 # /clock): the clock itself, and antigen_node, which keeps no time (its /antigens carry its
 # sensors' stamp), so it is spared a /clock message every tick.
 CLOCKLESS_NODES = (SIM_NODE, ANTIGEN_NODE)
+# In lockstep the arbiter as well: its one use of a clock is its stale stop, and there the sim
+# waits for every answer and itself ends a run whose /antigens stop (sync_timeout), so a
+# lockstep launch starts it without use_sim_time and with that stop off (STALE_OFF).
+LOCKSTEP_CLOCKLESS_NODES = (*CLOCKLESS_NODES, ARBITER_NODE)
+STALE_OFF = 0.0  # arbiter_node's stale_periods: never stop the robot for stale /antigens
+
+
+def clockless_nodes(lockstep: bool) -> tuple[str, ...]:
+    """The nodes a launch starts without use_sim_time (CLOCKLESS_NODES, in lockstep
+    LOCKSTEP_CLOCKLESS_NODES)."""
+    return LOCKSTEP_CLOCKLESS_NODES if lockstep else CLOCKLESS_NODES
+
+
 N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim.yaml lists 8
 # sim_node's `sensor_rate`: the sensor topics every control tick, or (lockstep only) only on
 # the arbitration and learning ticks the antigen node needs; /clock and /odom every tick.
@@ -210,7 +223,8 @@ ARBITER_GRAPH = Group("graph.yaml", ARBITER_NODE, (ARBITER_NODE,), (
     _s("save_paratope_to",
        "write the final paratope here at shutdown and when the run ends; '' = no"),
     _d("stale_periods",
-       "stop the robot when /antigens is older than this many arbitration periods", 0.1, 1e6),
+       "stop the robot when /antigens is older than this many arbitration periods; 0 = never "
+       "(a lockstep launch: the sim watches /antigens there)", STALE_OFF, 1e6),
     _s("arbiter_id", "identity sent in /arbiter/state; '' = node name, pid and a random token"),
     *WRITER_GATE,
 ))
