@@ -6,7 +6,8 @@ only odometry (and /clock) on the ticks between arbitration and learning points.
 and blob messages are grouped by stamp and joined with the odometry of the same stamp (kept
 apart, so odometry-only ticks never count as incomplete); stall flags are matched in arrival
 order (each topic is a reliable FIFO, and the sim starts only once every sensor stream has a
-reader). A complete tick is summarised and
+reader). Every topic is taken raw and read with nodes/sensor_cdr.py (a message that cannot be
+read is dropped with a warning). A complete tick is summarised and
 classified with the core code the headless loop uses, and published with its period and phase
 (tick = (stamp - clock_offset) * control_rate). NaN and inf readings count as the sensor's
 maximum range (core.antigens.summarise), so they never crash the node.
@@ -15,7 +16,8 @@ maximum range (core.antigens.summarise), so they never crash the node.
 from __future__ import annotations
 
 from collections import deque
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from idiotypic_robot.core.antigens import Classifier, Thresholds
 from idiotypic_robot.core.sensing import SensorFrame
@@ -27,12 +29,23 @@ from idiotypic_robot.nodes.common import (
     qos_for,
     run_node,
 )
-from idiotypic_robot.nodes.conversions import fill_antigens, odom_pose, sensor_frame
+from idiotypic_robot.nodes.conversions import fill_antigens, sensor_frame
+from idiotypic_robot.nodes.sensor_cdr import (
+    BlobsReading,
+    RangeReading,
+    ScanReading,
+    blobs_reading,
+    bool_value,
+    odom_pose,
+    range_reading,
+    scan_reading,
+)
 from idiotypic_robot.params import table
 from idiotypic_robot.params.checks import check_timing
 from idiotypic_robot.topics.names import N_REAR_SONARS, SONAR_TOPIC
 
 NODE = table.ANTIGEN_NODE
+R = TypeVar("R")
 SUB_DEPTH = 100  # generous reader queues: a burst of ticks is never dropped on our side
 ODOM_KEPT = 100  # /odom messages kept for sensors still to come (the oldest go first)
 
@@ -47,10 +60,10 @@ class _Tick:
     __slots__ = ("blobs", "n_sonar", "odom", "scan", "sonar")
 
     def __init__(self) -> None:
-        self.scan: Any = None
-        self.sonar: list[Any] = [None] * N_REAR_SONARS
+        self.scan: ScanReading | None = None
+        self.sonar: list[RangeReading | None] = [None] * N_REAR_SONARS
         self.n_sonar = 0
-        self.blobs: Any = None
+        self.blobs: BlobsReading | None = None
         self.odom: tuple[float, float, float] | None = None  # x, y, yaw
 
     def complete(self) -> bool:
@@ -87,21 +100,30 @@ class AntigenNode(ManagedNode):
         self.msg = Antigens()
         self.pub = self.create_publisher(Antigens, "/antigens", qos_for("/antigens"))
         depth = SUB_DEPTH
-        sub = self.create_subscription
-        sub(LaserScan, "/scan", self._on_scan, depth)
+
+        def sub(msg_type: Any, topic: str, callback: Callable[[bytes], None]) -> None:
+            self.create_subscription(msg_type, topic, callback, depth, raw=True)
+
+        sub(LaserScan, "/scan", self._on_scan)
         for i in range(N_REAR_SONARS):
-            sub(Range, SONAR_TOPIC.format(i), lambda m, i=i: self._on_sonar(i, m), depth)
-        sub(BlobArray, "/blobs", self._on_blobs, depth)
-        # /odom comes every tick: read raw, only its stamp and pose (conversions.odom_pose).
-        sub(Odometry, "/odom", self._on_odom, depth, raw=True)
-        sub(Bool, "/stall", self._on_stall, depth)
+            sub(Range, SONAR_TOPIC.format(i), lambda data, i=i: self._on_sonar(i, data))
+        sub(BlobArray, "/blobs", self._on_blobs)
+        sub(Odometry, "/odom", self._on_odom)  # every tick: only its stamp and pose
+        sub(Bool, "/stall", self._on_stall)
         self.announce_when_matched({"/antigens": self.pub}, p["start_subscribers"],
                                    p["ready_output"])
 
     # ---- grouping ------------------------------------------------------------------------
 
-    def _slot(self, header: Any) -> _Tick:
-        ns = graph.to_ns(header.stamp)
+    def _read(self, reader: Callable[[bytes], R], data: bytes, topic: str) -> R | None:
+        try:
+            return reader(data)
+        except ValueError as exc:
+            self.get_logger().warning(f"dropped a {topic} message: {exc}",
+                                      throttle_duration_sec=5.0)
+            return None
+
+    def _slot(self, ns: int) -> _Tick:
         tick = self.pending.get(ns)
         if tick is None:
             tick = self.pending[ns] = _Tick()
@@ -122,25 +144,34 @@ class AntigenNode(ManagedNode):
             throttle_duration_sec=5.0,
         )
 
-    def _on_scan(self, msg: Any) -> None:
-        t = self._slot(msg.header)
-        t.scan = msg
-        self._try(t)
+    def _on_scan(self, data: bytes) -> None:
+        scan = self._read(scan_reading, data, "/scan")
+        if scan is not None:
+            t = self._slot(scan.stamp_ns)
+            t.scan = scan
+            self._try(t)
 
-    def _on_sonar(self, i: int, msg: Any) -> None:
-        t = self._slot(msg.header)
+    def _on_sonar(self, i: int, data: bytes) -> None:
+        sonar = self._read(range_reading, data, SONAR_TOPIC.format(i))
+        if sonar is None:
+            return
+        t = self._slot(sonar.stamp_ns)
         if t.sonar[i] is None:
             t.n_sonar += 1
-        t.sonar[i] = msg
+        t.sonar[i] = sonar
         self._try(t)
 
-    def _on_blobs(self, msg: Any) -> None:
-        t = self._slot(msg.header)
-        t.blobs = msg
-        self._try(t)
+    def _on_blobs(self, data: bytes) -> None:
+        blobs = self._read(blobs_reading, data, "/blobs")
+        if blobs is not None:
+            t = self._slot(blobs.stamp_ns)
+            t.blobs = blobs
+            self._try(t)
 
     def _on_odom(self, data: bytes) -> None:
-        odom = odom_pose(data)
+        odom = self._read(odom_pose, data, "/odom")
+        if odom is None:
+            return
         ns, pose = odom.stamp_ns, (odom.x, odom.y, odom.yaw)
         tick = self.pending.get(ns)
         if tick is not None:
@@ -151,9 +182,11 @@ class AntigenNode(ManagedNode):
         if len(self.odoms) > ODOM_KEPT:
             del self.odoms[next(iter(self.odoms))]  # arrival order = stamp order
 
-    def _on_stall(self, msg: Any) -> None:
-        self.stalls.append(bool(msg.data))
-        self._drain()
+    def _on_stall(self, data: bytes) -> None:
+        stalled = self._read(bool_value, data, "/stall")
+        if stalled is not None:
+            self.stalls.append(stalled)
+            self._drain()
 
     def _try(self, t: _Tick) -> None:
         if t.complete() and self.stalls:
@@ -176,7 +209,7 @@ class AntigenNode(ManagedNode):
         summary = self.classifier.summarise(frame)
         flags, dominant = self.classifier.classify(summary)
         msg = self.msg
-        msg.header.stamp = t.scan.header.stamp
+        graph.set_stamp(msg.header.stamp, ns)
         msg.header.frame_id = "base_link"
         fill_antigens(msg, summary, flags, dominant)
         tick = self.clock.tick_of(ns)
@@ -188,8 +221,8 @@ class AntigenNode(ManagedNode):
 
 def frame_of(t: _Tick, stalled: bool) -> SensorFrame:
     """The SensorFrame the messages of one tick describe."""
-    assert t.odom is not None  # a complete tick
-    return sensor_frame(t.scan, t.sonar, t.blobs, t.odom, stalled)
+    assert t.scan is not None and t.blobs is not None and t.odom is not None  # complete
+    return sensor_frame(t.scan, [s for s in t.sonar if s is not None], t.blobs, t.odom, stalled)
 
 
 def main(argv: list[str] | None = None) -> int:

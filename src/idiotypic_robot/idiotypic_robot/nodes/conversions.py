@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import array
 import math
-import struct
 from collections.abc import Sequence
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Point
@@ -24,8 +23,9 @@ from idiotypic_interfaces.msg import Blob as BlobMsg
 from idiotypic_interfaces.msg import BlobArray
 from idiotypic_robot.core.network import Selection
 from idiotypic_robot.core.sensing import Blob, SensorFrame, SensorSummary
-from idiotypic_robot.topics.clock import NS, set_stamp, to_ns
-from idiotypic_robot.topics.quaternion import set_yaw, yaw_of
+from idiotypic_robot.nodes.sensor_cdr import BlobsReading, RangeReading, ScanReading
+from idiotypic_robot.topics.clock import set_stamp, to_ns
+from idiotypic_robot.topics.quaternion import set_yaw
 
 # ---- blobs, antigens, sensor summaries --------------------------------------------------------
 
@@ -78,52 +78,24 @@ def summary_from_antigens(msg: Any) -> tuple[SensorSummary, np.ndarray, int]:
     return summary, np.array(msg.presenting, dtype=bool), int(msg.dominant)
 
 
-def sensor_frame(scan: Any, sonar: Sequence[Any], blobs: Any, pose: tuple[float, float, float],
-                 stalled: bool) -> SensorFrame:
-    """The SensorFrame the messages of one tick describe (LaserScan, rear Ranges, BlobArray,
-    the Odometry's pose (x, y, yaw; `odom_pose`), and the /stall flag)."""
-    ranges = np.frombuffer(scan.ranges, dtype=np.float32) if len(scan.ranges) else np.zeros(0)
-    if ranges.size == 0:
-        ranges = np.full(1, scan.range_max, dtype=np.float32)  # an empty scan sees nothing
-    rear = np.array([s.range for s in sonar], dtype=np.float32)
+def sensor_frame(scan: ScanReading, sonar: Sequence[RangeReading], blobs: BlobsReading,
+                 pose: tuple[float, float, float], stalled: bool) -> SensorFrame:
+    """The SensorFrame the messages of one tick describe, as sensor_cdr reads them (LaserScan,
+    rear Ranges, BlobArray, the Odometry's pose (x, y, yaw; `odom_pose`), and the /stall
+    flag)."""
+    ranges = scan.ranges if scan.ranges.size else np.full(1, scan.range_max, dtype=np.float32)
     return SensorFrame(
-        ranges=ranges,
+        ranges=ranges,  # an empty scan sees nothing
         range_max=float(scan.range_max),
-        rear=rear,
+        rear=np.array([s.range for s in sonar], dtype=np.float32),
         stalled=stalled,
-        blobs=tuple(blob_from_msg(b) for b in blobs.blobs),
+        blobs=blobs.blobs,
         image_width=blobs.image_width,
         image_height=blobs.image_height,
         pose=pose,
         sonar_max=float(max(s.max_range for s in sonar)),
-        time_ns=to_ns(scan.header.stamp),
+        time_ns=scan.stamp_ns,
     )
-
-
-# ---- odometry, straight from its serialised form ------------------------------------------------
-
-class _Quaternion(NamedTuple):
-    x: float
-    y: float
-    z: float
-    w: float
-
-
-class OdomPose(NamedTuple):
-    """What the graph reads of an Odometry: its stamp and the planar pose."""
-
-    stamp_ns: int
-    x: float
-    y: float
-    yaw: float
-
-
-CDR_HEADER = 4  # encapsulation: 2 bytes of representation (0x0001 = little endian), 2 options
-
-
-def _aligned(offset: int, size: int) -> int:
-    """`offset` (from the buffer's start) moved up to a multiple of `size` from the payload's."""
-    return CDR_HEADER + -(-(offset - CDR_HEADER) // size) * size
 
 
 def fill_odometry(o: Any, pose: tuple[float, float, float], velocity: tuple[float, float],
@@ -180,21 +152,6 @@ def run_ended(s: Any) -> bool:
 def published_counts(s: Any) -> dict[str, int]:
     """The messages the sim published per topic, from its final RunStatus ({} before it)."""
     return dict(zip(s.published_topics, (int(n) for n in s.published_counts), strict=True))
-
-
-def odom_pose(data: bytes) -> OdomPose:
-    """The stamp and pose of a serialised nav_msgs/Odometry (a raw subscription's bytes):
-    the same values as the message rclpy would build from them, without building it (the
-    graph takes /odom every tick). CDR: header.stamp (int32 sec, uint32 nanosec), frame_id and
-    child_frame_id (uint32 length, then the bytes), then pose.pose's 7 float64."""
-    order = "<" if data[1] else ">"
-    sec, nanosec = struct.unpack_from(order + "iI", data, CDR_HEADER)
-    offset = CDR_HEADER + 8
-    for _ in range(2):  # header.frame_id, child_frame_id
-        offset = _aligned(offset, 4)
-        offset += 4 + struct.unpack_from(order + "I", data, offset)[0]
-    x, y, _z, *q = struct.unpack_from(order + "7d", data, _aligned(offset, 8))
-    return OdomPose(sec * NS + nanosec, x, y, yaw_of(_Quaternion(*q)))
 
 
 # ---- arbiter state ------------------------------------------------------------------------------

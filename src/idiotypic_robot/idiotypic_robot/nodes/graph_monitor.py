@@ -16,7 +16,8 @@ import time
 from typing import Any
 
 from idiotypic_robot.nodes import graph
-from idiotypic_robot.nodes.conversions import odom_pose, published_counts, run_ended
+from idiotypic_robot.nodes.conversions import published_counts, run_ended
+from idiotypic_robot.nodes.sensor_cdr import odom_pose
 from idiotypic_robot.params import table
 from idiotypic_robot.timeline import mark
 from idiotypic_robot.topics.run import RunTopics
@@ -59,7 +60,7 @@ class GraphMonitor:
         self.subs = [
             self.node.create_subscription(ArbiterState, "/arbiter/state", self._on_state,
                                           deep("/arbiter/state")),
-            # /odom every tick: read raw, only its stamp and pose (conversions.odom_pose).
+            # /odom every tick: read raw, only its stamp and pose (sensor_cdr.odom_pose).
             self.node.create_subscription(Odometry, "/odom", self._on_odom, deep("/odom"),
                                           raw=True),
         ]
