@@ -1,13 +1,14 @@
 """arbiter_node: /antigens -> the idiotypic network's choice, /cmd_vel and /arbiter/state.
 
 At an ARBITRATE tick it runs core Arbiter.arbitrate on the summary the message carries and
-publishes /cmd_vel, then /arbiter/state (phase ARBITRATE, with the command, so a lockstep
-simulator drives with exactly it). At a LEARN tick it scores the action (Arbiter.learn) and
-publishes /arbiter/state (phase LEARN, the reward). Every /antigens message republishes the
-current command, feeding the simulator's /cmd_vel watchdog at the control rate; a timer on the
-node clock (sim time with use_sim_time) stops the robot when /antigens goes quiet for
-`stale_periods` arbitration periods (0: never; a lockstep launch, whose sim watches /antigens
-itself, starts the node so and without use_sim_time: it reads no clock then).
+publishes /arbiter/state (phase ARBITRATE, with the command, so a lockstep simulator drives
+with exactly it: first, as that simulator waits for it), then /cmd_vel. At a LEARN tick it
+scores the action (Arbiter.learn) and publishes /arbiter/state (phase LEARN, the reward).
+Every /antigens message republishes the current command, feeding the simulator's /cmd_vel
+watchdog at the control rate; a timer on the node clock (sim time with use_sim_time) stops the
+robot when /antigens goes quiet for `stale_periods` arbitration periods (0: never; a lockstep
+launch, whose sim watches /antigens itself, starts the node so and without use_sim_time: it
+reads no clock then).
 """
 
 from __future__ import annotations
@@ -108,9 +109,9 @@ class ArbiterNode(ManagedNode):
             summary, flags, dominant = summary_from_antigens(msg)
             decision = self.arbiter.arbitrate(summary, flags, dominant)
             self.twist.linear.x, self.twist.angular.z = decision.linear, decision.angular
-            self.pub_cmd.publish(self.twist)
             self._publish_state(msg, decision.selection, graph.PHASE_ARBITRATE,
                                 self.last_reward)
+            self.pub_cmd.publish(self.twist)
             self.last_reward = math.nan
             return
         if msg.phase == graph.PHASE_LEARN:
