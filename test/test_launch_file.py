@@ -64,7 +64,8 @@ def test_executables_are_console_scripts_and_parameters_are_declared() -> None:
         assert not isinstance(exe, ast.Constant) or exe.value in scripts
     for node, parameters in nodes.items():
         assert set(parameters) <= declared(node), node
-        assert set(constant("SIM_TIME")) <= declared(node), node
+        for lockstep in (False, True):  # what the launchers give it about time
+            assert set(table.clock_parameters(node, lockstep)) <= declared(node), node
     assert set(constant("GATES")) <= set(nodes)
 
 
@@ -145,7 +146,7 @@ def test_the_launch_file_keeps_the_arbiter_on_sim_time_when_free_running(
     started = {a.kwargs["executable"]: a.kwargs for a in launch_file._nodes(context)}
     arbiter = started["arbiter_node"]["parameters"][-1]
     assert arbiter["use_sim_time"] is True and "stale_periods" not in arbiter
-    assert "use_sim_time" not in started["antigen_node"]["parameters"][-1]
+    assert started["antigen_node"]["parameters"][-1]["use_sim_time"] is False
 
 
 @pytest.mark.parametrize(("argument", "text", "named"), [

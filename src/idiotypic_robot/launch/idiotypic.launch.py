@@ -57,9 +57,6 @@ NODES = {
     "foxglove_node": {"port": "foxglove"},
 }
 GATES = {"recorder_node": "record", "foxglove_node": "foxglove"}
-# Parameters every node but those of params.table clockless_nodes gets: they run on the sim's
-# /clock. A clockless arbiter (lockstep) also gets stale_periods STALE_OFF: no clock, no stop.
-SIM_TIME = {"use_sim_time": True}
 TAKES_PARAMS_FILE = ("sim_node", "antigen_node", "arbiter_node")
 
 
@@ -100,14 +97,13 @@ def _nodes(context: object, *_args: object, **_kwargs: object) -> list[Node]:
     files = [given["params"]] if given["params"] else []
     lockstep = _checked("sim_node", "lockstep", "lockstep", given["lockstep"]) \
         if given["lockstep"] else table.default("lockstep", table.SIM_NODE)
-    clockless = table.clockless_nodes(bool(lockstep))
     actions = []
     for executable, parameters in NODES.items():
         if executable in GATES and not given[GATES[executable]]:
             continue
-        values: dict[str, object] = {} if executable in clockless else dict(SIM_TIME)
-        if executable == table.ARBITER_NODE and executable in clockless:
-            values["stale_periods"] = table.STALE_OFF
+        # use_sim_time but for params.table's clockless nodes (a clockless arbiter: no stale
+        # stop either)
+        values = table.clock_parameters(executable, bool(lockstep))
         for parameter, argument in parameters.items():
             if not given[argument] or (argument == "weak" and given[argument] == "false"):
                 continue

@@ -102,7 +102,7 @@ def ros_arguments(files: Sequence[str], overrides: Mapping[str, Any]) -> list[st
 
 def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     """The -p values `idiotypic launch` gives each graph node (checked by preflight first)."""
-    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, STALE_OFF, clockless_nodes
+    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, clock_parameters
 
     # Recording: the recorder passes the monitor's "ready" on once it records every topic.
     ready = RECORDER_READY_TOPIC if getattr(args, "record_path", None) else READY_TOPIC
@@ -121,12 +121,10 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
         sim["real_time_factor"] = float(args.real_time_factor)
     if getattr(args, "sensor_rate", None):
         sim["sensor_rate"] = args.sensor_rate
-    clockless = clockless_nodes(bool(args.lockstep))
-    arbiter: dict[str, Any] = {"use_sim_time": ARBITER_NODE not in clockless,
+    lockstep = bool(args.lockstep)
+    arbiter: dict[str, Any] = {**clock_parameters(ARBITER_NODE, lockstep),
                                "paratope_file": _resolved(args.paratope, "--paratope"),
                                "arbiter_id": args.arbiter_id, "seed": int(args.seed)}
-    if ARBITER_NODE in clockless:  # no clock: no stale stop (the lockstep sim has its own)
-        arbiter["stale_periods"] = STALE_OFF
     if args.system:
         arbiter["system"] = args.system
     if args.idiotope:
@@ -137,7 +135,7 @@ def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
         value = getattr(args, key)
         if value is not None:
             arbiter[key] = float(value)
-    antigen = {"use_sim_time": ANTIGEN_NODE not in clockless, **gates["antigen_node"]}
+    antigen = {**clock_parameters(ANTIGEN_NODE, lockstep), **gates["antigen_node"]}
     return {"sim_node": sim, "antigen_node": antigen,
             "arbiter_node": {**arbiter, **gates["arbiter_node"]}}
 

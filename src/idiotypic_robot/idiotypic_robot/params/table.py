@@ -56,6 +56,16 @@ def clockless_nodes(lockstep: bool) -> tuple[str, ...]:
     return LOCKSTEP_CLOCKLESS_NODES if lockstep else CLOCKLESS_NODES
 
 
+def clock_parameters(node: str, lockstep: bool) -> dict[str, object]:
+    """What both launchers give `node` about time: use_sim_time unless it is clockless, and a
+    clockless arbiter its stale stop off."""
+    clockless = node in clockless_nodes(lockstep)
+    values: dict[str, object] = {"use_sim_time": not clockless}
+    if clockless and node == ARBITER_NODE:
+        values["stale_periods"] = STALE_OFF
+    return values
+
+
 N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim.yaml lists 8
 # sim_node's `sensor_rate`: the sensor topics every control tick, or (lockstep only) only on
 # the arbitration and learning ticks the antigen node needs; /clock and /odom every tick.
