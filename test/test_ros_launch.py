@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from idiotypic_robot.cli.child_commands import BOOTSTRAP_FLAG, child_environment
-from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, run_group
+from idiotypic_robot.cli.supervisor import ProcessGroup, ProcessSpec, run_group, wait_exits
 
 # A child that logs on both streams, then waits; on SIGINT it says so and exits 0.
 WAITER = textwrap.dedent(
@@ -145,6 +145,26 @@ def test_wait_with_a_condition_sleeps_between_polls(scripts: dict[str, Path]) ->
     assert outcome.reason == "timeout"
     assert 5 <= calls <= window / group.poll_interval + 5, calls
     assert cpu < 0.2 * window, f"the waiting thread used {cpu:.2f} s CPU in {window} s"
+
+
+def test_wait_exits_returns_the_processes_still_running() -> None:
+    """wait_exits: [] once all have exited (well before the timeout), the live ones at the
+    timeout or when stop_early says so; a process that exited before it is not waited on."""
+    quick = [subprocess.Popen([sys.executable, "-c", "pass"]) for _ in range(2)]
+    slow = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        started = time.monotonic()
+        assert wait_exits(quick, 20.0) == []
+        assert time.monotonic() - started < 15.0 and all(p.returncode == 0 for p in quick)
+        assert wait_exits([*quick, slow], 0.3) == [slow]
+        assert wait_exits([slow], 20.0, stop_early=lambda: True) == [slow]
+        calls: list[int] = []  # looked at between waits, not only at the start
+        assert wait_exits([slow], 20.0, lambda: len(calls.append(1) or calls) > 2) == [slow]
+        assert len(calls) == 3
+    finally:
+        slow.kill()
+        slow.wait()
+    assert wait_exits([slow], 5.0) == []
 
 
 def test_status_line_stays_below_the_log_lines() -> None:

@@ -13,7 +13,6 @@ import argparse
 import contextlib
 import os
 import signal
-import subprocess
 import sys
 import time
 from typing import Any
@@ -37,6 +36,7 @@ from idiotypic_robot.cli.supervisor import (
     ProcessGroup,
     ProcessSpec,
     describe_returncode,
+    wait_exits,
 )
 from idiotypic_robot.discovery import default_discovery_range
 from idiotypic_robot.timeline import mark
@@ -125,11 +125,9 @@ def stop_drains(group: ProcessGroup, timeout: float = RECORDER_DRAIN + 10.0) -> 
     running = {name: p for name, p in procs.items() if p is not None and p.poll() is None}
     for proc in running.values():
         proc.send_signal(signal.SIGINT)
-    for name, proc in running.items():
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            group.log(f"[launch] {name} did not stop within {timeout:.0f} s", error=True)
+    for proc in wait_exits(list(running.values()), timeout):
+        name = next(n for n, p in running.items() if p is proc)
+        group.log(f"[launch] {name} did not stop within {timeout:.0f} s", error=True)
 
 
 def launch(args: argparse.Namespace) -> int:
@@ -180,7 +178,7 @@ def _launch(args: argparse.Namespace) -> int:
     mark(LAUNCHER, "look joined the domain")
     group = None
     try:
-        _import_monitor()
+        _import_monitor(bool(getattr(args, "record", None)))
         mark(LAUNCHER, "monitor's modules imported")
         extra = checked_extra(args)
         mark(LAUNCHER, "inputs checked")
@@ -211,14 +209,18 @@ def checked_extra(args: argparse.Namespace) -> list[ProcessSpec]:
     return foxglove_options.launch_specs(args)
 
 
-def _import_monitor() -> None:
+def _import_monitor(recording: bool) -> None:
     """The launcher's own ROS modules, imported while the look runs (importing starts no ROS
-    thread; the monitor is created once the nodes are released)."""
+    thread; the monitor is created once the nodes are released), and with --record the bag
+    check's (else about 25 ms of the launch's end)."""
     import rclpy  # noqa: F401
     from nav_msgs.msg import Odometry  # noqa: F401
 
-    import idiotypic_robot.nodes.graph_monitor  # noqa: F401
+    import idiotypic_robot.nodes.graph_monitor
     from idiotypic_interfaces.msg import ArbiterState, RunStatus  # noqa: F401
+
+    if recording:
+        import idiotypic_robot.bag.verify  # noqa: F401
 
 
 def start_group(args: argparse.Namespace, extra: list[ProcessSpec] | None,
@@ -277,6 +279,7 @@ def run_graph(args: argparse.Namespace, group: ProcessGroup, context: Any = None
             monitor.stop_spinning()
     published = monitor.published() if monitor is not None else {}
     recording = check_recording(group.log, args.record_path, published)
+    mark(LAUNCHER, "recording checked")
     if outcome.reason in ("died", "signal", "timeout"):
         what = {
             "died": f"{outcome.describe()}; stopped the other nodes",

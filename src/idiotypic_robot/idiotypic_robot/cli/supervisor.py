@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -76,6 +77,36 @@ def describe_returncode(code: int | None) -> str:
         except ValueError:
             return f"killed by signal {-code}"
     return f"exit status {code}"
+
+
+EXIT_SLICE_S = 0.1  # wall s wait_exits waits at most between looks at `stop_early`
+
+
+def wait_exits(procs: Sequence[subprocess.Popen], timeout: float,
+               stop_early: Callable[[], bool] = lambda: False) -> list[subprocess.Popen]:
+    """Wait until every process has exited, `timeout` wall s have passed or `stop_early()`
+    says so; the processes still running. Woken by each exit itself (a Linux pidfd per
+    process), not by polling: Popen.wait(timeout) sleeps up to 50 ms between looks."""
+    deadline = time.monotonic() + timeout
+    live = [p for p in procs if p.poll() is None]
+    fds: dict[int, int] = {}
+    try:
+        with contextlib.suppress(AttributeError, OSError):  # no pidfd: short sleeps instead
+            for p in live:
+                fds[p.pid] = os.pidfd_open(p.pid)
+        while live and not stop_early():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                break
+            if all(p.pid in fds for p in live):
+                select.select([fds[p.pid] for p in live], [], [], min(remaining, EXIT_SLICE_S))
+            else:
+                time.sleep(min(remaining, 0.005))
+            live = [p for p in live if p.poll() is None]
+    finally:
+        for fd in fds.values():
+            os.close(fd)
+    return live
 
 
 def _die_with_parent() -> None:
@@ -301,13 +332,8 @@ class ProcessGroup:
                     with contextlib.suppress(ProcessLookupError):
                         proc.send_signal(sig)
                 wait_for = self.stop_timeout if sig != signal.SIGKILL else 5.0
-                deadline = time.monotonic() + wait_for
-                while live and time.monotonic() < deadline and not (
-                    self._escalate and sig != signal.SIGKILL
-                ):
-                    live = [p for p in live if p.poll() is None]
-                    if live:
-                        time.sleep(0.02)
+                live = wait_exits(live, wait_for, lambda sig=sig: self._escalate
+                                  and sig != signal.SIGKILL)
                 if not live:
                     break
                 if sig == signal.SIGINT and not self._escalate:
