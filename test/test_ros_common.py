@@ -201,3 +201,32 @@ def test_use_sim_time_follows_clock(ros_env: dict[str, str]) -> None:
         clock_node.destroy_node()
     finally:
         context.try_shutdown()
+
+
+@pytest.mark.parametrize("cancelled", [False, True])
+def test_a_stuck_teardown_ends_the_process_with_its_status(cancelled: bool) -> None:
+    """node_main's teardown watchdog: TEARDOWN_S after it is armed the process prints a
+    warning and every thread's stack and exits with the node's status; cancelled once the
+    teardown is done, it does nothing."""
+    from idiotypic_robot.nodes.node_main import TEARDOWN_S
+
+    script = textwrap.dedent(f"""
+        import sys, time
+        from idiotypic_robot.nodes.node_main import _exit_if_stuck
+        timer = _exit_if_stuck("stuck_node", 3)
+        if {cancelled}:
+            timer.cancel()
+            time.sleep({TEARDOWN_S} + 0.5)
+            sys.exit(0)
+        time.sleep(60)  # a teardown that never returns
+        """)
+    started = time.monotonic()
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=30)
+    if cancelled:
+        assert (out.returncode, out.stderr) == (0, "")
+        return
+    assert out.returncode == 3 and time.monotonic() - started < 30
+    assert out.stderr.startswith(f"stuck_node: warning: leaving the domain took over "
+                                 f"{TEARDOWN_S} s; exiting without it")
+    assert "time.sleep(60)" in out.stderr or 'File "<string>"' in out.stderr  # the stacks

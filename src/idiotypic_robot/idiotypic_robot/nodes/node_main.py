@@ -6,9 +6,11 @@ are imported from nodes/common.py, as before.
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
@@ -39,6 +41,26 @@ _TIMELINE_NAME: str | None = None  # the node's name on a timeline (run_node set
 
 
 SPIN_S = 0.02  # wall s run_node's loop waits at most: a signal is handled this soon
+# Wall s the middleware's teardown (executor, node, context; after on_stop, which finishes the
+# node's own work) may take; it normally takes 10-70 ms. Past that the process prints every
+# thread's stack and exits with its status: a teardown that hung once for the launcher's whole
+# 5 s stop timeout, which then killed the node just as uncleanly.
+TEARDOWN_S = 1.5
+
+
+def _exit_if_stuck(prog: str, code: int) -> threading.Timer:
+    """A timer that ends the process TEARDOWN_S from now (cancel it once torn down)."""
+    def stuck() -> None:
+        print(f"{prog}: warning: leaving the domain took over {TEARDOWN_S} s; exiting "
+              "without it (stacks follow)", file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
+        mark(prog, "teardown stuck: exit")
+        os._exit(code)
+
+    timer = threading.Timer(TEARDOWN_S, stuck)
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 # The interfaces every rclpy node's own entities use (parameter services and events, rosout,
@@ -190,12 +212,15 @@ def run_node(
                 code = code or _fail(prog, str(exc))
             except Exception as exc:  # never let last words hide the real status
                 print(f"{prog}: warning: on_stop failed: {exc}", file=sys.stderr)
+        watchdog = _exit_if_stuck(prog, code)
+        if node is not None:
             if executor is not None:
                 executor.shutdown(timeout_sec=1.0)
             node.destroy_node()
         if placeholder is not None:
             placeholder.destroy_node()
         rclpy.try_shutdown()
+        watchdog.cancel()
         mark(prog, "left the domain (shut down)")
         for s, h in previous.items():
             signal.signal(s, h)
