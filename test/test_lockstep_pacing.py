@@ -115,3 +115,23 @@ def test_periodic_jobs_run_when_due_and_say_when_the_next_is() -> None:
     time.sleep(0.21)
     jobs.run_due()
     assert calls.count("slow") == 1 and calls.count("fast") == 3
+
+
+def test_lockstep_sync_waits_at_arbitrations_and_for_the_last_learning_point() -> None:
+    """LockstepSync (sim_node's lockstep bookkeeping): the sim stands still at an arbitration
+    point until its answer, runs on after a learning point, takes an early arbitration answer
+    without waiting, and at the run's end waits for a learning answer still to come."""
+    from idiotypic_robot.nodes.sim_support import LockstepSync
+
+    sync = LockstepSync(sync_timeout=3.0)
+    assert sync.published((0, 0), learning=False) and sync.waiting == (0, 0)
+    assert 2.0 < sync.deadline - time.monotonic() <= 3.0
+    assert not sync.answered((7, 0), learning=False)  # not the one waited for: kept as early
+    assert sync.answered((0, 0), learning=False) and sync.waiting is None
+    assert not sync.published((0, 1), learning=True) and sync.waiting is None  # runs on
+    assert not sync.answered((0, 1), learning=True) and sync.learning is None
+    assert not sync.ended()  # every learning point answered: no wait at the end
+    assert not sync.published((7, 0), learning=False)  # answered early: no wait
+    assert not sync.published((7, 1), learning=True)
+    assert sync.ended() and sync.finishing and sync.waiting == (7, 1)
+    assert sync.answered((7, 1), learning=True) and sync.waiting is None

@@ -45,6 +45,7 @@ from idiotypic_robot.nodes.conversions import (
 )
 from idiotypic_robot.nodes.sim_support import (
     Counted,
+    LockstepSync,
     Pacer,
     doubled_arbiter,
     parse_pace_topics,
@@ -133,11 +134,7 @@ class SimNode(ManagedNode):
         self.antigens_sub = self.create_subscription(
             Antigens, "/antigens", self._on_antigens, qos_for("/antigens"), raw=True
         ) if self.lockstep else None
-        self.waiting: tuple[int, int] | None = None
-        self.learning: tuple[int, int] | None = None  # a learning point not answered yet
-        self.finishing = False  # the run has ended: waiting for the last learning point
-        self.wait_deadline = 0.0
-        self.answered: set[tuple[int, int]] = set()
+        self.sync = LockstepSync(p["sync_timeout"])
         self.stall_periods: set[int] = set()
         self.start_counts = parse_start_subscribers(p["start_subscribers"])
         self.pacer = Pacer(parse_pace_topics(p["pace_topics"]) if self.lockstep else [],
@@ -206,20 +203,14 @@ class SimNode(ManagedNode):
         key = (msg.period, msg.phase)
         if msg.phase == graph.PHASE_ARBITRATE and msg.dominant in STALL_ANTIGENS:
             self.stall_periods.add(msg.period)
-        if not self.lockstep:
+        if not self.lockstep or not self.sync.answered(key, msg.phase == graph.PHASE_LEARN):
             return
-        if key == self.learning:
-            self.learning = None
-        if self.waiting == key:
-            if msg.phase == graph.PHASE_ARBITRATE:
-                self.command = (msg.linear, msg.angular)
-            self.waiting = None
-            if self.finishing:
-                self._finish()
-            else:
-                self._step()
-        elif msg.phase == graph.PHASE_ARBITRATE:
-            self.answered.add(key)
+        if msg.phase == graph.PHASE_ARBITRATE:
+            self.command = (msg.linear, msg.angular)
+        if self.sync.finishing:
+            self._finish()
+        else:
+            self._step()
 
     # ---- the loop ----------------------------------------------------------------------------
 
@@ -231,8 +222,8 @@ class SimNode(ManagedNode):
         if not self.started:
             self._start_gate(executor)
             return
-        if self.waiting is not None:
-            remaining = self.wait_deadline - time.monotonic()
+        if self.sync.waiting is not None:
+            remaining = self.sync.deadline - time.monotonic()
             if remaining > 0:
                 executor.spin_once(timeout_sec=min(remaining, 0.1))
                 return
@@ -291,19 +282,10 @@ class SimNode(ManagedNode):
             self._publish_sensors(k)
         if phase == graph.PHASE_ARBITRATE:
             self._publish_status(k, force=False)
-        if self.lockstep and phase == graph.PHASE_LEARN:
-            self.learning = (k // self.every, phase)  # no command in it: run on
-        elif self.lockstep and phase == graph.PHASE_ARBITRATE:
-            key = (k // self.every, phase)
-            if key not in self.answered:
-                self._wait_for(key)
-                return
-            self.answered.discard(key)  # answered before we waited (cannot normally happen)
+        if self.lockstep and phase != graph.PHASE_CONTROL and self.sync.published(
+                (k // self.every, phase), phase == graph.PHASE_LEARN):
+            return
         self._step()
-
-    def _wait_for(self, key: tuple[int, int]) -> None:
-        self.waiting = key
-        self.wait_deadline = time.monotonic() + self.params["sync_timeout"]
 
     def _step(self) -> None:
         sim = self.sim
@@ -319,11 +301,8 @@ class SimNode(ManagedNode):
             now = time.monotonic()
             if now - self.next_wall > 1.0:  # far behind (a long lockstep wait): do not race
                 self.next_wall = now
-        if sim.finished or sim.time >= self.timeout - 1e-9:
-            if self.learning is not None:  # its reward is the run's too: before the status
-                self.finishing = True
-                self._wait_for(self.learning)
-                return
+        # at the end, the last learning point's answer first (LockstepSync.ended)
+        if (sim.finished or sim.time >= self.timeout - 1e-9) and not self.sync.ended():
             self._finish()
 
     def _paced(self, executor: Any) -> bool:
@@ -342,7 +321,7 @@ class SimNode(ManagedNode):
 
     def _silence(self) -> str:
         """The lockstep wait timed out: which node went silent, in one line."""
-        return silence_message(self.waiting, self.every, self.learn_at, self.antigens_tick,
+        return silence_message(self.sync.waiting, self.every, self.learn_at, self.antigens_tick,
                                self.params["sync_timeout"], self._publishers_of)
 
     def _abort(self, reason: str) -> None:

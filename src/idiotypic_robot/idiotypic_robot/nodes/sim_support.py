@@ -1,9 +1,10 @@
 """What sim_node needs besides its node class: the simulator's inputs from parameter values
 (shared with `idiotypic launch`'s preflight), a counting publisher, the start-gate parser, the
-lockstep pacer (no message imports)."""
+lockstep pacer and the lockstep's bookkeeping of the arbiter's answers (no message imports)."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -131,6 +132,59 @@ class Pacer:
         return (f"lockstep paced: {who} {said}, the sim is at {stamp_ns / graph.NS:.1f} s "
                 f"(pace_window {self.window_ns / graph.NS} s) and it did not catch up within "
                 f"sync_timeout = {timeout} s")
+
+
+Point = tuple[int, int]  # a decision point: (period, phase)
+
+
+class LockstepSync:
+    """Which of the arbiter's answers a lockstep sim waits for. An arbitration point's: the sim
+    stops there until it comes (within sync_timeout wall s). A learning point's changes no
+    command and the arbiter gives it before the next arbitration's (one /antigens stream, in
+    order), so the sim runs on and waits for the last one only where the run ends."""
+
+    def __init__(self, sync_timeout: float) -> None:
+        self.sync_timeout = sync_timeout
+        self.waiting: Point | None = None  # the answer the sim stands still for
+        self.deadline = 0.0  # monotonic s by which it must come
+        self.learning: Point | None = None  # a learning point not answered yet
+        self.finishing = False  # the run has ended: waiting for that learning point
+        self._early: set[Point] = set()  # arbitration answers come before the sim waited
+
+    def published(self, point: Point, learning: bool) -> bool:
+        """The sensors of a decision point are out: whether the sim waits now."""
+        if learning:
+            self.learning = point
+            return False
+        if point in self._early:  # answered before we waited (cannot normally happen)
+            self._early.discard(point)
+            return False
+        self._wait(point)
+        return True
+
+    def ended(self) -> bool:
+        """The run has ended: whether the sim waits for the last learning point first (its
+        reward is the run's too, so it comes before the final /run/status)."""
+        if self.learning is None:
+            return False
+        self.finishing = True
+        self._wait(self.learning)
+        return True
+
+    def answered(self, point: Point, learning: bool) -> bool:
+        """An answer came: whether it is the one the sim waits for (it goes on now)."""
+        if point == self.learning:
+            self.learning = None
+        if point == self.waiting:
+            self.waiting = None
+            return True
+        if not learning:
+            self._early.add(point)
+        return False
+
+    def _wait(self, point: Point) -> None:
+        self.waiting = point
+        self.deadline = time.monotonic() + self.sync_timeout
 
 
 def doubled_arbiter(infos: Any) -> str:
