@@ -17,7 +17,7 @@ from typing import Any
 import pytest
 
 from idiotypic_robot.cli.main import build_parser
-from idiotypic_robot.params import table
+from idiotypic_robot.params import sim_time, table
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = ROOT / "src" / "idiotypic_robot" / "launch" / "idiotypic.launch.py"
@@ -65,7 +65,7 @@ def test_executables_are_console_scripts_and_parameters_are_declared() -> None:
     for node, parameters in nodes.items():
         assert set(parameters) <= declared(node), node
         for lockstep in (False, True):  # what the launchers give it about time
-            assert set(table.clock_parameters(node, lockstep)) <= declared(node), node
+            assert set(sim_time.clock_parameters(node, lockstep)) <= declared(node), node
     assert set(constant("GATES")) <= set(nodes)
 
 
@@ -136,7 +136,7 @@ def test_started_nodes_get_values_they_accept(launch_file: types.ModuleType,
         # lockstep:=true: on the sim's /clock are only the taps (antigen_node keeps no time,
         # the lockstep arbiter's one clock reading, its stale stop, is off)
         assert checked["use_sim_time"] is (exe not in table.GRAPH_NODES)
-        assert checked["use_sim_time"] is (exe not in table.clockless_nodes(True))
+        assert checked["use_sim_time"] is (exe not in sim_time.clockless_nodes(True))
     assert started["arbiter_node"]["parameters"][-1]["stale_periods"] == table.STALE_OFF
 
 

@@ -67,8 +67,8 @@ def test_the_launcher_gives_each_writer_the_readers_it_starts(
     sim, antigen, arbiter = over["sim_node"], over["antigen_node"], over["arbiter_node"]
     counts = dict(item.split(":") for item in sim["start_subscribers"].split(","))
     taps = odom - 2  # the recorder, the bridge: each reads every topic, and /clock twice
-    # /clock: the arbiter unless in lockstep (antigen_node keeps no time: params.table
-    # clockless_nodes), the taps
+    # /clock: the arbiter unless in lockstep (antigen_node keeps no time:
+    # params/sim_time.py clockless_nodes), the taps
     assert {t: counts[t] for t in ("/odom", "/run/status", "/clock", "/scan", "/sonar/rear_7")} \
         == {"/odom": str(odom), "/run/status": str(odom),
             "/clock": str(on_sim_time + 2 * taps),

@@ -91,7 +91,7 @@ def _checked(executable: str, parameter: str, argument: str, text: str) -> objec
 
 
 def _nodes(context: object, *_args: object, **_kwargs: object) -> list[Node]:
-    from idiotypic_robot.params import table
+    from idiotypic_robot.params import sim_time, table
 
     given = {name: LaunchConfiguration(name).perform(context).strip() for name in ARGUMENTS}
     files = [given["params"]] if given["params"] else []
@@ -101,9 +101,9 @@ def _nodes(context: object, *_args: object, **_kwargs: object) -> list[Node]:
     for executable, parameters in NODES.items():
         if executable in GATES and not given[GATES[executable]]:
             continue
-        # use_sim_time but for params.table's clockless nodes (a clockless arbiter: no stale
+        # use_sim_time but for params.sim_time's clockless nodes (a clockless arbiter: no stale
         # stop either)
-        values = table.clock_parameters(executable, bool(lockstep))
+        values = sim_time.clock_parameters(executable, bool(lockstep))
         for parameter, argument in parameters.items():
             if not given[argument] or (argument == "weak" and given[argument] == "false"):
                 continue

@@ -36,11 +36,12 @@ def start_gates(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     latched topic (their ready_output) the sim waits for, with the monitor's (ready_topic); the
     recorder then needs no settle of its own either. Each node's start_subscribers of the
     --params files are kept. The counts are the launch's readers of each topic as `topic info
-    -v` lists them in a recording run (a node on sim time, one not in params.table
+    -v` lists them in a recording run (a node on sim time, one not in params.sim_time
     clockless_nodes, reads /clock too, so a recorder or a bridge reads it twice);
     test_start_gates.py has them."""
     from idiotypic_robot.cli.foxglove_options import requested_port
-    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, SIM_NODE, clockless_nodes
+    from idiotypic_robot.params.sim_time import clockless_nodes
+    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, SIM_NODE
 
     taps = bool(getattr(args, "record_path", None)) + (requested_port(args) is not None)
     lockstep = bool(args.lockstep)  # node_overrides gives the sim -p lockstep from the flag
@@ -102,7 +103,8 @@ def ros_arguments(files: Sequence[str], overrides: Mapping[str, Any]) -> list[st
 
 def node_overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
     """The -p values `idiotypic launch` gives each graph node (checked by preflight first)."""
-    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE, clock_parameters
+    from idiotypic_robot.params.sim_time import clock_parameters
+    from idiotypic_robot.params.table import ANTIGEN_NODE, ARBITER_NODE
 
     # Recording: the recorder passes the monitor's "ready" on once it records every topic.
     ready = RECORDER_READY_TOPIC if getattr(args, "record_path", None) else READY_TOPIC

@@ -39,33 +39,7 @@ IDIOTOPE_MODES = ("fixed", "variable")
 SIM_NODE, ANTIGEN_NODE, ARBITER_NODE, RECORDER_NODE, FOXGLOVE_NODE = (
     "sim_node", "antigen_node", "arbiter_node", "recorder_node", "foxglove_node")
 GRAPH_NODES = (SIM_NODE, ANTIGEN_NODE, ARBITER_NODE)
-# The nodes both launchers start without use_sim_time (every other one runs on the sim's
-# /clock): the clock itself, and antigen_node, which keeps no time (its /antigens carry its
-# sensors' stamp), so it is spared a /clock message every tick.
-CLOCKLESS_NODES = (SIM_NODE, ANTIGEN_NODE)
-# In lockstep the arbiter as well: its one use of a clock is its stale stop, and there the sim
-# waits for every answer and itself ends a run whose /antigens stop (sync_timeout), so a
-# lockstep launch starts it without use_sim_time and with that stop off (STALE_OFF).
-LOCKSTEP_CLOCKLESS_NODES = (*CLOCKLESS_NODES, ARBITER_NODE)
 STALE_OFF = 0.0  # arbiter_node's stale_periods: never stop the robot for stale /antigens
-
-
-def clockless_nodes(lockstep: bool) -> tuple[str, ...]:
-    """The nodes a launch starts without use_sim_time (CLOCKLESS_NODES, in lockstep
-    LOCKSTEP_CLOCKLESS_NODES)."""
-    return LOCKSTEP_CLOCKLESS_NODES if lockstep else CLOCKLESS_NODES
-
-
-def clock_parameters(node: str, lockstep: bool) -> dict[str, object]:
-    """What both launchers give `node` about time: use_sim_time unless it is clockless, and a
-    clockless arbiter its stale stop off."""
-    clockless = node in clockless_nodes(lockstep)
-    values: dict[str, object] = {"use_sim_time": not clockless}
-    if clockless and node == ARBITER_NODE:
-        values["stale_periods"] = STALE_OFF
-    return values
-
-
 N_REAR_SONARS = 8  # the P3DX rear sonar ring (SPEC section 7), indices 0-7; sim.yaml lists 8
 # sim_node's `sensor_rate`: the sensor topics every control tick, or (lockstep only) only on
 # the arbitration and learning ticks the antigen node needs; /clock and /odom every tick.
