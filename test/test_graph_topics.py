@@ -3,10 +3,13 @@ antigen_node and arbiter_node run on simulated time."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 from graph_helpers import PARATOPE, ROOT, ros_node, spin_until
@@ -65,37 +68,61 @@ def test_topics_types_qos_and_clock(ros_env: dict[str, str], tmp_path: Path) -> 
         log.close()
 
 
-def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
-    """The stale-/antigens stop runs on /clock time: wall time alone never triggers it."""
+@contextlib.contextmanager
+def arbiter_under_test(env: dict[str, str], ros_args: list[str], name: str) -> Iterator[Any]:
+    """An arbiter_node process (`ros_args` besides the paratope) and a node of this test that
+    reads its /cmd_vel and publishes /antigens: (node, executor, commands, antigens writer)."""
     from geometry_msgs.msg import Twist
-    from rosgraph_msgs.msg import Clock
 
     from idiotypic_interfaces.msg import Antigens
 
     specs = [ProcessSpec("arbiter_node", node_command("arbiter_node", ros_args=[
-        "-p", "use_sim_time:=true", "-p", f"paratope_file:={PARATOPE}"]))]
+        *ros_args, "-p", f"paratope_file:={PARATOPE}"]))]
     devnull = open(os.devnull, "w")  # noqa: SIM115
-    group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
+    group = ProcessGroup(specs, env=env, stdout=devnull, stderr=devnull)
     group.start()
-    ctx, node, ex = ros_node("fake_graph")
+    ctx, node, ex = ros_node(name)
     cmds: list[Twist] = []
     node.create_subscription(Twist, "/cmd_vel", cmds.append, 100)
-    clock = node.create_publisher(Clock, "/clock", 10)
     antigens = node.create_publisher(Antigens, "/antigens", 10)
-
-    def set_clock(seconds: float) -> None:
-        msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = int(seconds), round((seconds % 1) * 1e9)
-        clock.publish(msg)
-
     try:
+        yield node, ex, cmds, antigens
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        ctx.try_shutdown()
+        group.stop()
+        devnull.close()
+
+
+def presenting_antigens() -> Any:
+    """An arbitration point's /antigens (antigen 3 presenting, stamped 10 s)."""
+    from idiotypic_interfaces.msg import Antigens
+
+    msg = Antigens(dominant=3, min_range=5.0, min_sector=3, max_sector=4, average=5.0,
+                   rear_mean=5.0, image_width=80, image_height=60, period=0,
+                   phase=Antigens.PHASE_ARBITRATE)
+    msg.presenting = [False, False, False, True, False, False, False, False]
+    msg.header.stamp.sec = 10
+    return msg
+
+
+def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
+    """The stale-/antigens stop runs on /clock time: wall time alone never triggers it."""
+    from rosgraph_msgs.msg import Clock
+
+    with arbiter_under_test(ros_env, ["-p", "use_sim_time:=true"], "fake_graph") as (
+            node, ex, cmds, antigens):
+        clock = node.create_publisher(Clock, "/clock", 10)
+
+        def set_clock(seconds: float) -> None:
+            msg = Clock()
+            msg.clock.sec, msg.clock.nanosec = int(seconds), round((seconds % 1) * 1e9)
+            clock.publish(msg)
+
         assert spin_until(ex, lambda: antigens.get_subscription_count() > 0
                            and clock.get_subscription_count() > 0, 30)
-        msg = Antigens(dominant=3, min_range=5.0, min_sector=3, max_sector=4, average=5.0,
-                       rear_mean=5.0, image_width=80, image_height=60, period=0,
-                       phase=Antigens.PHASE_ARBITRATE)
-        msg.presenting = [False, False, False, True, False, False, False, False]
-        msg.header.stamp.sec = 10
+        msg = presenting_antigens()
         # Sent again until answered: the first /clock (best effort) or /antigens can be lost
         # while the arbiter's readers are still matching this node's writers (seen in-suite).
         deadline = time.monotonic() + 10
@@ -117,38 +144,17 @@ def test_arbiter_honours_sim_time(ros_env: dict[str, str]) -> None:
             if spin_until(ex, lambda: len(cmds) > answered, 0.3):
                 break
         assert len(cmds) > answered and cmds[-1].linear.x == 0.0 and cmds[-1].angular.z == 0.0
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        ctx.try_shutdown()
-        group.stop()
-        devnull.close()
 
 
 def test_an_arbiter_with_stale_periods_0_never_stops_the_robot(ros_env: dict[str, str]) -> None:
     """stale_periods 0 (a lockstep launch's arbiter, without use_sim_time): no stale stop, so
     no clock is read; with the stop on, this wall-clock arbiter stops within a timer period."""
-    from geometry_msgs.msg import Twist
-
-    from idiotypic_interfaces.msg import Antigens
     from idiotypic_robot.params.table import STALE_OFF
 
-    specs = [ProcessSpec("arbiter_node", node_command("arbiter_node", ros_args=[
-        "-p", f"stale_periods:={STALE_OFF}", "-p", f"paratope_file:={PARATOPE}"]))]
-    devnull = open(os.devnull, "w")  # noqa: SIM115
-    group = ProcessGroup(specs, env=ros_env, stdout=devnull, stderr=devnull)
-    group.start()
-    ctx, node, ex = ros_node("fake_lockstep_graph")
-    cmds: list[Twist] = []
-    node.create_subscription(Twist, "/cmd_vel", cmds.append, 100)
-    antigens = node.create_publisher(Antigens, "/antigens", 10)
-    try:
+    with arbiter_under_test(ros_env, ["-p", f"stale_periods:={STALE_OFF}"],
+                            "fake_lockstep_graph") as (_node, ex, cmds, antigens):
         assert spin_until(ex, lambda: antigens.get_subscription_count() > 0, 30)
-        msg = Antigens(dominant=3, min_range=5.0, min_sector=3, max_sector=4, average=5.0,
-                       rear_mean=5.0, image_width=80, image_height=60, period=0,
-                       phase=Antigens.PHASE_ARBITRATE)
-        msg.presenting = [False, False, False, True, False, False, False, False]
-        msg.header.stamp.sec = 10
+        msg = presenting_antigens()
         deadline = time.monotonic() + 10
         while not cmds and time.monotonic() < deadline:  # until matched both ways
             antigens.publish(msg)
@@ -156,12 +162,6 @@ def test_an_arbiter_with_stale_periods_0_never_stops_the_robot(ros_env: dict[str
         assert cmds and math.hypot(cmds[0].linear.x, cmds[0].angular.z) > 0
         spin_until(ex, lambda: False, 1.5)  # 3 timer periods of a stop that is on
         assert all(math.hypot(c.linear.x, c.angular.z) > 0 for c in cmds), "stopped"
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        ctx.try_shutdown()
-        group.stop()
-        devnull.close()
 
 
 @pytest.mark.parametrize(("settle", "lo", "hi"), [(3.0, 2.0, 10.0), (0.0, 0.0, 1.5)])
