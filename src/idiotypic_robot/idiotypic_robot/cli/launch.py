@@ -125,8 +125,8 @@ def stop_drains(group: ProcessGroup, timeout: float = RECORDER_DRAIN + 10.0) -> 
     running = {name: p for name, p in procs.items() if p is not None and p.poll() is None}
     for proc in running.values():
         proc.send_signal(signal.SIGINT)
-    for proc in wait_exits(list(running.values()), timeout):
-        name = next(n for n, p in running.items() if p is proc)
+    still = wait_exits(list(running.values()), timeout)
+    for name in (n for n, p in running.items() if p in still):
         group.log(f"[launch] {name} did not stop within {timeout:.0f} s", error=True)
 
 
